@@ -1,0 +1,21 @@
+"""Errors a user can cause. The CLI prints them as one line and exits non-zero."""
+
+
+class MusclerunError(Exception):
+    """Base class of all user-facing errors; ``str(err)`` is the one line to print."""
+
+
+class ConfigError(MusclerunError):
+    """An experiment file is invalid: the message names the file, the field and what is valid."""
+
+
+class ModelError(MusclerunError):
+    """A model file is missing, does not compile, or lacks the named muscles/joints."""
+
+
+class SimulationUnstable(MusclerunError):
+    """The simulation produced NaN/Inf or a MuJoCo warning; the log up to this point is kept."""
+
+
+class LogFormatError(MusclerunError):
+    """A file is not a musclerun MCAP log, or lacks a required topic."""
