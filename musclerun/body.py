@@ -1,0 +1,290 @@
+"""The robot body: MJCF loading, muscle set-up and named readouts.
+
+This module is the only place that knows MuJoCo's indexing. Controllers see muscle
+lengths in muscle order, the analysis sees leg angles by leg name.
+
+Model conventions (see ``models/``):
+
+- a *muscle* is a ``general`` actuator on a spatial tendon of the same name; musclerun
+  sets its gain, bias and force range from the experiment so that MuJoCo evaluates the
+  paper's force law at every physics step:
+  ``F = K_s/span * ctrl - K_s/span * s - gamma ds/dt``, clamped to ``[-F_max, 0]``
+  (pull-only: a negative tendon force shortens the tendon), with ``ctrl = s_t``;
+- a *leg* has hinges ``<leg>_lift`` (positive = foot up) and ``<leg>_swing`` (positive =
+  foot forward, protraction) on both sides of the body, and a touch sensor ``<leg>_foot``;
+- a robot with a free joint has a *torso*: the body of that joint.
+
+Muscle length range ``s_min``/``s_max``: every joint that moves a tendon is swept over its
+range with ``mj_fwdPosition`` (a grid over the joints the tendon spans, 41 points each)
+and the tendon length extremes are taken. This is kinematic only: gravity and contacts
+play no part, unlike MuJoCo's simulation-based ``mj_setLengthRange``.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+from pathlib import Path
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from musclerun.errors import ModelError
+
+FloatArray = NDArray[np.float64]
+LEG_ORDER = ("L1", "L2", "L3", "R1", "R2", "R3")
+SWEEP_POINTS = 41
+
+
+@dataclass(frozen=True)
+class MuscleSetup:
+    """Per-muscle force-law parameters, arrays of shape (n_muscles,)."""
+
+    K_s_N: FloatArray
+    gamma_N_s_per_m: FloatArray
+    F_max_N: FloatArray
+
+
+def load_model(path: Path) -> mujoco.MjModel:
+    """Compile an MJCF file; a missing or invalid file raises ModelError naming it."""
+    if not path.is_file():
+        raise ModelError(f"{path}: model file not found")
+    try:
+        return mujoco.MjModel.from_xml_path(str(path))
+    except ValueError as err:
+        msg = " ".join(str(err).split())
+        raise ModelError(f"{path}: MuJoCo could not compile the model: {msg}") from None
+
+
+def _name(model: mujoco.MjModel, obj: mujoco.mjtObj, i: int) -> str:
+    return mujoco.mj_id2name(model, obj, i) or ""
+
+
+class Body:
+    """A compiled MuJoCo model with its muscles, joints, legs and named readouts."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        self.model = load_model(path)
+        self.data = mujoco.MjData(self.model)
+        m = self.model
+        act_ids = [i for i in range(m.nu) if m.actuator_trntype[i] == int(mujoco.mjtTrn.mjTRN_TENDON)]
+        if not act_ids:
+            raise ModelError(f"{path}: the model has no tendon actuators (muscles)")
+        self.actuator_ids = np.array(act_ids)
+        self.tendon_ids = np.array([m.actuator_trnid[i, 0] for i in act_ids])
+        self.muscle_names = [_name(m, mujoco.mjtObj.mjOBJ_ACTUATOR, i) for i in act_ids]
+        hinge_types = (int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE))
+        self.joint_ids = np.array(
+            [j for j in range(m.njnt) if m.jnt_type[j] in hinge_types], dtype=int
+        )
+        self.joint_names = [_name(m, mujoco.mjtObj.mjOBJ_JOINT, j) for j in self.joint_ids]
+        self.joint_qpos = m.jnt_qposadr[self.joint_ids]
+        self.joint_dof = m.jnt_dofadr[self.joint_ids]
+        free = [j for j in range(m.njnt) if m.jnt_type[j] == int(mujoco.mjtJoint.mjJNT_FREE)]
+        self.free_qpos: int | None = int(m.jnt_qposadr[free[0]]) if free else None
+        self.torso_id: int | None = int(m.jnt_bodyid[free[0]]) if free else None
+        self.torso_name = _name(m, mujoco.mjtObj.mjOBJ_BODY, self.torso_id) if free else None
+        self.legs = self._find_legs()
+        by_name = dict(zip(self.joint_names, self.joint_qpos, strict=True))
+        self.lift_qpos = np.array([by_name[f"{leg}_lift"] for leg in self.legs], dtype=int)
+        self.swing_qpos = np.array([by_name[f"{leg}_swing"] for leg in self.legs], dtype=int)
+        self.foot_names, self.foot_sensor_adr = self._find_feet()
+        self.mass_kg = float(np.sum(m.body_mass))
+        self.body_length_m = self._custom_number("body_length_m")
+
+    def _custom_number(self, name: str) -> float:
+        """A ``<custom><numeric name=... data=.../>`` value of the model, NaN when absent."""
+        i = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_NUMERIC, name)
+        if i < 0:
+            return float("nan")
+        return float(self.model.numeric_data[self.model.numeric_adr[i]])
+
+    # ------------------------------------------------------------------ structure
+
+    def _find_legs(self) -> list[str]:
+        names = set(self.joint_names)
+        legs = [n[: -len("_lift")] for n in self.joint_names if n.endswith("_lift")]
+        legs = [leg for leg in legs if f"{leg}_swing" in names]
+        known = [leg for leg in LEG_ORDER if leg in legs]
+        return known + [leg for leg in legs if leg not in known]
+
+    def _find_feet(self) -> tuple[list[str], NDArray[np.int_]]:
+        m = self.model
+        adr: list[int] = []
+        names: list[str] = []
+        for leg in self.legs:
+            sid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, f"{leg}_foot")
+            if sid >= 0:
+                names.append(leg)
+                adr.append(int(m.sensor_adr[sid]))
+        return names, np.array(adr, dtype=int)
+
+    def muscle_index(self, name: str) -> int:
+        """Position of a muscle in muscle order; ModelError lists the valid names."""
+        try:
+            return self.muscle_names.index(name)
+        except ValueError:
+            raise ModelError(
+                f"{self.path}: no muscle '{name}'; muscles: {', '.join(self.muscle_names)}"
+            ) from None
+
+    # ------------------------------------------------------------------ muscle set-up
+
+    def _tendon_jacobian(self) -> FloatArray:
+        """Dense tendon Jacobian ds/dq of the muscles, shape (n_muscles, nv)."""
+        m, d = self.model, self.data
+        dense = np.zeros((m.ntendon, m.nv))
+        if d.ten_J.size == m.ntendon * m.nv and not hasattr(m, "ten_J_rownnz"):
+            dense = d.ten_J.reshape(m.ntendon, m.nv).copy()
+        else:
+            for t in range(m.ntendon):
+                adr, nnz = m.ten_J_rowadr[t], m.ten_J_rownnz[t]
+                dense[t, m.ten_J_colind[adr : adr + nnz]] = d.ten_J[adr : adr + nnz]
+        return np.asarray(dense[self.tendon_ids])
+
+    def length_range(self) -> tuple[FloatArray, FloatArray]:
+        """Kinematic muscle length range (s_min, s_max) [m], each of shape (n_muscles,)."""
+        m = self.model
+        d = mujoco.MjData(m)
+        mujoco.mj_fwdPosition(m, d)
+        jac = np.zeros((len(self.tendon_ids), m.nv))
+        # Which joints move which tendon: probe each joint over its range.
+        spans: dict[int, FloatArray] = {}
+        for j, qadr in zip(self.joint_ids, self.joint_qpos, strict=True):
+            lo, hi = m.jnt_range[j] if m.jnt_limited[j] else (-np.pi, np.pi)
+            spans[int(j)] = np.linspace(lo, hi, SWEEP_POINTS)
+            base = d.ten_length[self.tendon_ids].copy()
+            for end in (lo, hi):
+                d.qpos[qadr] = end
+                mujoco.mj_fwdPosition(m, d)
+                delta = np.abs(d.ten_length[self.tendon_ids] - base)
+                jac[:, m.jnt_dofadr[j]] = np.maximum(jac[:, m.jnt_dofadr[j]], delta)
+            d.qpos[:] = m.qpos0
+            mujoco.mj_fwdPosition(m, d)
+        s_min = np.empty(len(self.tendon_ids))
+        s_max = np.empty(len(self.tendon_ids))
+        for k in range(len(self.tendon_ids)):
+            joints = [
+                (int(qadr), spans[int(j)])
+                for j, qadr in zip(self.joint_ids, self.joint_qpos, strict=True)
+                if abs(jac[k, m.jnt_dofadr[j]]) > 1e-9
+            ]
+            if not joints:
+                raise ModelError(
+                    f"{self.path}: muscle '{self.muscle_names[k]}' does not change length "
+                    "when any joint moves"
+                )
+            lengths = []
+            for values in itertools.product(*(grid for _, grid in joints)):
+                d.qpos[:] = m.qpos0
+                for (qadr, _), v in zip(joints, values, strict=True):
+                    d.qpos[qadr] = v
+                mujoco.mj_fwdPosition(m, d)
+                lengths.append(d.ten_length[self.tendon_ids[k]])
+            s_min[k], s_max[k] = min(lengths), max(lengths)
+        return s_min, s_max
+
+    def effective_mass(self) -> FloatArray:
+        """Effective mass of each muscle's degree of freedom at qpos0 [kg], shape (n_muscles,).
+
+        m_eff = 1 / (J M^-1 J^T) with J the tendon Jacobian and M the joint-space inertia
+        (including armature) at the reference pose ``qpos0``.
+        """
+        m, d = self.model, self.data
+        d.qpos[:] = m.qpos0
+        d.qvel[:] = 0
+        mujoco.mj_forward(m, d)
+        jac = self._tendon_jacobian()
+        minv_jt = np.zeros((m.nv, jac.shape[0]))
+        for k in range(jac.shape[0]):
+            out = np.zeros(m.nv)
+            mujoco.mj_solveM(m, d, out.reshape(1, -1), jac[k].reshape(1, -1).copy())
+            minv_jt[:, k] = out
+        inv_mass = np.einsum("kv,vk->k", jac, minv_jt)
+        mujoco.mj_resetData(m, d)
+        return np.asarray(1.0 / inv_mass)
+
+    def configure_muscles(self, setup: MuscleSetup, s_min: FloatArray, s_max: FloatArray) -> None:
+        """Write the force law into the actuators: gain, affine bias and pull-only force range."""
+        m = self.model
+        k = setup.K_s_N / (s_max - s_min)
+        for i, a in enumerate(self.actuator_ids):
+            m.actuator_gaintype[a] = mujoco.mjtGain.mjGAIN_FIXED
+            m.actuator_biastype[a] = mujoco.mjtBias.mjBIAS_AFFINE
+            m.actuator_gainprm[a, :] = 0
+            m.actuator_gainprm[a, 0] = k[i]
+            m.actuator_biasprm[a, :] = 0
+            m.actuator_biasprm[a, 1] = -k[i]
+            m.actuator_biasprm[a, 2] = -setup.gamma_N_s_per_m[i]
+            m.actuator_forcelimited[a] = 1
+            m.actuator_forcerange[a] = (-setup.F_max_N[i], 0.0)
+            m.actuator_ctrllimited[a] = 0
+            m.actuator_dyntype[a] = mujoco.mjtDyn.mjDYN_NONE
+
+    # ------------------------------------------------------------------ readouts
+
+    def muscle_lengths(self) -> FloatArray:
+        """Muscle (tendon) lengths s [m], shape (n_muscles,)."""
+        return np.asarray(self.data.ten_length[self.tendon_ids])
+
+    def muscle_velocities(self) -> FloatArray:
+        """Muscle length rates ds/dt [m/s], shape (n_muscles,)."""
+        return np.asarray(self.data.ten_velocity[self.tendon_ids])
+
+    def muscle_forces(self) -> FloatArray:
+        """Muscle forces [N], shape (n_muscles,); <= 0 means pulling."""
+        return np.asarray(self.data.actuator_force[self.actuator_ids])
+
+    def set_targets(self, target_m: FloatArray) -> None:
+        """Set the muscle target lengths s_t [m] (the actuators' controls)."""
+        self.data.ctrl[self.actuator_ids] = target_m
+
+    def joint_positions(self) -> FloatArray:
+        """Hinge/slide joint positions [rad or m], shape (n_joints,)."""
+        return np.asarray(self.data.qpos[self.joint_qpos])
+
+    def joint_velocities(self) -> FloatArray:
+        """Hinge/slide joint velocities [rad/s or m/s], shape (n_joints,)."""
+        return np.asarray(self.data.qvel[self.joint_dof])
+
+    def torso_position(self) -> FloatArray:
+        """Torso position in the world [m], shape (3,)."""
+        assert self.free_qpos is not None
+        return np.asarray(self.data.qpos[self.free_qpos : self.free_qpos + 3])
+
+    def torso_quat(self) -> FloatArray:
+        """Torso orientation quaternion (w, x, y, z), shape (4,)."""
+        assert self.free_qpos is not None
+        return np.asarray(self.data.qpos[self.free_qpos + 3 : self.free_qpos + 7])
+
+    def torso_up_z(self) -> float:
+        """z component of the torso's up axis (1 upright, < 0 tipped over)."""
+        assert self.torso_id is not None
+        return float(self.data.xmat[self.torso_id][8])
+
+    def foot_forces(self) -> FloatArray:
+        """Foot normal contact forces [N] (touch sensors), shape (n_feet,)."""
+        return np.asarray(self.data.sensordata[self.foot_sensor_adr])
+
+    def protraction(self) -> FloatArray:
+        """Leg swing angles [rad], positive = foot forward, shape (n_legs,)."""
+        return np.asarray(self.data.qpos[self.swing_qpos])
+
+    def lift(self) -> FloatArray:
+        """Leg lift angles [rad], positive = foot up, shape (n_legs,)."""
+        return np.asarray(self.data.qpos[self.lift_qpos])
+
+    def warning_count(self) -> int:
+        """Total number of MuJoCo warnings raised so far (cheap; for the step loop)."""
+        return int(self.data.warning.number.sum())
+
+    def warnings(self) -> dict[str, int]:
+        """MuJoCo warnings raised so far, by name (only those with a non-zero count)."""
+        counts = self.data.warning.number
+        return {
+            name: int(counts[int(w)])
+            for name, w in mujoco.mjtWarning.__members__.items()
+            if name != "mjNWARNING" and counts[int(w)]
+        }

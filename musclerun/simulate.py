@@ -1,0 +1,294 @@
+"""The step loop that joins the body, the neuron controller and the recorder.
+
+One control period: ``mj_step1`` (positions and velocities, tendon lengths of the current
+state) -> the neurons read the muscle lengths and set the target lengths -> ``mj_step2``
+(MuJoCo evaluates the force law in the actuators and integrates) -> the remaining
+``substeps - 1`` physics steps with ``mj_step``. A logged sample holds the state at the
+start of the control period and the forces MuJoCo applied from it, so every field of one
+sample describes the same instant. Timestamps are simulation time.
+"""
+
+from __future__ import annotations
+
+import json
+import platform
+import signal
+import threading
+import time
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass
+from pathlib import Path
+from types import FrameType
+
+import mujoco
+import numpy as np
+
+import musclerun
+from musclerun.body import Body
+from musclerun.errors import SimulationUnstable
+from musclerun.expand import ResolvedRun
+from musclerun.neuron import NeuronController
+from musclerun.record import LogWriter, StreamSpec
+
+
+@dataclass
+class RunResult:
+    """What a finished (or stopped) run reports."""
+
+    status: str  # "completed", "interrupted" or "unstable"
+    steps: int  # physics steps taken
+    sim_time_s: float
+    wall_time_s: float
+    log_path: Path | None
+    log_bytes: int
+    message: str = ""
+
+    @property
+    def real_time_factor(self) -> float:
+        return self.sim_time_s / self.wall_time_s if self.wall_time_s > 0 else float("inf")
+
+
+def default_log_path(run: ResolvedRun) -> Path:
+    """``log.path`` of the experiment, else ``out/<name>.mcap`` in the working directory."""
+    exp = run.experiment
+    return exp.log.path if exp.log.path is not None else Path("out") / f"{exp.name}.mcap"
+
+
+def stream_specs(run: ResolvedRun) -> list[StreamSpec]:
+    """The log's topics for this robot (the log format, documented in the README)."""
+    body = run.body
+    n, nj = len(body.muscle_names), len(body.joint_names)
+    names = tuple(body.muscle_names)
+    specs = [
+        StreamSpec("/neurons", "musclerun/msg/Neurons", (("x", n), ("b", n), ("y", n)), names),
+        StreamSpec(
+            "/muscles",
+            "musclerun/msg/Muscles",
+            tuple((f, n) for f in ("length", "length_rel", "target", "velocity", "force")),
+            names,
+            {"length": "m", "length_rel": "1", "target": "m", "velocity": "m/s", "force": "N"},
+        ),
+    ]
+    if nj:
+        specs.append(
+            StreamSpec(
+                "/joints",
+                "musclerun/msg/Joints",
+                (("position", nj), ("velocity", nj)),
+                tuple(body.joint_names),
+                {"position": "rad", "velocity": "rad/s"},
+            )
+        )
+    if body.legs:
+        nl = len(body.legs)
+        specs.append(
+            StreamSpec(
+                "/legs",
+                "musclerun/msg/Legs",
+                (("protraction", nl), ("lift", nl)),
+                tuple(body.legs),
+                {"protraction": "rad", "lift": "rad"},
+            )
+        )
+    if body.torso_name is not None:
+        specs.append(
+            StreamSpec(
+                "/body",
+                "musclerun/msg/Body",
+                (("position", 3), ("orientation", 4)),
+                (body.torso_name,),
+                {"position": "m (x, y, z)", "orientation": "quaternion (w, x, y, z)"},
+            )
+        )
+    if body.foot_names:
+        specs.append(
+            StreamSpec(
+                "/contacts",
+                "musclerun/msg/Contacts",
+                (("normal_force", len(body.foot_names)),),
+                tuple(body.foot_names),
+                {"normal_force": "N"},
+            )
+        )
+    return specs
+
+
+def versions() -> dict[str, str]:
+    """Versions of the software that produced a log."""
+    return {
+        "musclerun": musclerun.__version__,
+        "mujoco": mujoco.__version__,
+        "numpy": np.__version__,
+        "python": platform.python_version(),
+    }
+
+
+def _open_log(run: ResolvedRun, path: Path) -> LogWriter:
+    exp = run.experiment
+    writer = LogWriter(path, stream_specs(run))
+    writer.add_metadata(
+        "musclerun.experiment",
+        {
+            "json": exp.model_dump_json(),
+            "source": run.source,
+            "run_id": run.run_id,
+            "overrides": json.dumps(run.overrides),
+        },
+    )
+    writer.add_metadata("musclerun.resolved", {"json": json.dumps(run.summary())})
+    writer.add_metadata("musclerun.versions", versions())
+    body = run.body
+    writer.add_metadata(
+        "musclerun.body",
+        {
+            "mass_kg": repr(body.mass_kg),
+            "body_length_m": repr(body.body_length_m),
+            "legs": json.dumps(body.legs),
+            "feet": json.dumps(body.foot_names),
+            "torso": body.torso_name or "",
+        },
+    )
+    src = Path(run.source)
+    if src.is_file():
+        writer.add_attachment("experiment.yaml", src.read_bytes(), "application/yaml")
+    writer.add_attachment("model.xml", exp.model.read_bytes(), "application/xml")
+    return writer
+
+
+@contextmanager
+def _stop_on_signals() -> Iterator[threading.Event]:
+    """An event set by SIGINT/SIGTERM while the block runs (main thread only)."""
+    stop = threading.Event()
+    if threading.current_thread() is not threading.main_thread():
+        yield stop
+        return
+
+    def handler(signum: int, frame: FrameType | None) -> None:
+        stop.set()
+
+    old = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield stop
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
+
+
+def simulate(
+    run: ResolvedRun,
+    log_path: Path | None = None,
+    *,
+    progress: Callable[[float], None] | None = None,
+    log_enabled: bool | None = None,
+) -> RunResult:
+    """Run one resolved experiment; write its MCAP log unless logging is off.
+
+    ``progress`` is called with the simulated time [s] about a hundred times per run.
+    SIGINT/SIGTERM stop the run cleanly (status "interrupted", the log is finished).
+    A run that becomes unstable raises SimulationUnstable after the log is finished.
+    """
+    exp = run.experiment
+    body = run.body
+    m, d = body.model, body.data
+    mujoco.mj_resetData(m, d)
+    ctrl = NeuronController(
+        run.neuron, run.mixing, run.s_min_m, run.s_max_m, exp.control_dt_s, run.x0, run.b0
+    )
+    logging_on = exp.log.enabled if log_enabled is None else log_enabled
+    path = (log_path or default_log_path(run)) if logging_on else None
+    writer = _open_log(run, path) if path is not None else None
+    n_control = int(round(exp.duration_s / exp.control_dt_s))
+    substeps = exp.substeps
+    log_every = exp.log_every
+    flush_every = max(1, int(round(exp.log.flush_interval_s / exp.control_dt_s)))
+    report_every = max(1, n_control // 100)
+    has_legs, has_torso, has_feet = bool(body.legs), body.torso_id is not None, bool(
+        body.foot_names
+    )
+    status, message, steps = "completed", "", 0
+    t0 = time.perf_counter()
+    error: SimulationUnstable | None = None
+    try:
+        with _stop_on_signals() as stop:
+            for k in range(n_control):
+                mujoco.mj_step1(m, d)
+                length = body.muscle_lengths()
+                target = ctrl.step(length)
+                body.set_targets(target)
+                log_now = writer is not None and k % log_every == 0
+                if log_now:
+                    t_ns = int(round(d.time * 1e9))
+                    velocity = body.muscle_velocities()
+                    joints_q, joints_v = body.joint_positions(), body.joint_velocities()
+                    if has_legs:
+                        legs = (body.protraction(), body.lift())
+                    if has_torso:
+                        pose = (body.torso_position().copy(), body.torso_quat().copy())
+                mujoco.mj_step2(m, d)
+                steps += 1
+                for _ in range(substeps - 1):
+                    mujoco.mj_step(m, d)
+                    steps += 1
+                if writer is not None and log_now:
+                    writer.write("/neurons", t_ns, (ctrl.x, ctrl.b, ctrl.y))
+                    writer.write(
+                        "/muscles",
+                        t_ns,
+                        (length, ctrl.s_rel, target, velocity, body.muscle_forces()),
+                    )
+                    if len(body.joint_names):
+                        writer.write("/joints", t_ns, (joints_q, joints_v))
+                    if has_legs:
+                        writer.write("/legs", t_ns, legs)
+                    if has_torso:
+                        writer.write("/body", t_ns, pose)
+                    if has_feet:
+                        writer.write("/contacts", t_ns, (body.foot_forces(),))
+                if k % log_every == 0 or k == n_control - 1:
+                    problem = _instability(body, ctrl)
+                    if problem:
+                        status = "unstable"
+                        message = (
+                            f"{run.source}: simulation became unstable at t = {d.time:.4f} s "
+                            f"({problem}); try a smaller timestep_s or control_period_s, "
+                            "or a larger muscle.gamma_N_s_per_m"
+                        )
+                        error = SimulationUnstable(message)
+                        break
+                if writer is not None and k % flush_every == flush_every - 1:
+                    writer.flush()
+                if progress is not None and k % report_every == 0:
+                    progress(d.time)
+                if stop.is_set():
+                    status = "interrupted"
+                    message = f"interrupted at t = {d.time:.3f} s; the log was finished cleanly"
+                    break
+    finally:
+        wall = time.perf_counter() - t0
+        nbytes = 0
+        if writer is not None:
+            writer.add_metadata(
+                "musclerun.run",
+                {"status": status, "message": message, "sim_time_s": repr(d.time),
+                 "steps": str(steps)},
+            )
+            writer.close()
+            nbytes = path.stat().st_size if path is not None else 0
+    if progress is not None:
+        progress(d.time)
+    result = RunResult(status, steps, float(d.time), wall, path, nbytes, message)
+    if error is not None:
+        raise error
+    return result
+
+
+def _instability(body: Body, ctrl: NeuronController) -> str:
+    """A description of a numerical problem, or '' when the state is finite and warning-free."""
+    if body.warning_count():
+        warns = body.warnings()
+        return "MuJoCo warning " + ", ".join(f"{k} x{v}" for k, v in warns.items())
+    d = body.data
+    if not (np.isfinite(d.qacc).all() and np.isfinite(ctrl.x).all() and np.isfinite(ctrl.b).all()):
+        return "NaN or Inf in the state"
+    return ""
