@@ -1,0 +1,1319 @@
+"""Gait metrics of the hexapod on plain numpy arrays (definitions: ``shared/GAIT_METRICS.md``).
+
+No file I/O, no plotting, no mujoco import: the analysis layer extracts the arrays from a log
+and passes them in. Conventions used throughout:
+
+- Legs are always in the order ``LEGS = ("L1", "L2", "L3", "R1", "R2", "R3")``; a per-leg
+  array has its legs on the last axis, shape ``(n, 6)``. Tripod A = {L1, R2, L3}, tripod
+  B = {R1, L2, R3}.
+- ``time_s`` is the sample time [s], shape ``(n,)``, strictly increasing and (nearly)
+  uniformly sampled.
+- Stance is ``True`` while the foot carries load; swing is ``~stance``. A touchdown is the
+  first stance sample after swing, a lift-off the first swing sample after stance. A swing is
+  the time interval ``[t(lift-off), t(touchdown))``.
+- Leg phase theta [rad] is 0 at touchdown and grows by 2 pi per stride (event phase).
+- Relative phase between legs: ``phi_ij = wrap(theta_j - theta_i)``, i.e. the phase *lead*
+  of leg j over leg i; it is reported in degrees in ``[0, 360)``, like the template offsets
+  (cycles x 360). With this convention the wave template ``0, 1/6, ..., 5/6`` is a
+  back-to-front metachronal wave (L3 steps before L2 before L1).
+- The single-pair helper :func:`relative_phase` instead reports the *lag* of b behind a in
+  ``(-180, 180]`` (positive = b lags a), as used for antagonist pairs.
+- Undefined quantities are NaN in arrays and ``None`` in the metrics dict, which is plain
+  JSON (``json.dumps(metrics, allow_nan=False)`` succeeds).
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+from scipy import signal as sps
+
+FloatArray = npt.NDArray[np.float64]
+BoolArray = npt.NDArray[np.bool_]
+IntArray = npt.NDArray[np.intp]
+
+LEGS: tuple[str, ...] = ("L1", "L2", "L3", "R1", "R2", "R3")
+N_LEGS = len(LEGS)
+TRIPOD_A: tuple[str, ...] = ("L1", "R2", "L3")
+TRIPOD_B: tuple[str, ...] = ("R1", "L2", "R3")
+TETRAPOD_PAIRS: tuple[tuple[str, str], ...] = (
+    ("L2", "R1"),
+    ("L3", "R2"),
+    ("L1", "R3"),
+    ("L1", "R2"),
+    ("L2", "R3"),
+    ("L3", "R1"),
+)
+GAIT_CLASSES: tuple[str, ...] = ("tripod", "tetrapod", "grounded", "airborne", "other")
+
+# Phase offsets relative to L1 [cycles], legs in LEGS order; positive = the leg leads L1.
+TEMPLATES: dict[str, tuple[float, ...]] = {
+    "tripod": (0.0, 1 / 2, 0.0, 1 / 2, 0.0, 1 / 2),
+    "tetrapod": (0.0, 1 / 3, 2 / 3, 2 / 3, 0.0, 1 / 3),
+    "wave": (0.0, 1 / 6, 2 / 6, 3 / 6, 4 / 6, 5 / 6),
+}
+
+GRAVITY_M_PER_S2 = 9.81
+TWO_PI = 2.0 * math.pi
+
+_LEG_INDEX = {leg: i for i, leg in enumerate(LEGS)}
+
+
+# --------------------------------------------------------------------------------------------
+# settings and results
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class GaitSettings:
+    """Tuning of :func:`analyse_hexapod` (every default is written here, once).
+
+    Attributes:
+        contact_threshold_fraction: default contact threshold as a fraction of the body
+            weight per leg: ``threshold_N = fraction * mass_kg * g / 6`` (5 % by default).
+        min_phase_s: debouncing [s]: no stance or swing phase shorter than this survives
+            (rounded to samples, at least 1 sample; 0.03 s = 3 samples at 100 Hz).
+        lift_low_fraction: lift fallback, Schmitt "foot down" level as a fraction of each
+            leg's lift range (2nd to 98th percentile): below it the foot is in stance.
+        lift_high_fraction: lift fallback, "foot up" level: above it the foot is in swing.
+        min_lift_hysteresis_rad: the foot-up level is at least this far above the foot-down
+            level [rad], so that a standing robot's sensor noise is not read as steps.
+        r_tri_window_s: width of the sliding window of the R_tri time series [s].
+        band_rel_halfwidth: analytic phase band-pass: ``f * (1 -+ halfwidth)`` around the
+            stride frequency f.
+        mirror_templates: also match each template's left-right mirror image (same label).
+            Only the tetrapod changes under mirroring; without it a mirrored tetrapod
+            (pairs (L2,R1), (L3,R2), (L1,R3)) would be labelled "wave".
+        gravity_m_per_s2: gravitational acceleration [m/s^2].
+    """
+
+    contact_threshold_fraction: float = 0.05
+    min_phase_s: float = 0.03
+    lift_low_fraction: float = 0.25
+    lift_high_fraction: float = 0.5
+    min_lift_hysteresis_rad: float = 0.02
+    r_tri_window_s: float = 2.0
+    band_rel_halfwidth: float = 0.5
+    mirror_templates: bool = True
+    gravity_m_per_s2: float = GRAVITY_M_PER_S2
+
+
+@dataclass(frozen=True)
+class TripodOrder:
+    """Tripod order parameters (dimensionless) and the phase between the tripods [rad].
+
+    ``r_tri``, ``r_a``, ``r_b`` are 0 where no sample has all phases defined;
+    ``tripod_phase_rad`` (circular mean of arg Z_A - arg Z_B, in [0, 2 pi); ideal pi) is NaN
+    then. ``defined_fraction`` is the fraction of samples with all six phases defined.
+    """
+
+    r_tri: float
+    r_a: float
+    r_b: float
+    tripod_phase_rad: float
+    defined_fraction: float
+
+
+@dataclass(frozen=True)
+class TcsResult:
+    """Tripod coordination strength (Wosnitza et al. 2013).
+
+    Attributes:
+        values: TCS of each considered tripod step, shape (n_steps,), in [0, 1].
+        steps: number of tripod steps considered (both tripods).
+        qualifying_steps: number of steps with t2 > 0 (all three legs in swing together).
+        mean: mean TCS over the considered steps (NaN if none).
+    """
+
+    values: FloatArray
+    steps: int
+    qualifying_steps: int
+    mean: float
+
+
+@dataclass(frozen=True)
+class LegStrides:
+    """Stride statistics of one leg from the touchdowns inside the window.
+
+    Attributes:
+        periods_s: stride periods T_k [s], shape (n_strides,).
+        duty_factors: stance time / stride period per stride, shape (n_strides,).
+        frequency_hz: 1 / median(T) [Hz] (NaN with no complete stride).
+        duty_factor_median: median duty factor (NaN with no complete stride).
+        duty_factor_mean: mean duty factor (NaN with no complete stride).
+    """
+
+    periods_s: FloatArray
+    duty_factors: FloatArray
+    frequency_hz: float
+    duty_factor_median: float
+    duty_factor_mean: float
+
+
+@dataclass(frozen=True)
+class Oscillation:
+    """Summary of one oscillating signal (see :func:`oscillation`).
+
+    Attributes:
+        amplitude: half the 2nd-to-98th percentile range, in the signal's unit.
+        frequency_hz: from the upward crossings of the centred signal [Hz] (NaN if < 1 cycle).
+        amplitude_ratio: amplitude of the second half of the window / first half.
+        sustained: at least two cycles, amplitude above the minimum and a ratio not below
+            the sustain threshold (it does not decay).
+    """
+
+    amplitude: float
+    frequency_hz: float
+    amplitude_ratio: float
+    sustained: bool
+
+
+@dataclass(frozen=True)
+class PhaseRelation:
+    """Phase relation of two signals (see :func:`relative_phase`).
+
+    Attributes:
+        lag_deg: circular mean of theta_a - theta_b [deg] in (-180, 180]; positive = b lags a.
+        plv: phase-locking value |mean exp(i (theta_a - theta_b))| in [0, 1].
+    """
+
+    lag_deg: float
+    plv: float
+
+
+@dataclass
+class GaitAnalysis:
+    """Metrics plus the intermediate arrays a plot needs.
+
+    Attributes:
+        time_s: sample times [s], shape (n,).
+        window: True inside the analysed window, shape (n,).
+        stance: stance (True) per leg, shape (n, 6).
+        phase_rad: unwrapped event phase per leg [rad], NaN outside first/last touchdown,
+            shape (n, 6).
+        analytic_phase_rad: unwrapped Hilbert phase of the protraction per leg [rad], NaN at
+            the trimmed ends (or everywhere if the stride frequency is unknown), shape (n, 6).
+        r_tri_series: R_tri in a sliding window (over the whole run, NaN where no phase is
+            defined), shape (n,).
+        touchdown_idx: per leg, the touchdown sample indices.
+        liftoff_idx: per leg, the lift-off sample indices.
+        metrics: the JSON-serialisable metrics dict (see :func:`hexapod_metrics`).
+    """
+
+    time_s: FloatArray
+    window: BoolArray
+    stance: BoolArray
+    phase_rad: FloatArray
+    analytic_phase_rad: FloatArray
+    r_tri_series: FloatArray
+    touchdown_idx: list[IntArray]
+    liftoff_idx: list[IntArray]
+    metrics: dict[str, Any] = field(default_factory=dict)
+
+
+# --------------------------------------------------------------------------------------------
+# small helpers
+# --------------------------------------------------------------------------------------------
+
+
+def wrap(angle_rad: npt.ArrayLike) -> FloatArray:
+    """Wrap angles [rad] to (-pi, pi]; any shape."""
+    a = np.asarray(angle_rad, dtype=float)
+    return np.asarray(math.pi - np.mod(math.pi - a, TWO_PI), dtype=float)
+
+
+def _deg_0_360(angle_rad: float) -> float:
+    """An angle [rad] as degrees in [0, 360) (NaN stays NaN)."""
+    if not math.isfinite(angle_rad):
+        return math.nan
+    deg = math.degrees(angle_rad) % 360.0
+    return 0.0 if deg >= 360.0 else deg
+
+
+def _check_time(time_s: npt.ArrayLike) -> FloatArray:
+    t = np.asarray(time_s, dtype=float)
+    if t.ndim != 1 or t.size < 2:
+        raise ValueError(f"time_s must have shape (n,) with n >= 2, got shape {t.shape}")
+    if not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0):
+        raise ValueError("time_s must be finite and strictly increasing")
+    return t
+
+
+def _check_shape(name: str, arr: npt.ArrayLike, n: int, cols: int | None) -> FloatArray:
+    a = np.asarray(arr, dtype=float)
+    if a.ndim != 2 or a.shape[0] != n or (cols is not None and a.shape[1] != cols):
+        want = f"({n}, {cols if cols is not None else 'm'})"
+        raise ValueError(f"{name} must have shape {want}, got shape {a.shape}")
+    return a
+
+
+def _sample_period(t: FloatArray) -> float:
+    return float(np.median(np.diff(t)))
+
+
+def _window_bounds(t: FloatArray, start_s: float | None, end_s: float | None) -> tuple[int, int]:
+    """Index range [i0, i1) of the analysed window; default: the last two thirds of the run."""
+    start = t[0] + (t[-1] - t[0]) / 3.0 if start_s is None else float(start_s)
+    end = t[-1] if end_s is None else float(end_s)
+    if not end > start:
+        raise ValueError(f"the window needs end_s > start_s, got start_s={start}, end_s={end}")
+    i0 = int(np.searchsorted(t, start, side="left"))
+    i1 = int(np.searchsorted(t, end, side="right"))
+    if i1 - i0 < 2:
+        raise ValueError(
+            f"the window [{start}, {end}] s holds {i1 - i0} samples of the run "
+            f"[{t[0]}, {t[-1]}] s; it needs at least 2"
+        )
+    return i0, i1
+
+
+def _circular_mean(phase_diff_rad: FloatArray) -> tuple[float, float]:
+    """Circular mean angle [rad] in (-pi, pi] and its resultant length of a 1-D array.
+
+    NaN entries are ignored; (NaN, NaN) if none is finite.
+    """
+    d = phase_diff_rad[np.isfinite(phase_diff_rad)]
+    if d.size == 0:
+        return math.nan, math.nan
+    z = complex(np.mean(np.exp(1j * d)))
+    r = abs(z)
+    return (float(wrap(math.atan2(z.imag, z.real))) if r > 0 else math.nan), r
+
+
+def to_jsonable(value: Any) -> Any:
+    """Convert nested dicts/lists/tuples of numpy or Python scalars to plain JSON types.
+
+    NaN and +-inf become ``None``; numpy arrays become (nested) lists.
+    """
+    if isinstance(value, Mapping):
+        return {str(k): to_jsonable(v) for k, v in value.items()}
+    if isinstance(value, np.ndarray):
+        return to_jsonable(value.tolist())
+    if isinstance(value, list | tuple):
+        return [to_jsonable(v) for v in value]
+    if isinstance(value, bool | np.bool_):
+        return bool(value)
+    if isinstance(value, int | np.integer):
+        return int(value)
+    if isinstance(value, float | np.floating):
+        f = float(value)
+        return f if math.isfinite(f) else None
+    return value
+
+
+# --------------------------------------------------------------------------------------------
+# stance
+# --------------------------------------------------------------------------------------------
+
+
+def debounce(state: npt.ArrayLike, min_samples: int) -> BoolArray:
+    """Remove runs shorter than ``min_samples`` from a boolean series.
+
+    The shortest run (earliest first on ties) is flipped, i.e. merged with its neighbours,
+    and the merged run is reconsidered, until every run is at least ``min_samples`` long
+    (or the whole series is one run). Flipping shortest-first makes the result independent
+    of scan direction and removes glitches inside glitches correctly. Runs touching the ends
+    of the record are treated like any other run.
+
+    Args:
+        state: boolean series, shape (n,).
+        min_samples: minimum run length [samples]; <= 1 leaves the series unchanged.
+
+    Returns:
+        The debounced series, shape (n,).
+    """
+    s = np.asarray(state, dtype=bool)
+    if s.ndim != 1:
+        raise ValueError(f"debounce needs a 1-D series, got shape {s.shape}")
+    n = s.size
+    if min_samples <= 1 or n < 2:
+        return s.copy()
+    starts_arr = np.concatenate(([0], np.flatnonzero(s[1:] != s[:-1]) + 1))
+    k = starts_arr.size
+    if k == 1:
+        return s.copy()
+    values = s[starts_arr]
+    start = starts_arr.tolist()
+    length = np.diff(np.append(starts_arr, n)).tolist()
+    prev = list(range(-1, k - 1))
+    nxt = list(range(1, k + 1))
+    nxt[-1] = -1
+    alive = [True] * k
+    n_alive = k
+    heap = [(length[i], start[i], i) for i in range(k) if length[i] < min_samples]
+    heapq.heapify(heap)
+    while heap and n_alive > 1:
+        run_len, run_start, i = heapq.heappop(heap)
+        if not alive[i] or length[i] != run_len or start[i] != run_start:
+            continue  # stale heap entry
+        p, q = prev[i], nxt[i]
+        alive[i] = False
+        n_alive -= 1
+        if p >= 0:
+            target = p
+            length[p] += length[i]
+            if q >= 0:
+                length[p] += length[q]
+                alive[q] = False
+                n_alive -= 1
+                nxt[p] = nxt[q]
+                if nxt[q] >= 0:
+                    prev[nxt[q]] = p
+            else:
+                nxt[p] = -1
+        else:
+            target = q
+            length[q] += length[i]
+            start[q] = start[i]
+            prev[q] = -1
+        if length[target] < min_samples:
+            heapq.heappush(heap, (length[target], start[target], target))
+    keep = [i for i in range(k) if alive[i]]
+    return np.repeat(values[keep], [length[i] for i in keep])
+
+
+def stance_from_contacts(
+    force_N: npt.ArrayLike, threshold_N: float, min_phase_samples: int
+) -> BoolArray:
+    """Stance from the foot normal contact force, debounced.
+
+    Args:
+        force_N: normal contact force per leg [N], shape (n, legs) (NaN = no contact).
+        threshold_N: stance while the force exceeds this [N].
+        min_phase_samples: no stance or swing phase shorter than this survives [samples].
+
+    Returns:
+        Stance per leg, shape (n, legs).
+    """
+    f = np.asarray(force_N, dtype=float)
+    if f.ndim != 2:
+        raise ValueError(f"force_N must have shape (n, legs), got shape {f.shape}")
+    raw = np.nan_to_num(f, nan=-np.inf) > threshold_N
+    return np.stack([debounce(raw[:, j], min_phase_samples) for j in range(f.shape[1])], axis=1)
+
+
+def lift_thresholds(
+    lift_rad: npt.ArrayLike,
+    low_fraction: float = GaitSettings.lift_low_fraction,
+    high_fraction: float = GaitSettings.lift_high_fraction,
+    min_hysteresis_rad: float = GaitSettings.min_lift_hysteresis_rad,
+) -> tuple[FloatArray, FloatArray]:
+    """Per-leg Schmitt levels [rad] for :func:`stance_from_lift` from the lift range.
+
+    ``low = p2 + low_fraction * (p98 - p2)``, ``high = max(p2 + high_fraction * (p98 - p2),
+    low + min_hysteresis_rad)``, with p2, p98 the 2nd and 98th percentiles of each leg.
+
+    Args:
+        lift_rad: lift angle per leg [rad] (positive = foot raised), shape (n, legs).
+
+    Returns:
+        (low, high), each shape (legs,).
+    """
+    lift = np.asarray(lift_rad, dtype=float)
+    p2, p98 = np.nanpercentile(lift, [2.0, 98.0], axis=0)
+    low = p2 + low_fraction * (p98 - p2)
+    high = np.maximum(p2 + high_fraction * (p98 - p2), low + min_hysteresis_rad)
+    return np.asarray(low, dtype=float), np.asarray(high, dtype=float)
+
+
+def stance_from_lift(
+    lift_rad: npt.ArrayLike, low: float | npt.ArrayLike, high: float | npt.ArrayLike
+) -> BoolArray:
+    """Stance from the lift angle with hysteresis (Schmitt trigger): foot lowered = stance.
+
+    A sample below ``low`` is stance, above ``high`` swing; in between the previous state is
+    kept. Before the first decisive sample the state is stance if the first sample is at or
+    below the mid level. Debounce the result with :func:`debounce` if needed.
+
+    Args:
+        lift_rad: lift angle per leg [rad] (positive = foot raised), shape (n, legs).
+        low: foot-down level [rad], scalar or shape (legs,).
+        high: foot-up level [rad], scalar or shape (legs,), >= low.
+
+    Returns:
+        Stance per leg, shape (n, legs).
+    """
+    lift = np.asarray(lift_rad, dtype=float)
+    if lift.ndim != 2:
+        raise ValueError(f"lift_rad must have shape (n, legs), got shape {lift.shape}")
+    lo = np.broadcast_to(np.asarray(low, dtype=float), (lift.shape[1],))
+    hi = np.broadcast_to(np.asarray(high, dtype=float), (lift.shape[1],))
+    if np.any(hi < lo):
+        raise ValueError("stance_from_lift needs high >= low")
+    n = lift.shape[0]
+    code = np.where(lift < lo, 1, np.where(lift > hi, 0, -1))
+    idx = np.where(code >= 0, np.arange(n)[:, None], -1)
+    idx = np.maximum.accumulate(idx, axis=0)
+    filled = np.take_along_axis(code, np.maximum(idx, 0), axis=0)
+    initial = lift[0] <= 0.5 * (lo + hi)
+    return np.where(idx >= 0, filled == 1, initial[None, :])
+
+
+# --------------------------------------------------------------------------------------------
+# events and phases
+# --------------------------------------------------------------------------------------------
+
+
+def events(stance: npt.ArrayLike) -> tuple[list[IntArray], list[IntArray]]:
+    """Touchdown (swing -> stance) and lift-off (stance -> swing) sample indices per leg.
+
+    Args:
+        stance: stance per leg, shape (n, legs).
+
+    Returns:
+        (touchdowns, liftoffs): per leg, the index of the first stance (resp. swing) sample
+        after each transition, increasing.
+    """
+    s = np.asarray(stance, dtype=bool)
+    if s.ndim != 2:
+        raise ValueError(f"stance must have shape (n, legs), got shape {s.shape}")
+    td = [np.flatnonzero(~s[:-1, j] & s[1:, j]) + 1 for j in range(s.shape[1])]
+    lo = [np.flatnonzero(s[:-1, j] & ~s[1:, j]) + 1 for j in range(s.shape[1])]
+    return td, lo
+
+
+def event_phase(time_s: npt.ArrayLike, touchdown_times: Sequence[npt.ArrayLike]) -> FloatArray:
+    """Event phase per leg: theta = 2 pi (k + (t - t_k) / (t_(k+1) - t_k)) between touchdowns.
+
+    Args:
+        time_s: sample times [s], shape (n,).
+        touchdown_times: per leg, increasing touchdown times [s].
+
+    Returns:
+        Unwrapped phase [rad], shape (n, legs); 0 at each leg's first touchdown, NaN before
+        the first and after the last touchdown (and everywhere with fewer than 2).
+    """
+    t = _check_time(time_s)
+    out = np.full((t.size, len(touchdown_times)), np.nan)
+    for j, td_like in enumerate(touchdown_times):
+        td = np.asarray(td_like, dtype=float)
+        if td.size < 2:
+            continue
+        inside = (t >= td[0]) & (t <= td[-1])
+        out[inside, j] = np.interp(t[inside], td, TWO_PI * np.arange(td.size))
+    return out
+
+
+def _bandpass_sos(fs_hz: float, freq_hz: float, rel_halfwidth: float) -> FloatArray | None:
+    """Order-2 Butterworth band-pass SOS around freq_hz, or None if the band is invalid."""
+    nyq = 0.5 * fs_hz
+    low = freq_hz * (1.0 - rel_halfwidth)
+    high = min(freq_hz * (1.0 + rel_halfwidth), 0.9 * nyq)
+    if not (0.0 < low < high):
+        return None
+    return np.asarray(sps.butter(2, [low, high], btype="bandpass", fs=fs_hz, output="sos"))
+
+
+def _hilbert_phase(x: FloatArray, sos: FloatArray | None) -> FloatArray:
+    """Unwrapped Hilbert phase [rad] of the centred (and optionally band-passed) 1-D signal.
+
+    All NaN if the signal is flat or too short for the filter.
+    """
+    xc = x - np.mean(x)
+    scale = float(np.max(np.abs(xc))) if xc.size else 0.0
+    if not math.isfinite(scale) or scale <= 1e-12 * max(1.0, float(np.max(np.abs(x)))):
+        return np.full(x.shape, np.nan)
+    if sos is not None:
+        try:
+            xc = sps.sosfiltfilt(sos, xc)
+        except ValueError:  # signal shorter than the filter's padding
+            return np.full(x.shape, np.nan)
+    return np.asarray(np.unwrap(np.angle(sps.hilbert(xc))), dtype=float)
+
+
+def analytic_phase(
+    time_s: npt.ArrayLike,
+    protraction: npt.ArrayLike,
+    stride_freq_hz: float,
+    rel_halfwidth: float = GaitSettings.band_rel_halfwidth,
+    trim_cycles: float = 1.0,
+) -> FloatArray:
+    """Analytic-signal (Hilbert) phase of the protraction angle per leg.
+
+    Each leg's signal is centred, band-passed (order-2 Butterworth, zero phase, from
+    ``f (1 - rel_halfwidth)`` to ``f (1 + rel_halfwidth)``), Hilbert transformed and
+    unwrapped; ``trim_cycles`` stride periods at each end are set to NaN. Phase 0 is at
+    maximal protraction (foot forward, near touchdown). The phase is biased on asymmetric
+    waveforms: prefer :func:`event_phase`.
+
+    Args:
+        time_s: sample times [s], shape (n,).
+        protraction: protraction angle per leg [rad], shape (n, legs).
+        stride_freq_hz: stride frequency f [Hz]; NaN or <= 0 gives an all-NaN result.
+
+    Returns:
+        Unwrapped phase [rad], shape (n, legs).
+    """
+    t = _check_time(time_s)
+    p = _check_shape("protraction", protraction, t.size, None)
+    out = np.full(p.shape, np.nan)
+    if not (math.isfinite(stride_freq_hz) and stride_freq_hz > 0):
+        return out
+    fs = 1.0 / _sample_period(t)
+    sos = _bandpass_sos(fs, stride_freq_hz, rel_halfwidth)
+    if sos is None:
+        return out
+    for j in range(p.shape[1]):
+        out[:, j] = _hilbert_phase(p[:, j], sos)
+    trim = int(round(trim_cycles * fs / stride_freq_hz))
+    if 2 * trim >= t.size:
+        return np.full(p.shape, np.nan)
+    if trim > 0:
+        out[:trim] = np.nan
+        out[-trim:] = np.nan
+    return out
+
+
+# --------------------------------------------------------------------------------------------
+# per leg
+# --------------------------------------------------------------------------------------------
+
+
+def leg_strides(
+    time_s: npt.ArrayLike, stance: npt.ArrayLike, i0: int = 0, i1: int | None = None
+) -> LegStrides:
+    """Stride periods, frequency and duty factors of one leg from its touchdowns in [i0, i1).
+
+    A stride runs from one touchdown to the next, both inside the window; its duty factor is
+    the fraction of its samples in stance.
+
+    Args:
+        time_s: sample times [s], shape (n,).
+        stance: stance of one leg, shape (n,).
+        i0, i1: window as a sample index range (default: everything).
+    """
+    t = np.asarray(time_s, dtype=float)
+    s = np.asarray(stance, dtype=bool)
+    stop = s.size if i1 is None else i1
+    td = np.flatnonzero(~s[:-1] & s[1:]) + 1
+    td = td[(td >= i0) & (td < stop)]
+    if td.size < 2:
+        empty = np.zeros(0)
+        return LegStrides(empty, empty, math.nan, math.nan, math.nan)
+    periods = np.diff(t[td])
+    cum = np.concatenate(([0], np.cumsum(s)))
+    duty = (cum[td[1:]] - cum[td[:-1]]) / np.diff(td)
+    return LegStrides(
+        periods_s=periods,
+        duty_factors=duty.astype(float),
+        frequency_hz=float(1.0 / np.median(periods)),
+        duty_factor_median=float(np.median(duty)),
+        duty_factor_mean=float(np.mean(duty)),
+    )
+
+
+# --------------------------------------------------------------------------------------------
+# between legs
+# --------------------------------------------------------------------------------------------
+
+
+def relative_phase_matrix(phase_rad: npt.ArrayLike) -> tuple[FloatArray, FloatArray]:
+    """Circular-mean relative phases and phase-locking values between all legs.
+
+    ``phi_ij(t) = wrap(theta_j(t) - theta_i(t))`` (lead of j over i) over the samples where
+    both phases are defined.
+
+    Args:
+        phase_rad: phase per leg [rad], shape (n, legs), NaN where undefined.
+
+    Returns:
+        (mean_rad, plv): each shape (legs, legs); mean in (-pi, pi], PLV in [0, 1]; NaN for
+        pairs without a common defined sample.
+    """
+    th = np.asarray(phase_rad, dtype=float)
+    k = th.shape[1]
+    mean = np.full((k, k), np.nan)
+    plv = np.full((k, k), np.nan)
+    z = np.exp(1j * th)  # NaN stays NaN
+    for i in range(k):
+        for j in range(k):
+            m, r = _circular_mean(np.angle(z[:, j] * np.conj(z[:, i])))
+            mean[i, j], plv[i, j] = m, r
+    return mean, plv
+
+
+def tripod_order(phase_rad: npt.ArrayLike) -> TripodOrder:
+    """Tripod order parameters over the samples where all six phases are defined.
+
+    ``R_tri = mean_t |(1/6) sum_j s_j exp(i theta_j)|`` (s = +1 for tripod A, -1 for B),
+    ``R_A = mean_t |mean_{j in A} exp(i theta_j)|``, R_B likewise, and the phase between the
+    tripods = circular mean of ``arg Z_A - arg Z_B`` in [0, 2 pi) (ideal pi).
+
+    Args:
+        phase_rad: phase per leg [rad], shape (n, 6), NaN where undefined.
+    """
+    th = np.asarray(phase_rad, dtype=float)
+    if th.ndim != 2 or th.shape[1] != N_LEGS:
+        raise ValueError(f"phase_rad must have shape (n, {N_LEGS}), got shape {th.shape}")
+    defined = np.all(np.isfinite(th), axis=1)
+    frac = float(np.mean(defined)) if th.shape[0] else 0.0
+    if not np.any(defined):
+        return TripodOrder(0.0, 0.0, 0.0, math.nan, frac)
+    z = np.exp(1j * th[defined])
+    ia = [_LEG_INDEX[leg] for leg in TRIPOD_A]
+    ib = [_LEG_INDEX[leg] for leg in TRIPOD_B]
+    za = z[:, ia].mean(axis=1)
+    zb = z[:, ib].mean(axis=1)
+    r_tri = float(np.mean(np.abs(0.5 * (za - zb))))
+    diff = np.angle(za * np.conj(zb))
+    ok = (np.abs(za) > 1e-9) & (np.abs(zb) > 1e-9)
+    phase, _ = _circular_mean(diff[ok]) if np.any(ok) else (math.nan, math.nan)
+    return TripodOrder(
+        r_tri=r_tri,
+        r_a=float(np.mean(np.abs(za))),
+        r_b=float(np.mean(np.abs(zb))),
+        tripod_phase_rad=float(np.mod(phase, TWO_PI)) if math.isfinite(phase) else math.nan,
+        defined_fraction=frac,
+    )
+
+
+def r_tri_series(time_s: npt.ArrayLike, phase_rad: npt.ArrayLike, window_s: float) -> FloatArray:
+    """R_tri in a centred sliding window, for the settling plot.
+
+    The instantaneous ``|(1/6) sum_j s_j exp(i theta_j)|`` (NaN unless all six phases are
+    defined) is averaged over the defined samples within +-window_s/2.
+
+    Args:
+        time_s: sample times [s], shape (n,).
+        phase_rad: phase per leg [rad], shape (n, 6).
+        window_s: window width [s].
+
+    Returns:
+        Shape (n,); NaN where the window holds no defined sample.
+    """
+    t = _check_time(time_s)
+    th = np.asarray(phase_rad, dtype=float)
+    signs = np.array([1.0 if leg in TRIPOD_A else -1.0 for leg in LEGS])
+    inst = np.abs(np.exp(1j * th) @ signs) / N_LEGS  # NaN where any phase is undefined
+    ok = np.isfinite(inst)
+    w = max(1, int(round(window_s / _sample_period(t))))
+    kernel = np.ones(w)
+    total = np.convolve(np.where(ok, inst, 0.0), kernel, mode="same")
+    count = np.convolve(ok.astype(float), kernel, mode="same")
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(count > 0.5, total / np.maximum(count, 1.0), np.nan)
+
+
+def gait_class_fractions(stance: npt.ArrayLike) -> dict[str, float]:
+    """Fraction of samples in each per-sample gait class of the stance pattern.
+
+    tripod: the swinging legs are exactly tripod A or exactly tripod B; tetrapod: exactly
+    two legs swing and they are one of ``TETRAPOD_PAIRS``; grounded: all six in stance;
+    airborne: none in stance; other: anything else.
+
+    Args:
+        stance: stance per leg, shape (n, 6), legs in ``LEGS`` order.
+
+    Returns:
+        {class: fraction} for the classes in ``GAIT_CLASSES`` (fractions sum to 1; all 0 for
+        an empty input).
+    """
+    s = np.asarray(stance, dtype=bool)
+    if s.ndim != 2 or s.shape[1] != N_LEGS:
+        raise ValueError(f"stance must have shape (n, {N_LEGS}), got shape {s.shape}")
+    if s.shape[0] == 0:
+        return {c: 0.0 for c in GAIT_CLASSES}
+    bits = 1 << np.arange(N_LEGS)
+    code = (~s).astype(np.int64) @ bits  # bit j set = leg j in swing
+
+    def mask(legs: Sequence[str]) -> int:
+        return sum(1 << _LEG_INDEX[leg] for leg in legs)
+
+    table = np.full(1 << N_LEGS, GAIT_CLASSES.index("other"))
+    for pair in TETRAPOD_PAIRS:
+        table[mask(pair)] = GAIT_CLASSES.index("tetrapod")
+    table[mask(TRIPOD_A)] = GAIT_CLASSES.index("tripod")
+    table[mask(TRIPOD_B)] = GAIT_CLASSES.index("tripod")
+    table[0] = GAIT_CLASSES.index("grounded")
+    table[mask(LEGS)] = GAIT_CLASSES.index("airborne")
+    counts = np.bincount(table[code], minlength=len(GAIT_CLASSES))
+    return {c: float(counts[i] / s.shape[0]) for i, c in enumerate(GAIT_CLASSES)}
+
+
+def mirror_offsets(offsets_cycles: Sequence[float]) -> tuple[float, ...]:
+    """Left-right mirror image of template offsets [cycles], re-referenced to L1, in [0, 1)."""
+    o = np.asarray(offsets_cycles, dtype=float)
+    swapped = np.concatenate((o[3:], o[:3]))
+    return tuple(float(x) for x in np.mod(swapped - swapped[0], 1.0))
+
+
+def template_distance(rel_phase_rad: npt.ArrayLike, offsets_cycles: Sequence[float]) -> float:
+    """RMS circular difference [rad] between measured phases vs L1 and a template.
+
+    ``d = sqrt(mean_{j != L1} wrap(phi_j - 2 pi o_j)^2)`` over the five legs other than L1
+    (phi_L1 = 0 by definition). 0 = identical; an unrelated pattern is ~1.8 rad (pi/sqrt 3).
+
+    Args:
+        rel_phase_rad: measured mean phase of each leg relative to L1 [rad], shape (6,).
+        offsets_cycles: template offsets relative to L1 [cycles], shape (6,).
+
+    Returns:
+        The distance [rad]; NaN if any measured phase is NaN.
+    """
+    phi = np.asarray(rel_phase_rad, dtype=float)
+    o = np.asarray(offsets_cycles, dtype=float)
+    if phi.shape != (N_LEGS,) or o.shape != (N_LEGS,):
+        raise ValueError(f"template_distance needs two arrays of shape ({N_LEGS},)")
+    d = wrap(phi[1:] - TWO_PI * o[1:])
+    return float(np.sqrt(np.mean(d**2)))
+
+
+def nearest_template(
+    rel_phase_rad: npt.ArrayLike, mirror: bool = GaitSettings.mirror_templates
+) -> tuple[str, float, dict[str, float]]:
+    """Nearest gait template to the measured phases vs L1.
+
+    Args:
+        rel_phase_rad: measured mean phase of each leg relative to L1 [rad], shape (6,).
+        mirror: a template's distance is the smaller of the template and its mirror image.
+
+    Returns:
+        (label, distance_rad, {template: distance_rad}); label 'none' and NaN distances if
+        any measured phase is undefined.
+    """
+    distances: dict[str, float] = {}
+    for name, offsets in TEMPLATES.items():
+        variants = [offsets, mirror_offsets(offsets)] if mirror else [offsets]
+        distances[name] = min(template_distance(rel_phase_rad, v) for v in variants)
+    if not all(math.isfinite(d) for d in distances.values()):
+        return "none", math.nan, {name: math.nan for name in TEMPLATES}
+    label = min(distances, key=lambda name: distances[name])
+    return label, distances[label], distances
+
+
+def swings(time_s: npt.ArrayLike, stance: npt.ArrayLike) -> FloatArray:
+    """Complete swings of one leg as time intervals [t(lift-off), t(touchdown)) [s].
+
+    Args:
+        time_s: sample times [s], shape (n,).
+        stance: stance of one leg, shape (n,).
+
+    Returns:
+        Shape (k, 2): start and end time of each swing that lifts off and touches down
+        inside the record.
+    """
+    t = np.asarray(time_s, dtype=float)
+    s = np.asarray(stance, dtype=bool)
+    lo = np.flatnonzero(s[:-1] & ~s[1:]) + 1
+    td = np.flatnonzero(~s[:-1] & s[1:]) + 1
+    if lo.size == 0 or td.size == 0:
+        return np.zeros((0, 2))
+    nxt = np.searchsorted(td, lo, side="right")
+    ok = nxt < td.size
+    return np.stack((t[lo[ok]], t[td[nxt[ok]]]), axis=1)
+
+
+def _match_swing(ref: FloatArray, cand: FloatArray, max_mid_distance_s: float) -> int:
+    """Index of the candidate swing grouped with the reference swing, or -1.
+
+    The candidate overlapping the reference most wins; with no overlap, the one whose
+    midpoint is nearest, if within ``max_mid_distance_s``.
+    """
+    if cand.shape[0] == 0:
+        return -1
+    overlap = np.minimum(ref[1], cand[:, 1]) - np.maximum(ref[0], cand[:, 0])
+    best = int(np.argmax(overlap))
+    if overlap[best] > 0:
+        return best
+    mid_dist = np.abs(0.5 * (cand[:, 0] + cand[:, 1]) - 0.5 * (ref[0] + ref[1]))
+    best = int(np.argmin(mid_dist))
+    return best if mid_dist[best] <= max_mid_distance_s else -1
+
+
+def tripod_coordination_strength(
+    time_s: npt.ArrayLike,
+    stance: npt.ArrayLike,
+    start_s: float | None = None,
+    end_s: float | None = None,
+) -> TcsResult:
+    """Tripod coordination strength (Wosnitza et al. 2013) over both tripods.
+
+    Tripod steps are grouped explicitly: for tripod A the reference leg is L1, for B it is
+    R1 (the first leg listed in ``TRIPOD_A`` / ``TRIPOD_B``). Each complete swing of the
+    reference leg lying inside [start_s, end_s] is one candidate step; for each of the two
+    other legs of that tripod the swing that overlaps it most is taken, or, if none
+    overlaps, the swing whose midpoint is nearest, provided it is within half the reference
+    leg's median stride period (median over all legs if the reference leg has none). A step
+    is *considered* only if both other legs have such a swing. Over the three swings:
+    ``t1 = max(ends) - min(starts)``, ``t2 = max(0, min(ends) - max(starts))``,
+    ``TCS = t2 / t1``; a step *qualifies* if t2 > 0.
+
+    Args:
+        time_s: sample times [s], shape (n,).
+        stance: stance per leg, shape (n, 6).
+        start_s, end_s: window [s] (default: the whole record).
+    """
+    t = _check_time(time_s)
+    s = np.asarray(stance, dtype=bool)
+    if s.shape != (t.size, N_LEGS):
+        raise ValueError(f"stance must have shape ({t.size}, {N_LEGS}), got shape {s.shape}")
+    lo_s = t[0] if start_s is None else float(start_s)
+    hi_s = t[-1] if end_s is None else float(end_s)
+    leg_swings = [swings(t, s[:, j]) for j in range(N_LEGS)]
+    periods = []
+    for j in range(N_LEGS):
+        td = np.flatnonzero(~s[:-1, j] & s[1:, j]) + 1
+        periods.append(float(np.median(np.diff(t[td]))) if td.size >= 2 else math.nan)
+    finite_periods = [p for p in periods if math.isfinite(p)]
+    fallback_period = float(np.median(finite_periods)) if finite_periods else math.nan
+    values: list[float] = []
+    for tripod in (TRIPOD_A, TRIPOD_B):
+        ref_j, *other_j = (_LEG_INDEX[leg] for leg in tripod)
+        period = periods[ref_j] if math.isfinite(periods[ref_j]) else fallback_period
+        if not math.isfinite(period):
+            continue
+        for ref in leg_swings[ref_j]:
+            if ref[0] < lo_s or ref[1] > hi_s:
+                continue
+            group = [ref]
+            for j in other_j:
+                m = _match_swing(ref, leg_swings[j], 0.5 * period)
+                if m < 0:
+                    break
+                group.append(leg_swings[j][m])
+            if len(group) != len(tripod):
+                continue
+            g = np.array(group)
+            t1 = float(g[:, 1].max() - g[:, 0].min())
+            t2 = max(0.0, float(g[:, 1].min() - g[:, 0].max()))
+            values.append(t2 / t1 if t1 > 0 else 0.0)
+    arr = np.asarray(values, dtype=float)
+    return TcsResult(
+        values=arr,
+        steps=int(arr.size),
+        qualifying_steps=int(np.count_nonzero(arr > 0)),
+        mean=float(arr.mean()) if arr.size else math.nan,
+    )
+
+
+# --------------------------------------------------------------------------------------------
+# whole body
+# --------------------------------------------------------------------------------------------
+
+
+def heading_rad(body_quat_wxyz: npt.ArrayLike) -> FloatArray:
+    """Heading (yaw of the body's local +x axis in the world x-y plane) [rad], unwrapped.
+
+    Args:
+        body_quat_wxyz: torso orientation quaternions (w, x, y, z), shape (n, 4); they need
+            not be normalised.
+
+    Returns:
+        Shape (n,).
+    """
+    q = np.asarray(body_quat_wxyz, dtype=float)
+    if q.ndim != 2 or q.shape[1] != 4:
+        raise ValueError(f"body_quat_wxyz must have shape (n, 4), got shape {q.shape}")
+    w, x, y, z = (q / np.linalg.norm(q, axis=1, keepdims=True)).T
+    # first column of the rotation matrix = the body's +x axis in world coordinates
+    fx = 1.0 - 2.0 * (y * y + z * z)
+    fy = 2.0 * (x * y + w * z)
+    return np.asarray(np.unwrap(np.arctan2(fy, fx)), dtype=float)
+
+
+def body_motion(
+    time_s: npt.ArrayLike, body_position_m: npt.ArrayLike, body_quat_wxyz: npt.ArrayLike
+) -> dict[str, float]:
+    """Torso displacement along and across its mean heading, and heading drift.
+
+    The mean heading h is the circular mean of the heading over the samples given.
+    Forward distance = net horizontal displacement (last - first sample) projected on h;
+    lateral drift = projection on h rotated +90 deg (positive = to the robot's left).
+    Heading drift rate = least-squares slope of the unwrapped heading; heading change =
+    last - first unwrapped heading.
+
+    Args:
+        time_s: sample times [s], shape (n,).
+        body_position_m: torso position [m], shape (n, 3), z up.
+        body_quat_wxyz: torso orientation (w, x, y, z), shape (n, 4).
+
+    Returns:
+        forward_distance_m, forward_speed_m_per_s, lateral_drift_m, heading_drift_deg_per_s,
+        heading_change_deg, duration_s.
+    """
+    t = _check_time(time_s)
+    pos = _check_shape("body_position_m", body_position_m, t.size, 3)
+    psi = heading_rad(_check_shape("body_quat_wxyz", body_quat_wxyz, t.size, 4))
+    mean_psi = math.atan2(float(np.mean(np.sin(psi))), float(np.mean(np.cos(psi))))
+    h = np.array([math.cos(mean_psi), math.sin(mean_psi)])
+    h_left = np.array([-h[1], h[0]])
+    disp = pos[-1, :2] - pos[0, :2]
+    duration = float(t[-1] - t[0])
+    forward = float(disp @ h)
+    slope = float(np.polyfit(t - t[0], psi, 1)[0])
+    return {
+        "forward_distance_m": forward,
+        "forward_speed_m_per_s": forward / duration,
+        "lateral_drift_m": float(disp @ h_left),
+        "heading_drift_deg_per_s": math.degrees(slope),
+        "heading_change_deg": math.degrees(float(psi[-1] - psi[0])),
+        "duration_s": duration,
+    }
+
+
+def muscle_positive_work(
+    time_s: npt.ArrayLike, force_N: npt.ArrayLike, velocity_m_per_s: npt.ArrayLike
+) -> float:
+    """Positive mechanical work of all muscles [J].
+
+    Sign convention: ``force_N`` is the muscle (tendon actuator) force, negative = pulling
+    (it is never positive for a pull-only muscle); ``velocity_m_per_s`` is ds/dt of the
+    muscle length, negative = shortening. The power the muscle delivers to the body is
+    ``P = F * ds/dt`` [W] (MuJoCo's actuator power ``actuator_force * actuator_velocity``):
+    positive when pulling while shortening, negative when pulling while being stretched.
+    With the tension T = -F >= 0 this is GAIT_METRICS' ``-F * ds/dt`` written for F = T.
+    The positive work is ``sum_m integral max(0, F_m ds_m/dt) dt`` (trapezoid rule), each
+    muscle clipped separately (no credit for negative work).
+
+    Args:
+        time_s: sample times [s], shape (n,).
+        force_N: muscle forces [N], shape (n, muscles).
+        velocity_m_per_s: muscle length rates [m/s], shape (n, muscles).
+    """
+    t = _check_time(time_s)
+    f = _check_shape("force_N", force_N, t.size, None)
+    v = _check_shape("velocity_m_per_s", velocity_m_per_s, t.size, f.shape[1])
+    power = np.maximum(0.0, f * v).sum(axis=1)
+    return float(np.trapezoid(power, t))
+
+
+def cost_of_transport(
+    work_J: float, mass_kg: float, distance_m: float, gravity_m_per_s2: float = GRAVITY_M_PER_S2
+) -> float:
+    """Dimensionless cost of transport ``work / (mass * g * |distance|)``; NaN if the distance
+    is below 1 um or the work is NaN."""
+    if not (math.isfinite(work_J) and math.isfinite(distance_m)) or abs(distance_m) < 1e-6:
+        return math.nan
+    return work_J / (mass_kg * gravity_m_per_s2 * abs(distance_m))
+
+
+# --------------------------------------------------------------------------------------------
+# single joint / single leg
+# --------------------------------------------------------------------------------------------
+
+
+def _half_range(x: FloatArray) -> float:
+    if x.size == 0:
+        return math.nan
+    p2, p98 = np.percentile(x, [2.0, 98.0])
+    return 0.5 * float(p98 - p2)
+
+
+def oscillation(
+    signal: npt.ArrayLike,
+    time_s: npt.ArrayLike,
+    sustain_ratio: float = 0.8,
+    min_amplitude: float = 0.0,
+) -> Oscillation:
+    """Amplitude, frequency and persistence of one oscillating signal.
+
+    Amplitude = half the 2nd-to-98th percentile range (0.998 A for a sinusoid of amplitude
+    A). Frequency: the signal is centred on the middle of that range and its upward
+    crossings of +amplitude/4 after a visit below -amplitude/4 are timed (linear
+    interpolation); f = (crossings - 1) / (last - first crossing time). Sustained = at
+    least two cycles, amplitude > ``min_amplitude`` and the amplitude of the second half of
+    the samples is at least ``sustain_ratio`` times that of the first half.
+
+    Args:
+        signal: shape (n,), any unit.
+        time_s: sample times [s], shape (n,).
+    """
+    t = _check_time(time_s)
+    x = np.asarray(signal, dtype=float)
+    if x.shape != t.shape:
+        raise ValueError(f"signal must have shape {t.shape}, got shape {x.shape}")
+    amp = _half_range(x)
+    half = x.size // 2
+    a1, a2 = _half_range(x[:half]), _half_range(x[half:])
+    ratio = a2 / a1 if a1 > 0 else math.nan
+    freq = math.nan
+    n_cycles = 0
+    if amp > 0:
+        p2, p98 = np.percentile(x, [2.0, 98.0])
+        xc = x - 0.5 * (p2 + p98)
+        h = 0.25 * amp
+        state = np.where(xc > h, 1, np.where(xc < -h, -1, 0))
+        idx = np.where(state != 0, np.arange(x.size), -1)
+        idx = np.maximum.accumulate(idx)
+        held = np.where(idx >= 0, state[np.maximum(idx, 0)], 0)
+        up = np.flatnonzero((held[:-1] == -1) & (held[1:] == 1)) + 1
+        if up.size >= 2:
+            x0, x1 = xc[up - 1], xc[up]
+            cross = t[up - 1] + (h - x0) / (x1 - x0) * (t[up] - t[up - 1])
+            n_cycles = up.size - 1
+            freq = n_cycles / float(cross[-1] - cross[0])
+    sustained = bool(
+        n_cycles >= 2 and amp > min_amplitude and math.isfinite(ratio) and ratio >= sustain_ratio
+    )
+    return Oscillation(amp, freq, ratio, sustained)
+
+
+def relative_phase(
+    sig_a: npt.ArrayLike,
+    sig_b: npt.ArrayLike,
+    time_s: npt.ArrayLike,
+    freq_hz: float | None = None,
+    trim_fraction: float = 0.1,
+) -> PhaseRelation:
+    """Mean phase lag of b behind a and their phase-locking value, from Hilbert phases.
+
+    Both signals are centred (and band-passed around ``freq_hz`` if given), Hilbert
+    transformed, and ``trim_fraction`` of the samples at each end is dropped. The lag is
+    the circular mean of ``theta_a - theta_b``: positive means b lags a (b = sin(w t - pi/2)
+    lags a = sin(w t) by +90 deg); anti-phase gives +-180 (reported in (-180, 180]).
+
+    Args:
+        sig_a, sig_b: shape (n,), any unit.
+        time_s: sample times [s], shape (n,).
+        freq_hz: optional centre frequency of an order-2 band-pass (relative half-width 0.5).
+
+    Returns:
+        PhaseRelation(lag_deg, plv); NaN for a flat signal.
+    """
+    t = _check_time(time_s)
+    a = np.asarray(sig_a, dtype=float)
+    b = np.asarray(sig_b, dtype=float)
+    if a.shape != t.shape or b.shape != t.shape:
+        raise ValueError(f"sig_a and sig_b must have shape {t.shape}, got {a.shape}, {b.shape}")
+    sos = None
+    if freq_hz is not None:
+        sos = _bandpass_sos(1.0 / _sample_period(t), freq_hz, GaitSettings.band_rel_halfwidth)
+    diff = _hilbert_phase(a, sos) - _hilbert_phase(b, sos)
+    trim = int(trim_fraction * t.size)
+    diff = diff[trim : t.size - trim]
+    lag, plv = _circular_mean(diff)
+    if not math.isfinite(lag):
+        return PhaseRelation(math.nan, math.nan)
+    return PhaseRelation(math.degrees(lag), plv)
+
+
+# --------------------------------------------------------------------------------------------
+# top level
+# --------------------------------------------------------------------------------------------
+
+
+def _per_leg(values: Sequence[float] | FloatArray) -> dict[str, float]:
+    return {leg: float(v) for leg, v in zip(LEGS, values, strict=True)}
+
+
+def analyse_hexapod(
+    time_s: npt.ArrayLike,
+    protraction_rad: npt.ArrayLike,
+    lift_rad: npt.ArrayLike,
+    contact_force_N: npt.ArrayLike | None,
+    body_position_m: npt.ArrayLike | None,
+    body_quat_wxyz: npt.ArrayLike | None,
+    force_N: npt.ArrayLike | None,
+    velocity_m_per_s: npt.ArrayLike | None,
+    mass_kg: float,
+    body_length_m: float,
+    start_s: float | None = None,
+    end_s: float | None = None,
+    contact_threshold_N: float | None = None,
+    settings: GaitSettings | None = None,
+) -> GaitAnalysis:
+    """All gait metrics of one hexapod run plus the arrays behind them.
+
+    Same arguments as :func:`hexapod_metrics`; the metrics dict is ``result.metrics``.
+    """
+    cfg = GaitSettings() if settings is None else settings
+    t = _check_time(time_s)
+    n = t.size
+    prot = _check_shape("protraction_rad", protraction_rad, n, N_LEGS)
+    lift = _check_shape("lift_rad", lift_rad, n, N_LEGS)
+    if mass_kg <= 0 or body_length_m <= 0:
+        raise ValueError(
+            f"mass_kg and body_length_m must be > 0, got {mass_kg} kg and {body_length_m} m"
+        )
+    i0, i1 = _window_bounds(t, start_s, end_s)
+    dt = _sample_period(t)
+    min_samples = max(1, int(round(cfg.min_phase_s / dt)))
+
+    # stance
+    threshold: float | None = None
+    if contact_force_N is not None:
+        contacts = _check_shape("contact_force_N", contact_force_N, n, N_LEGS)
+        threshold = (
+            float(contact_threshold_N)
+            if contact_threshold_N is not None
+            else cfg.contact_threshold_fraction * mass_kg * cfg.gravity_m_per_s2 / N_LEGS
+        )
+        stance = stance_from_contacts(contacts, threshold, min_samples)
+        source = "contacts"
+    else:
+        low, high = lift_thresholds(
+            lift, cfg.lift_low_fraction, cfg.lift_high_fraction, cfg.min_lift_hysteresis_rad
+        )
+        raw = stance_from_lift(lift, low, high)
+        stance = np.stack([debounce(raw[:, j], min_samples) for j in range(N_LEGS)], axis=1)
+        source = "lift"
+
+    # events, strides, phases
+    td_idx, lo_idx = events(stance)
+    phase = event_phase(t, [t[i] for i in td_idx])
+    strides = [leg_strides(t, stance[:, j], i0, i1) for j in range(N_LEGS)]
+    freqs = np.array([s.frequency_hz for s in strides])
+    f_stride = float(np.median(freqs[np.isfinite(freqs)])) if np.any(np.isfinite(freqs)) else 0.0
+    a_phase = analytic_phase(t, prot, f_stride if f_stride > 0 else math.nan)
+
+    w_phase = phase[i0:i1]
+    order = tripod_order(w_phase)
+    order_analytic = tripod_order(a_phase[i0:i1])
+    mean_rel, plv = relative_phase_matrix(w_phase)
+    label, distance, distances = nearest_template(mean_rel[0], cfg.mirror_templates)
+    tcs = tripod_coordination_strength(t, stance, float(t[i0]), float(t[i1 - 1]))
+    classes = gait_class_fractions(stance[i0:i1])
+
+    metrics: dict[str, Any] = {
+        "legs": list(LEGS),
+        "window_s": [float(t[i0]), float(t[i1 - 1])],
+        "stance_source": source,
+        "contact_threshold_N": threshold,
+        "min_phase_samples": min_samples,
+        "phase_defined_fraction": order.defined_fraction,
+        "r_tri": order.r_tri,
+        "r_a": order.r_a,
+        "r_b": order.r_b,
+        "tripod_phase_deg": _deg_0_360(order.tripod_phase_rad),
+        "r_tri_analytic": order_analytic.r_tri if order_analytic.defined_fraction > 0 else None,
+        "tcs_mean": tcs.mean,
+        "tcs_steps": tcs.steps,
+        "tcs_qualifying_steps": tcs.qualifying_steps,
+        "gait_label": label,
+        "template_distance_rad": distance,
+        "template_distances_rad": distances,
+        "gait_class_fraction": classes,
+        "stride_frequency_hz": _per_leg(freqs),
+        "stride_count": {leg: int(s.periods_s.size) for leg, s in zip(LEGS, strides, strict=True)},
+        "duty_factor": _per_leg([s.duty_factor_median for s in strides]),
+        "duty_factor_mean": _per_leg([s.duty_factor_mean for s in strides]),
+        "relative_phase_deg": _per_leg([_deg_0_360(x) for x in mean_rel[0]]),
+        "plv": _per_leg(plv[0]),
+        "relative_phase_matrix_deg": [[_deg_0_360(x) for x in row] for row in mean_rel],
+        "plv_matrix": plv,
+    }
+
+    # whole body
+    motion: dict[str, float] = {}
+    if body_position_m is not None and body_quat_wxyz is not None:
+        pos = _check_shape("body_position_m", body_position_m, n, 3)
+        quat = _check_shape("body_quat_wxyz", body_quat_wxyz, n, 4)
+        motion = body_motion(t[i0:i1], pos[i0:i1], quat[i0:i1])
+    work = math.nan
+    if force_N is not None and velocity_m_per_s is not None:
+        f = _check_shape("force_N", force_N, n, None)
+        v = _check_shape("velocity_m_per_s", velocity_m_per_s, n, f.shape[1])
+        work = muscle_positive_work(t[i0:i1], f[i0:i1], v[i0:i1])
+    speed = motion.get("forward_speed_m_per_s", math.nan)
+    distance_m = motion.get("forward_distance_m", math.nan)
+    metrics.update(
+        {
+            "forward_distance_m": distance_m,
+            "forward_speed_m_per_s": speed,
+            "forward_speed_body_lengths_per_s": speed / body_length_m,
+            "heading_drift_deg_per_s": motion.get("heading_drift_deg_per_s", math.nan),
+            "heading_change_deg": motion.get("heading_change_deg", math.nan),
+            "lateral_drift_m": motion.get("lateral_drift_m", math.nan),
+            "muscle_work_J": work,
+            "cost_of_transport": cost_of_transport(work, mass_kg, distance_m, cfg.gravity_m_per_s2),
+        }
+    )
+    window = np.zeros(n, dtype=bool)
+    window[i0:i1] = True
+    return GaitAnalysis(
+        time_s=t,
+        window=window,
+        stance=stance,
+        phase_rad=phase,
+        analytic_phase_rad=a_phase,
+        r_tri_series=r_tri_series(t, phase, cfg.r_tri_window_s),
+        touchdown_idx=td_idx,
+        liftoff_idx=lo_idx,
+        metrics=to_jsonable(metrics),
+    )
+
+
+def hexapod_metrics(
+    time_s: npt.ArrayLike,
+    protraction_rad: npt.ArrayLike,
+    lift_rad: npt.ArrayLike,
+    contact_force_N: npt.ArrayLike | None,
+    body_position_m: npt.ArrayLike | None,
+    body_quat_wxyz: npt.ArrayLike | None,
+    force_N: npt.ArrayLike | None,
+    velocity_m_per_s: npt.ArrayLike | None,
+    mass_kg: float,
+    body_length_m: float,
+    start_s: float | None = None,
+    end_s: float | None = None,
+    contact_threshold_N: float | None = None,
+    settings: GaitSettings | None = None,
+) -> dict[str, Any]:
+    """Gait metrics of one hexapod run as a plain JSON-serialisable dict.
+
+    Args:
+        time_s: sample times [s], shape (n,), uniformly sampled (typically 100 Hz).
+        protraction_rad: protraction angle per leg [rad], positive = foot forward, (n, 6).
+        lift_rad: lift angle per leg [rad], positive = foot raised, (n, 6).
+        contact_force_N: foot normal contact force [N], (n, 6); None = stance from the lift
+            angle (Schmitt trigger, see :class:`GaitSettings`).
+        body_position_m: torso position [m], (n, 3), z up; None = no body metrics.
+        body_quat_wxyz: torso orientation (w, x, y, z), (n, 4); forward is local +x.
+        force_N: muscle forces [N], negative = pulling, (n, m); None = no work metrics.
+        velocity_m_per_s: muscle length rates ds/dt [m/s], (n, m).
+        mass_kg: body mass [kg]. body_length_m: body length [m].
+        start_s, end_s: analysed window [s]; default: the last two thirds of the run.
+        contact_threshold_N: stance threshold [N]; default ``settings.contact_threshold_fraction
+            * mass_kg * g / 6`` (5 % of the body weight per leg).
+        settings: tuning (:class:`GaitSettings`).
+
+    Returns:
+        A dict (NaN -> None; legs in ``LEGS`` order; ``{leg: ...}`` dicts keyed by leg name):
+
+        - ``legs``: the leg order; ``window_s``: [first, last] sample time of the window [s];
+          ``stance_source``: 'contacts' or 'lift'; ``contact_threshold_N`` (None for lift);
+          ``min_phase_samples``: debouncing [samples];
+          ``phase_defined_fraction``: window fraction with all six event phases defined.
+        - ``r_tri``, ``r_a``, ``r_b``: order parameters [0, 1] from the event phase (0 if the
+          phase is never defined); ``tripod_phase_deg``: mean arg Z_A - arg Z_B in
+          [0, 360), ideal 180; ``r_tri_analytic``: R_tri from the Hilbert phase (check).
+        - ``tcs_mean`` [0, 1], ``tcs_steps``, ``tcs_qualifying_steps`` (t2 > 0): see
+          :func:`tripod_coordination_strength`.
+        - ``gait_label``: 'tripod', 'tetrapod', 'wave' or 'none' (a phase undefined);
+          ``template_distance_rad``: RMS circular distance to it; ``template_distances_rad``:
+          {template: distance} (see :func:`template_distance`).
+        - ``gait_class_fraction``: {tripod, tetrapod, grounded, airborne, other} fractions.
+        - ``stride_frequency_hz``, ``stride_count``, ``duty_factor`` (median per stride),
+          ``duty_factor_mean``: {leg: ...}.
+        - ``relative_phase_deg``: {leg: circular mean phase lead over L1 in [0, 360)};
+          ``plv``: {leg: PLV vs L1}; ``relative_phase_matrix_deg``: 6x6, row i column j =
+          lead of j over i; ``plv_matrix``: 6x6.
+        - ``forward_distance_m``, ``forward_speed_m_per_s``,
+          ``forward_speed_body_lengths_per_s``, ``lateral_drift_m`` (positive = left),
+          ``heading_drift_deg_per_s`` (positive = turning left), ``heading_change_deg``: see
+          :func:`body_motion`.
+        - ``muscle_work_J``: positive muscle work in the window (:func:`muscle_positive_work`);
+          ``cost_of_transport``: work / (mass g |forward distance|).
+    """
+    return analyse_hexapod(
+        time_s,
+        protraction_rad,
+        lift_rad,
+        contact_force_N,
+        body_position_m,
+        body_quat_wxyz,
+        force_N,
+        velocity_m_per_s,
+        mass_kg,
+        body_length_m,
+        start_s=start_s,
+        end_s=end_s,
+        contact_threshold_N=contact_threshold_N,
+        settings=settings,
+    ).metrics

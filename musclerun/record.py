@@ -1,0 +1,1154 @@
+"""The musclerun log format: MCAP files of float64 streams (writing and reading).
+
+This module is the only place that knows the format. A log is an MCAP file in which
+
+* every stream is one channel (one topic) with a ROS 2 message schema (schema encoding
+  ``ros2msg``) whose fields are all ``float64[]`` sequences, e.g. ``float64[] x``; the
+  schema name looks like ``musclerun/msg/Neurons``;
+* messages are CDR encoded (message encoding ``cdr``): the 4-byte little-endian
+  encapsulation header ``00 01 00 00``, then per field (offsets relative to the end of the
+  header) a uint32 element count aligned to 4, padding to 8, and the little-endian float64
+  elements. Every field has at least one element, so a field takes ``8 + 8 * length``
+  bytes and a message ``4 + sum(8 + 8 * length)`` bytes. Field lengths are fixed per run;
+* ``log_time == publish_time ==`` simulation time in integer nanoseconds, ``sequence`` a
+  per-channel message counter;
+* channel metadata: ``names`` (JSON list of element names), ``units`` (JSON object
+  field -> unit string) and ``lengths`` (JSON object field -> number of elements);
+* file metadata records (``add_metadata``) and attachments (``add_attachment``) carry the
+  run's configuration, model, etc.
+
+Foxglove Studio plots these channels natively, and any ROS 2 CDR decoder
+(``mcap-ros2-support``) decodes them. The reader below decodes whole topics at once with
+numpy from the chunk and message indexes, and recovers unfinished files (writer killed
+before :meth:`LogWriter.close`) from the chunks that reached the disk.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import math
+import operator
+import os
+import re
+import struct
+import warnings
+import zlib
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from importlib.metadata import PackageNotFoundError, version
+from pathlib import Path
+from types import TracebackType
+from typing import IO, Any, Literal, NoReturn
+
+import numpy as np
+import numpy.typing as npt
+from mcap.data_stream import ReadDataStream
+from mcap.exceptions import McapError
+from mcap.records import (
+    Attachment,
+    AttachmentIndex,
+    Channel,
+    ChunkIndex,
+    Metadata,
+    MetadataIndex,
+    Schema,
+    Statistics,
+)
+from mcap.writer import LIBRARY_IDENTIFIER, CompressionType, Writer
+
+from musclerun.errors import LogFormatError
+
+__all__ = [
+    "Log",
+    "LogRecoveryWarning",
+    "LogWriter",
+    "Stream",
+    "StreamSpec",
+    "log_summary",
+    "read_log",
+]
+
+SCHEMA_ENCODING = "ros2msg"
+MESSAGE_ENCODING = "cdr"
+
+_MAGIC = b"\x89MCAP0\r\n"
+_CDR_LE = b"\x00\x01\x00\x00"
+_CDR_LE_U32 = 0x100  # _CDR_LE read as a little-endian uint32
+# MCAP opcodes
+_FOOTER = 0x02
+_SCHEMA = 0x03
+_CHANNEL = 0x04
+_MESSAGE = 0x05
+_CHUNK = 0x06
+_MESSAGE_INDEX = 0x07
+_CHUNK_INDEX = 0x08
+_ATTACHMENT = 0x09
+_ATTACHMENT_INDEX = 0x0A
+_STATISTICS = 0x0B
+_METADATA = 0x0C
+_METADATA_INDEX = 0x0D
+_FOOTER_RECORD_LEN = 9 + 20  # opcode + length + summary_start, summary_offset_start, crc
+_MESSAGE_HEAD_LEN = 9 + 22  # opcode, length, channel id, sequence, log time, publish time
+_MESSAGE_HEAD = struct.Struct("<BQH4xQ")  # opcode, length, channel id, (sequence), log time
+_RECORD_HEAD = struct.Struct("<BQ")
+
+_FIELD_RE = re.compile(r"^[a-z](?:[a-z0-9]|_(?!_))*(?<!_)$")
+_SCHEMA_NAME_RE = re.compile(r"^[a-z][a-z0-9_]*/msg/[A-Z][A-Za-z0-9]*$")
+_SCHEMA_LINE_RE = re.compile(r"^float64\[\]\s+([a-z][a-z0-9_]*)$")
+
+FloatArray = npt.NDArray[np.float64]
+
+
+class LogRecoveryWarning(UserWarning):
+    """An unfinished or damaged log was read: only the messages that reached the disk."""
+
+
+# --------------------------------------------------------------------------------------
+# Writing
+# --------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class StreamSpec:
+    """One logged stream: a topic whose messages hold fixed-length float64 vectors.
+
+    Attributes:
+        topic: MCAP topic, e.g. ``"/neurons"``; unique within a log.
+        schema_name: ROS 2 message type, ``package/msg/Type``, e.g. ``"musclerun/msg/Neurons"``.
+        fields: ``(field name, length)`` pairs in message order, e.g.
+            ``(("x", 24), ("b", 24), ("y", 24))``. Names are lowercase snake_case; each field
+            is a ``float64[]`` of exactly ``length >= 1`` elements in every message.
+        names: element names (e.g. the 24 neuron or muscle names), kept in the channel
+            metadata; free-form, not checked against the field lengths.
+        units: optional unit per field name (e.g. ``{"position": "m"}``).
+    """
+
+    topic: str
+    schema_name: str
+    fields: tuple[tuple[str, int], ...]
+    names: tuple[str, ...] = ()
+    units: dict[str, str] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.topic, str) or not self.topic or self.topic != self.topic.strip():
+            raise ValueError(f"stream topic must be a non-empty string, got {self.topic!r}")
+        if not isinstance(self.schema_name, str) or not _SCHEMA_NAME_RE.match(self.schema_name):
+            raise ValueError(
+                f"{self.topic}: schema_name must look like 'package/msg/TypeName' "
+                f"(package lowercase, type CamelCase), got {self.schema_name!r}"
+            )
+        fields = tuple((str(name), operator.index(n)) for name, n in self.fields)
+        if not fields:
+            raise ValueError(f"{self.topic}: a stream needs at least one field")
+        seen: set[str] = set()
+        for name, n in fields:
+            if not _FIELD_RE.match(name):
+                raise ValueError(
+                    f"{self.topic}: field name {name!r} must be lowercase snake_case "
+                    "(a-z, 0-9, single underscores, starting with a letter)"
+                )
+            if name in seen:
+                raise ValueError(f"{self.topic}: duplicate field name {name!r}")
+            if n < 1:
+                raise ValueError(f"{self.topic}: field {name!r} needs length >= 1, got {n}")
+            seen.add(name)
+        units = dict(self.units)
+        unknown = sorted(set(units) - seen)
+        if unknown:
+            raise ValueError(f"{self.topic}: units given for unknown fields {unknown}")
+        object.__setattr__(self, "fields", fields)
+        object.__setattr__(self, "names", tuple(str(s) for s in self.names))
+        object.__setattr__(self, "units", {k: str(v) for k, v in units.items()})
+
+    @property
+    def schema_text(self) -> str:
+        """The ROS 2 ``.msg`` definition, one ``float64[] name`` line per field."""
+        return "".join(f"float64[] {name}\n" for name, _ in self.fields)
+
+    @property
+    def message_size(self) -> int:
+        """Bytes of one CDR-encoded message (header included)."""
+        return 4 + sum(8 + 8 * n for _, n in self.fields)
+
+
+class _OutStream:
+    """Preallocated CDR buffer of one stream; counts and header are written once."""
+
+    __slots__ = ("channel_id", "topic", "field_names", "lengths", "buf", "views", "seq")
+
+    def __init__(self, channel_id: int, spec: StreamSpec) -> None:
+        self.channel_id = channel_id
+        self.topic = spec.topic
+        self.field_names = tuple(name for name, _ in spec.fields)
+        self.lengths = tuple(n for _, n in spec.fields)
+        self.buf = bytearray(spec.message_size)
+        self.buf[0:4] = _CDR_LE
+        f8 = np.frombuffer(self.buf, dtype="<f8", offset=4)
+        u4 = np.frombuffer(self.buf, dtype="<u4", offset=4)
+        views: list[FloatArray] = []
+        col = 0  # in float64 slots after the header; each field: [count, pad] slot + data
+        for n in self.lengths:
+            u4[2 * col] = n
+            views.append(f8[col + 1 : col + 1 + n])
+            col += 1 + n
+        self.views = tuple(views)
+        self.seq = 0
+
+    def encode(self, values: Sequence[Any]) -> bytes:
+        """CDR bytes of one message; ``values[i]`` has ``lengths[i]`` elements."""
+        views = self.views
+        if len(values) != len(views):
+            raise ValueError(
+                f"{self.topic}: expected {len(views)} field arrays {self.field_names}, "
+                f"got {len(values)}"
+            )
+        try:
+            for view, n, v in zip(views, self.lengths, values, strict=True):
+                if len(v) != n:
+                    raise ValueError
+                view[...] = v
+        except (ValueError, TypeError):
+            self._raise_bad_values(values)
+        return bytes(self.buf)
+
+    def _raise_bad_values(self, values: Sequence[Any]) -> NoReturn:
+        for name, n, v in zip(self.field_names, self.lengths, values, strict=True):
+            shape = np.shape(v)
+            if shape != (n,):
+                raise ValueError(
+                    f"{self.topic}: field {name!r} needs shape ({n},), got shape {shape}"
+                ) from None
+        raise ValueError(f"{self.topic}: field values are not convertible to float64") from None
+
+
+def _library_identifier() -> str:
+    try:
+        own = version("musclerun")
+    except PackageNotFoundError:
+        own = "unknown"
+    return f"musclerun/{own}; {LIBRARY_IDENTIFIER}"
+
+
+def _compression_available(name: str) -> bool:
+    try:
+        if name == "lz4":
+            import lz4.frame  # noqa: F401
+        elif name == "zstd":
+            import zstandard  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+class LogWriter:
+    """Writes a musclerun log (MCAP, ROS 2 CDR float64 streams).
+
+    Args:
+        path: output file; parent directories are created, an existing file is replaced.
+        streams: the streams of this log (their channels are registered up front).
+        flush_interval_messages: after this many messages (all topics together) the current
+            chunk is closed and handed to the OS, so a killed process loses at most this many
+            messages (plus the ``chunk_size`` limit, whichever comes first). ``0``: only at
+            ``chunk_size``, :meth:`flush` and :meth:`close`. Each flush ends a chunk, which
+            costs ~100 bytes of index per topic.
+        chunk_size: uncompressed chunk size in bytes at which a chunk is closed.
+        compression: chunk compression. ``None`` (default) picks ``"lz4"`` when the lz4
+            package is installed, else ``"none"``. float64 simulation data barely
+            compresses: measured on smooth 24-element signals, lz4 saves ~5% for ~1 us per
+            1 KB message, zstd (mcap's fixed level 3) ~11% for ~7 us per message (as much as
+            the rest of the writer), so zstd is opt-in.
+
+    Use as a context manager (``with LogWriter(...) as log:``); the file is finished (summary
+    and indexes written) on exit, also when an exception escapes.
+    """
+
+    def __init__(
+        self,
+        path: Path | str,
+        streams: Sequence[StreamSpec],
+        *,
+        flush_interval_messages: int = 1000,
+        chunk_size: int = 1 << 20,
+        compression: Literal["lz4", "zstd", "none"] | None = None,
+    ) -> None:
+        self.path = Path(path)
+        topics = [s.topic for s in streams]
+        duplicates = sorted({t for t in topics if topics.count(t) > 1})
+        if duplicates:
+            raise ValueError(f"duplicate stream topics {duplicates}")
+        schema_defs: dict[str, str] = {}
+        for spec in streams:
+            text = schema_defs.setdefault(spec.schema_name, spec.schema_text)
+            if text != spec.schema_text:
+                raise ValueError(
+                    f"{spec.topic}: schema {spec.schema_name!r} is used with different fields"
+                )
+        if flush_interval_messages < 0:
+            raise ValueError(f"flush_interval_messages must be >= 0, got {flush_interval_messages}")
+        if chunk_size < 1:
+            raise ValueError(f"chunk_size must be >= 1, got {chunk_size}")
+        if compression is None:
+            compression = "lz4" if _compression_available("lz4") else "none"
+        kinds = {"lz4": CompressionType.LZ4, "zstd": CompressionType.ZSTD}
+        if compression not in (*kinds, "none"):
+            raise ValueError(f"compression must be 'lz4', 'zstd' or 'none', got {compression!r}")
+        if compression != "none" and not _compression_available(compression):
+            raise ValueError(f"compression {compression!r} needs a package that is not installed")
+        self.compression: str = compression
+
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._file: IO[bytes] | None = open(self.path, "wb")  # noqa: SIM115 (closed in close())
+        self._size_at_close = 0
+        try:
+            self._writer: Writer | None = Writer(
+                self._file,
+                chunk_size=chunk_size,
+                compression=kinds.get(compression, CompressionType.NONE),
+            )
+            self._writer.start(profile="", library=_library_identifier())
+            schema_ids: dict[str, int] = {}
+            self._streams: dict[str, _OutStream] = {}
+            for spec in streams:
+                if spec.schema_name not in schema_ids:
+                    schema_ids[spec.schema_name] = self._writer.register_schema(
+                        spec.schema_name, SCHEMA_ENCODING, spec.schema_text.encode()
+                    )
+                metadata = {
+                    "names": json.dumps(list(spec.names)),
+                    "units": json.dumps(spec.units),
+                    "lengths": json.dumps(dict(spec.fields)),
+                }
+                channel_id = self._writer.register_channel(
+                    spec.topic, MESSAGE_ENCODING, schema_ids[spec.schema_name], metadata
+                )
+                self._streams[spec.topic] = _OutStream(channel_id, spec)
+            self._file.flush()  # an unfinished file is at least recognisable as MCAP
+        except BaseException:
+            self._file.close()
+            raise
+        self._flush_interval = flush_interval_messages
+        self._since_flush = 0
+
+    def _require_open(self) -> Writer:
+        if self._writer is None:
+            raise ValueError(f"{self.path}: log is closed")
+        return self._writer
+
+    def add_metadata(self, name: str, data: dict[str, str]) -> None:
+        """Adds a metadata record ``name`` with string keys and values (e.g. the config)."""
+        writer = self._require_open()
+        bad = [k for k, v in data.items() if not isinstance(k, str) or not isinstance(v, str)]
+        if bad:
+            raise ValueError(f"metadata {name!r}: keys and values must be str, bad keys {bad}")
+        writer.add_metadata(name, dict(data))
+        assert self._file is not None
+        self._file.flush()
+
+    def add_attachment(self, name: str, data: bytes, media_type: str) -> None:
+        """Adds a file attachment (e.g. the model XML, ``media_type="application/xml"``)."""
+        writer = self._require_open()
+        writer.add_attachment(
+            create_time=0, log_time=0, name=name, media_type=media_type, data=bytes(data)
+        )
+        assert self._file is not None
+        self._file.flush()
+
+    def write(self, topic: str, time_ns: int, values: Sequence[npt.ArrayLike]) -> None:
+        """Logs one message of ``topic`` at simulation time ``time_ns`` (integer nanoseconds).
+
+        ``values`` holds one 1-D array per field, in the order of the stream's
+        ``StreamSpec.fields``, each with exactly that field's length (else ``ValueError``).
+        Values are copied; the arrays may be reused by the caller.
+        """
+        stream = self._streams.get(topic)
+        writer = self._writer
+        if stream is None or writer is None:
+            self._require_open()
+            raise ValueError(
+                f"{self.path}: unknown topic {topic!r}; streams: {sorted(self._streams)}"
+            )
+        t = operator.index(time_ns)
+        if t < 0:
+            raise ValueError(f"{topic}: time_ns must be >= 0, got {t}")
+        data = stream.encode(values)
+        stream.seq = (stream.seq + 1) & 0xFFFFFFFF
+        writer.add_message(stream.channel_id, t, data, t, stream.seq)
+        if self._flush_interval:
+            self._since_flush += 1
+            if self._since_flush >= self._flush_interval:
+                self._since_flush = 0
+                writer.flush()
+
+    def flush(self) -> None:
+        """Closes the current chunk and forces everything written so far to disk (fsync).
+
+        After this returns, a crash (even of the machine) loses nothing written before; the
+        unfinished file is readable by :func:`read_log` (``complete=False``).
+        """
+        writer = self._require_open()
+        writer.flush()  # mcap >= 1.6: ends the chunk in progress, writes and flushes the stream
+        self._since_flush = 0
+        assert self._file is not None
+        os.fsync(self._file.fileno())
+
+    def close(self) -> None:
+        """Finishes the file (last chunk, summary, indexes, footer), syncs and closes it.
+
+        Calling it again does nothing.
+        """
+        if self._writer is None or self._file is None:
+            return
+        writer, f = self._writer, self._file
+        self._writer = None
+        try:
+            writer.finish()
+            f.flush()
+            os.fsync(f.fileno())
+            self._size_at_close = f.tell()
+        finally:
+            self._file = None
+            f.close()
+
+    @property
+    def closed(self) -> bool:
+        """Whether :meth:`close` was called."""
+        return self._writer is None
+
+    @property
+    def bytes_written(self) -> int:
+        """Bytes handed to the file so far (the chunk being built is not counted)."""
+        if self._file is None:
+            return self._size_at_close
+        return self._file.tell()
+
+    def __enter__(self) -> LogWriter:
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        self.close()
+
+
+# --------------------------------------------------------------------------------------
+# Reading
+# --------------------------------------------------------------------------------------
+
+
+@dataclass
+class Stream:
+    """One topic of a log, decoded.
+
+    Attributes:
+        topic: the MCAP topic.
+        names: element names from the channel metadata.
+        time_s: ``(n,)`` simulation time of each message in seconds, ascending.
+        fields: field name -> ``(n, length)`` float64 array, in schema order.
+        units: field name -> unit string (fields without a unit are absent).
+    """
+
+    topic: str
+    names: list[str]
+    time_s: FloatArray
+    fields: dict[str, FloatArray]
+    units: dict[str, str]
+
+    def __len__(self) -> int:
+        return int(self.time_s.shape[0])
+
+
+@dataclass
+class Log:
+    """A log read by :func:`read_log`.
+
+    Attributes:
+        path: the file.
+        streams: topic -> decoded :class:`Stream`.
+        metadata: metadata record name -> its string key/value pairs.
+        attachments: attachment name -> bytes (of equal names, the last one).
+        complete: ``False`` when the file had no valid footer/summary (writer killed before
+            ``close()``, truncated, damaged) and its complete messages were recovered.
+    """
+
+    path: Path
+    streams: dict[str, Stream]
+    metadata: dict[str, dict[str, str]]
+    attachments: dict[str, bytes]
+    complete: bool
+
+    def stream(self, topic: str) -> Stream:
+        """The stream of ``topic``; ``LogFormatError`` naming the file and topics if absent."""
+        try:
+            return self.streams[topic]
+        except KeyError:
+            raise LogFormatError(
+                f"{self.path}: no topic {topic!r} in this log; topics present: "
+                f"{sorted(self.streams) or 'none'}"
+            ) from None
+
+
+class _Corrupt(Exception):
+    """Internal: a record of the file cannot be parsed."""
+
+
+@dataclass
+class _Raw:
+    """What a pass over the file collected, before decoding."""
+
+    complete: bool = False
+    problem: str = ""
+    schemas: dict[int, Schema] = field(default_factory=dict)
+    channels: dict[int, Channel] = field(default_factory=dict)
+    blobs: dict[int, list[bytes]] = field(default_factory=dict)  # concatenated msg records
+    metadata: dict[str, dict[str, str]] = field(default_factory=dict)
+    metadata_names: list[str] = field(default_factory=list)
+    attachments: dict[str, bytes] = field(default_factory=dict)
+    attachment_names: list[str] = field(default_factory=list)
+    counts: dict[int, int] = field(default_factory=dict)  # messages per channel id
+    start_ns: int | None = None
+    end_ns: int | None = None
+
+
+class _Selection:
+    """Which channels to collect message bytes for."""
+
+    def __init__(self, topics: set[str] | None, collect: bool) -> None:
+        self.topics = topics
+        self.collect = collect
+        self.ids: set[int] = set()
+
+    def add_channel(self, channel: Channel, schemas: dict[int, Schema]) -> None:
+        if not self.collect:
+            return
+        if self.topics is None:
+            if _field_names(schemas.get(channel.schema_id), channel) is not None:
+                self.ids.add(channel.id)
+        elif channel.topic in self.topics:
+            self.ids.add(channel.id)
+
+
+def _field_names(schema: Schema | None, channel: Channel) -> list[str] | None:
+    """Field names of a musclerun stream (ros2msg of float64[] fields), else None."""
+    if (
+        schema is None
+        or schema.encoding != SCHEMA_ENCODING
+        or channel.message_encoding != MESSAGE_ENCODING
+    ):
+        return None
+    try:
+        text = schema.data.decode()
+    except UnicodeDecodeError:
+        return None
+    names: list[str] = []
+    for raw_line in text.splitlines():
+        line = raw_line.split("#", 1)[0].strip()
+        if not line:
+            continue
+        m = _SCHEMA_LINE_RE.match(line)
+        if m is None:
+            return None
+        names.append(m.group(1))
+    return names or None
+
+
+def _read_record(cls: Any, body: bytes | memoryview) -> Any:
+    return cls.read(ReadDataStream(io.BytesIO(body)))
+
+
+def _chunk_payload(body: memoryview) -> tuple[bytes | memoryview, int, int]:
+    """Uncompressed records of a chunk record body, and its start/end times (ns)."""
+    try:
+        start, end, usize, crc, clen = struct.unpack_from("<QQQII", body, 0)
+        compression = bytes(body[32 : 32 + clen]).decode()
+        (dlen,) = struct.unpack_from("<Q", body, 32 + clen)
+    except (struct.error, UnicodeDecodeError) as e:
+        raise _Corrupt(f"bad chunk header: {e}") from None
+    pos = 40 + clen
+    if pos + dlen > len(body):
+        raise _Corrupt("chunk data extends past the chunk record")
+    data: bytes | memoryview = body[pos : pos + dlen]
+    try:
+        if compression == "lz4":
+            import lz4.frame
+
+            data = lz4.frame.decompress(bytes(data))
+        elif compression == "zstd":
+            import zstandard
+
+            data = zstandard.ZstdDecompressor().decompress(data, max_output_size=usize)
+        elif compression != "":
+            raise _Corrupt(f"unsupported chunk compression {compression!r}")
+    except ImportError as e:
+        raise _Corrupt(f"chunk compression {compression!r} needs package {e.name!r}") from None
+    except _Corrupt:
+        raise
+    except Exception as e:  # lz4/zstandard raise their own error types
+        raise _Corrupt(f"cannot decompress {compression} chunk: {e}") from None
+    if len(data) != usize:
+        raise _Corrupt(f"chunk decompressed to {len(data)} bytes, expected {usize}")
+    if crc != 0 and zlib.crc32(data) != crc:
+        raise _Corrupt("chunk CRC mismatch")
+    return data, start, end
+
+
+def _note_time(raw: _Raw, t: int) -> None:
+    raw.start_ns = t if raw.start_ns is None else min(raw.start_ns, t)
+    raw.end_ns = t if raw.end_ns is None else max(raw.end_ns, t)
+
+
+def _split_chunk(data: bytes | memoryview, raw: _Raw, sel: _Selection) -> None:
+    """Scans the records of a decompressed chunk; collects messages of selected channels.
+
+    Nothing of a chunk that turns out damaged (``_Corrupt``) is kept.
+    """
+    mv = memoryview(data)
+    n = len(mv)
+    parts: dict[int, list[memoryview]] = {}
+    counts: dict[int, int] = {}
+    schemas: list[Schema] = []
+    channels: list[Channel] = []
+    t_min: int | None = None
+    t_max: int | None = None
+    pos = 0
+    while pos < n:
+        if pos + 9 > n:
+            raise _Corrupt("chunk ends inside a record header")
+        op, length = _RECORD_HEAD.unpack_from(mv, pos)
+        end = pos + 9 + length
+        if end > n:
+            raise _Corrupt("record extends past the end of its chunk")
+        if op == _MESSAGE:
+            if length < 22:
+                raise _Corrupt("message record too short")
+            _, _, cid, t = _MESSAGE_HEAD.unpack_from(mv, pos)
+            counts[cid] = counts.get(cid, 0) + 1
+            if t_min is None or t < t_min:
+                t_min = t
+            if t_max is None or t > t_max:
+                t_max = t
+            if cid in sel.ids:
+                parts.setdefault(cid, []).append(mv[pos:end])
+        elif op == _SCHEMA:
+            schema = _read_record(Schema, mv[pos + 9 : end])
+            schemas.append(schema)
+            raw.schemas[schema.id] = schema
+        elif op == _CHANNEL:
+            channel = _read_record(Channel, mv[pos + 9 : end])
+            channels.append(channel)
+            raw.channels[channel.id] = channel
+            sel.add_channel(channel, raw.schemas)
+        pos = end
+    for cid, k in counts.items():
+        raw.counts[cid] = raw.counts.get(cid, 0) + k
+    if t_min is not None and t_max is not None:
+        _note_time(raw, t_min)
+        _note_time(raw, t_max)
+    for cid, lst in parts.items():
+        raw.blobs.setdefault(cid, []).append(b"".join(lst))
+
+
+def _read_indexed(
+    f: IO[bytes], size: int, sel: _Selection, t0: int | None, t1: int | None
+) -> _Raw | None:
+    """Reads a finished file through its summary and indexes; None if that is not possible."""
+    tail_len = _FOOTER_RECORD_LEN + 8
+    if size < 8 + tail_len:
+        return None
+    f.seek(size - tail_len)
+    tail = f.read(tail_len)
+    if tail[-8:] != _MAGIC or _RECORD_HEAD.unpack_from(tail, 0) != (_FOOTER, 20):
+        return None
+    summary_start, _, summary_crc = struct.unpack_from("<QQI", tail, 9)
+    footer_start = size - tail_len
+    if summary_start == 0 or not 8 <= summary_start <= footer_start:
+        return None
+    f.seek(summary_start)
+    summ = f.read(footer_start - summary_start)
+    if summary_crc != 0 and zlib.crc32(tail[:25], zlib.crc32(summ)) != summary_crc:
+        return None
+
+    raw = _Raw(complete=True)
+    chunk_indexes: list[ChunkIndex] = []
+    metadata_indexes: list[MetadataIndex] = []
+    attachment_indexes: list[AttachmentIndex] = []
+    statistics: Statistics | None = None
+    mv = memoryview(summ)
+    pos = 0
+    try:
+        while pos < len(mv):
+            op, length = _RECORD_HEAD.unpack_from(mv, pos)
+            body = mv[pos + 9 : pos + 9 + length]
+            if len(body) != length:
+                return None
+            if op == _SCHEMA:
+                schema = _read_record(Schema, body)
+                raw.schemas[schema.id] = schema
+            elif op == _CHANNEL:
+                channel = _read_record(Channel, body)
+                raw.channels[channel.id] = channel
+            elif op == _CHUNK_INDEX:
+                chunk_indexes.append(_read_record(ChunkIndex, body))
+            elif op == _METADATA_INDEX:
+                metadata_indexes.append(_read_record(MetadataIndex, body))
+            elif op == _ATTACHMENT_INDEX:
+                attachment_indexes.append(_read_record(AttachmentIndex, body))
+            elif op == _STATISTICS:
+                statistics = _read_record(Statistics, body)
+            pos += 9 + length
+    except (McapError, struct.error, UnicodeDecodeError, ValueError):
+        return None
+    if statistics is None or (statistics.message_count > 0 and not chunk_indexes):
+        return None  # no usable index: a linear scan reads it (still complete)
+    for channel in raw.channels.values():
+        sel.add_channel(channel, raw.schemas)
+    raw.counts = {cid: n for cid, n in statistics.channel_message_counts.items() if n}
+    if statistics.message_count > 0:
+        raw.start_ns, raw.end_ns = statistics.message_start_time, statistics.message_end_time
+    raw.metadata_names = [m.name for m in metadata_indexes]
+    raw.attachment_names = [a.name for a in attachment_indexes]
+    if not sel.collect:
+        return raw
+
+    for mi in metadata_indexes:
+        f.seek(mi.offset)
+        rec = f.read(mi.length)
+        if len(rec) < 9 or rec[0] != _METADATA:
+            raise _Corrupt(f"metadata index of {mi.name!r} points to no metadata record")
+        meta = _read_record(Metadata, memoryview(rec)[9:])
+        raw.metadata[meta.name] = meta.metadata
+    for ai in attachment_indexes:
+        f.seek(ai.offset)
+        rec = f.read(ai.length)
+        if len(rec) < 13 or rec[0] != _ATTACHMENT:
+            raise _Corrupt(f"attachment index of {ai.name!r} points to no attachment record")
+        attachment_name, attachment_data = _attachment(memoryview(rec)[9:])
+        raw.attachments[attachment_name] = attachment_data
+
+    for ci in sorted(chunk_indexes, key=lambda c: c.chunk_start_offset):
+        if t0 is not None and ci.message_end_time < t0:
+            continue
+        if t1 is not None and ci.message_start_time > t1:
+            continue
+        offsets = ci.message_index_offsets
+        if offsets and not any(cid in sel.ids for cid in offsets):
+            continue
+        f.seek(ci.chunk_start_offset)
+        chunk_rec = memoryview(f.read(ci.chunk_length + ci.message_index_length))
+        if len(chunk_rec) < ci.chunk_length or _RECORD_HEAD.unpack_from(chunk_rec, 0) != (
+            _CHUNK,
+            ci.chunk_length - 9,
+        ):
+            raise _Corrupt(f"chunk index points to no chunk at byte {ci.chunk_start_offset}")
+        data, _, _ = _chunk_payload(chunk_rec[9 : ci.chunk_length])
+        if not offsets:
+            # no message index: scan the chunk; keep its bytes, not its counts (from statistics)
+            _split_chunk(
+                data, _Raw(schemas=raw.schemas, channels=raw.channels, blobs=raw.blobs), sel
+            )
+            continue
+        cmv = memoryview(data)
+        for cid, index_offset in offsets.items():
+            if cid not in sel.ids:
+                continue
+            msg_offsets = _message_index_offsets(
+                chunk_rec, index_offset - ci.chunk_start_offset, cid
+            )
+            if not msg_offsets:
+                continue
+            (length,) = struct.unpack_from("<Q", cmv, msg_offsets[0] + 1)
+            rsize = 9 + length
+            blob = b"".join([cmv[o : o + rsize] for o in msg_offsets])
+            if len(blob) != rsize * len(msg_offsets):
+                raise _Corrupt(f"message index of channel {cid} points past its chunk")
+            raw.blobs.setdefault(cid, []).append(blob)
+    return raw
+
+
+def _message_index_offsets(rec: memoryview, pos: int, cid: int) -> list[int]:
+    """Offsets (into the uncompressed chunk) of a channel's messages from a message index."""
+    try:
+        op, length, index_cid, nbytes = struct.unpack_from("<BQHI", rec, pos)
+    except struct.error:
+        raise _Corrupt("message index offset out of range") from None
+    if op != _MESSAGE_INDEX or index_cid != cid or nbytes % 16 or pos + 15 + nbytes > len(rec):
+        raise _Corrupt(f"bad message index record for channel {cid}")
+    entries = np.frombuffer(rec, dtype="<u8", count=nbytes // 8, offset=pos + 15)
+    result: list[int] = entries[1::2].tolist()
+    return result
+
+
+def _attachment(body: memoryview) -> tuple[str, bytes]:
+    """Name and data of an attachment record body, CRC checked."""
+    attachment = _read_record(Attachment, body)
+    (crc,) = struct.unpack_from("<I", body, len(body) - 4)
+    if crc != 0 and zlib.crc32(body[:-4]) != crc:
+        raise _Corrupt(f"attachment {attachment.name!r}: CRC mismatch")
+    return str(attachment.name), bytes(attachment.data)
+
+
+_OP_NAMES = {
+    0x01: "header",
+    _FOOTER: "footer",
+    _SCHEMA: "schema",
+    _CHANNEL: "channel",
+    _MESSAGE: "message",
+    _CHUNK: "chunk",
+    _MESSAGE_INDEX: "message index",
+    _ATTACHMENT: "attachment",
+    _METADATA: "metadata",
+}
+
+
+def _scan(f: IO[bytes], size: int, sel: _Selection) -> _Raw:
+    """Reads the file record by record from the start, stopping at the first damage.
+
+    This is the recovery path for unfinished files (like mcap's ``StreamReader``, but every
+    record is length-checked before it is parsed, so a cut-off chunk is dropped whole).
+    """
+    raw = _Raw()
+    f.seek(8)
+    offset = 8
+    while True:
+        head = f.read(9)
+        if len(head) < 9:
+            raw.problem = (
+                "file ends without footer" if not head else f"file ends inside record at {offset}"
+            )
+            break
+        op, length = _RECORD_HEAD.unpack(head)
+        name = _OP_NAMES.get(op, f"opcode {op:#x}")
+        if length > size - offset - 9:
+            raw.problem = f"{name} record at byte {offset} cut off ({size - offset} bytes left)"
+            break
+        body = memoryview(f.read(length))
+        if len(body) != length:
+            raw.problem = f"{name} record at byte {offset} cut off"
+            break
+        try:
+            if op == _CHUNK:
+                data, _, _ = _chunk_payload(body)
+                _split_chunk(data, raw, sel)
+            elif op == _MESSAGE:  # a message outside chunks
+                if length < 22:
+                    raise _Corrupt("message record too short")
+                cid, t = struct.unpack_from("<H4xQ", body, 0)
+                raw.counts[cid] = raw.counts.get(cid, 0) + 1
+                _note_time(raw, t)
+                if cid in sel.ids:
+                    raw.blobs.setdefault(cid, []).append(head + bytes(body))
+            elif op == _SCHEMA:
+                schema = _read_record(Schema, body)
+                raw.schemas[schema.id] = schema
+            elif op == _CHANNEL:
+                channel = _read_record(Channel, body)
+                raw.channels[channel.id] = channel
+                sel.add_channel(channel, raw.schemas)
+            elif op == _METADATA:
+                meta = _read_record(Metadata, body)
+                raw.metadata[meta.name] = meta.metadata
+                raw.metadata_names.append(meta.name)
+            elif op == _ATTACHMENT:
+                attachment_name, attachment_data = _attachment(body)
+                raw.attachments[attachment_name] = attachment_data
+                raw.attachment_names.append(attachment_name)
+            elif op == _FOOTER:
+                raw.complete = f.read(8) == _MAGIC
+                if not raw.complete:
+                    raw.problem = "footer not followed by the MCAP magic"
+                break
+        except (_Corrupt, McapError, struct.error, UnicodeDecodeError, ValueError) as e:
+            raw.problem = f"damaged {name} record at byte {offset}: {e}"
+            break
+        offset += 9 + length
+    return raw
+
+
+def _open(path: Path) -> tuple[IO[bytes], int]:
+    try:
+        f = open(path, "rb")  # noqa: SIM115 (closed by the caller)
+    except FileNotFoundError:
+        raise LogFormatError(f"{path}: no such file") from None
+    except OSError as e:
+        raise LogFormatError(f"{path}: cannot open: {e.strerror or e}") from None
+    try:
+        size = os.fstat(f.fileno()).st_size
+        head = f.read(8)
+    except OSError as e:
+        f.close()
+        raise LogFormatError(f"{path}: cannot read: {e.strerror or e}") from None
+    if head != _MAGIC:
+        f.close()
+        what = "empty file" if size == 0 else "it does not start with the MCAP magic bytes"
+        raise LogFormatError(f"{path}: not an MCAP file ({what})")
+    return f, size
+
+
+def _collect(path: Path, sel: _Selection, t0: int | None = None, t1: int | None = None) -> _Raw:
+    f, size = _open(path)
+    try:
+        raw: _Raw | None = None
+        try:
+            raw = _read_indexed(f, size, sel, t0, t1)
+        except (_Corrupt, McapError, struct.error, UnicodeDecodeError, ValueError):
+            sel.ids.clear()
+            raw = None  # the indexes lie; read what the data section holds
+        if raw is None:
+            raw = _scan(f, size, sel)
+        return raw
+    except OSError as e:
+        raise LogFormatError(f"{path}: cannot read: {e.strerror or e}") from None
+    finally:
+        f.close()
+
+
+def _json_metadata(path: Path, channel: Channel, key: str, default: Any) -> Any:
+    text = channel.metadata.get(key)
+    if text is None:
+        return default
+    try:
+        value = json.loads(text)
+    except ValueError:
+        raise LogFormatError(
+            f"{path}: {channel.topic}: channel metadata {key!r} is not valid JSON"
+        ) from None
+    if not isinstance(value, type(default)):
+        raise LogFormatError(
+            f"{path}: {channel.topic}: channel metadata {key!r} is not a JSON "
+            f"{'list' if isinstance(default, list) else 'object'}"
+        )
+    return value
+
+
+def _record_dtype(lengths: Sequence[int]) -> np.dtype[Any]:
+    """numpy dtype of a whole message record (MCAP header + CDR) of a musclerun stream."""
+    spec: list[tuple[Any, ...]] = [
+        ("op", "u1"),
+        ("len", "<u8"),
+        ("chan", "<u2"),
+        ("seq", "<u4"),
+        ("log", "<u8"),
+        ("pub", "<u8"),
+        ("cdr", "<u4"),
+    ]
+    for i, n in enumerate(lengths):
+        spec += [(f"n{i}", "<u4"), (f"p{i}", "<u4"), (f"f{i}", "<f8", (n,))]
+    return np.dtype(spec)
+
+
+def _layout(first: bytes, nfields: int) -> list[int] | None:
+    """Field lengths from the CDR counts of a message record; None if not our layout."""
+    (length,) = struct.unpack_from("<Q", first, 1)
+    payload = first[_MESSAGE_HEAD_LEN : 9 + length]
+    if payload[:4] != _CDR_LE:
+        return None
+    lengths: list[int] = []
+    pos = 0  # relative to the end of the CDR header
+    body = payload[4:]
+    for _ in range(nfields):
+        pos = (pos + 3) & ~3
+        if pos + 4 > len(body):
+            return None
+        (n,) = struct.unpack_from("<I", body, pos)
+        pos = ((pos + 4 + 7) & ~7) + 8 * n
+        if n < 1:
+            return None
+        lengths.append(n)
+    return lengths if pos == len(body) else None
+
+
+def _decode_stream(
+    path: Path,
+    channel: Channel,
+    field_names: list[str],
+    blobs: list[bytes],
+    t0: int | None,
+    t1: int | None,
+) -> Stream:
+    topic = channel.topic
+    names = [str(s) for s in _json_metadata(path, channel, "names", [])]
+    units = {str(k): str(v) for k, v in _json_metadata(path, channel, "units", {}).items()}
+    blob = blobs[0] if len(blobs) == 1 else b"".join(blobs)
+    if not blob:
+        lengths_meta = _json_metadata(path, channel, "lengths", {})
+        return Stream(
+            topic=topic,
+            names=names,
+            time_s=np.empty(0),
+            fields={k: np.empty((0, int(lengths_meta.get(k, 0)))) for k in field_names},
+            units=units,
+        )
+    lengths = _layout(blob, len(field_names))
+    if lengths is None:
+        raise LogFormatError(
+            f"{path}: {topic}: messages do not have the musclerun CDR layout "
+            f"(float64[] fields {field_names})"
+        )
+    dtype = _record_dtype(lengths)
+    if len(blob) % dtype.itemsize:
+        raise LogFormatError(f"{path}: {topic}: messages differ in size (field lengths changed)")
+    arr = np.frombuffer(blob, dtype=dtype)
+    ok = (
+        bool(np.all(arr["op"] == _MESSAGE))
+        and bool(np.all(arr["len"] == dtype.itemsize - 9))
+        and bool(np.all(arr["chan"] == channel.id))
+        and bool(np.all(arr["cdr"] == _CDR_LE_U32))
+    )
+    ok = ok and all(bool(np.all(arr[f"n{i}"] == n)) for i, n in enumerate(lengths))
+    if not ok:
+        raise LogFormatError(f"{path}: {topic}: messages differ in layout (field lengths changed)")
+    times = arr["log"].astype(np.int64)
+    index: npt.NDArray[np.intp] | None = None
+    if times.size > 1 and bool(np.any(times[1:] < times[:-1])):
+        index = np.argsort(times, kind="stable")
+    if t0 is not None or t1 is not None:
+        keep = np.ones(times.shape, dtype=bool)
+        if t0 is not None:
+            keep &= times >= t0
+        if t1 is not None:
+            keep &= times <= t1
+        if not keep.all():
+            index = np.flatnonzero(keep) if index is None else index[keep[index]]
+    if index is not None:
+        times = times[index]
+        fields = {k: arr[f"f{i}"][index].astype(np.float64) for i, k in enumerate(field_names)}
+    else:
+        fields = {k: arr[f"f{i}"].astype(np.float64) for i, k in enumerate(field_names)}
+    return Stream(topic=topic, names=names, time_s=times / 1e9, fields=fields, units=units)
+
+
+def _seconds_to_ns(t: float | None, what: str) -> int | None:
+    if t is None:
+        return None
+    if not math.isfinite(t):
+        raise ValueError(f"{what} must be finite, got {t}")
+    return round(t * 1e9)
+
+
+def read_log(
+    path: Path | str,
+    topics: Sequence[str] | None = None,
+    *,
+    start_s: float | None = None,
+    end_s: float | None = None,
+) -> Log:
+    """Reads a musclerun log.
+
+    Args:
+        path: the MCAP file.
+        topics: topics to decode (``LogFormatError`` if one is absent or is not a float64
+            stream); ``None``: every musclerun stream (other channels are skipped).
+        start_s, end_s: keep messages with ``start_s <= t <= end_s`` (simulation seconds,
+            both inclusive, compared after rounding to integer nanoseconds).
+
+    Raises:
+        LogFormatError: missing/unreadable file, not MCAP, requested topic absent or not a
+            musclerun stream, inconsistent messages. The message names the file.
+
+    An unfinished file (writer killed before ``close()``, truncated, damaged) is read up to the
+    first damage: every complete chunk that reached the disk (all data before the writer's last
+    flush) is recovered, ``Log.complete`` is ``False`` and a :class:`LogRecoveryWarning` says
+    how many messages were recovered, up to what time.
+    """
+    path = Path(path)
+    if isinstance(topics, str):
+        topics = [topics]
+    t0 = _seconds_to_ns(start_s, "start_s")
+    t1 = _seconds_to_ns(end_s, "end_s")
+    if t0 is not None and t1 is not None and t0 > t1:
+        raise ValueError(f"start_s ({start_s}) is after end_s ({end_s})")
+    wanted = None if topics is None else set(topics)
+    raw = _collect(path, _Selection(wanted, collect=True), t0, t1)
+
+    by_topic: dict[str, Channel] = {}
+    for channel in sorted(raw.channels.values(), key=lambda c: c.id):
+        by_topic.setdefault(channel.topic, channel)
+    if topics is None:
+        selected = [t for t, c in by_topic.items() if _field_names(raw.schemas.get(c.schema_id), c)]
+    else:
+        missing = [t for t in topics if t not in by_topic]
+        if missing:
+            state = "" if raw.complete else " (unfinished file)"
+            raise LogFormatError(
+                f"{path}: topic(s) {missing} not in log{state}; topics present: "
+                f"{sorted(by_topic) or 'none'}"
+            )
+        selected = list(dict.fromkeys(topics))
+    streams: dict[str, Stream] = {}
+    for topic in selected:
+        channel = by_topic[topic]
+        schema = raw.schemas.get(channel.schema_id)
+        field_names = _field_names(schema, channel)
+        if field_names is None:
+            raise LogFormatError(
+                f"{path}: {topic} is not a musclerun stream (schema "
+                f"{schema.name if schema else None!r}, encoding {channel.message_encoding!r}; "
+                "expected ros2msg float64[] fields in cdr)"
+            )
+        streams[topic] = _decode_stream(
+            path, channel, field_names, raw.blobs.get(channel.id, []), t0, t1
+        )
+    if not raw.complete:
+        n = sum(raw.counts.values())
+        until = "" if raw.end_ns is None else f" up to t = {raw.end_ns / 1e9:.9g} s"
+        warnings.warn(
+            f"{path}: unfinished MCAP log ({raw.problem}); recovered {n} complete messages{until}",
+            LogRecoveryWarning,
+            stacklevel=2,
+        )
+    return Log(
+        path=path,
+        streams=streams,
+        metadata=raw.metadata,
+        attachments=raw.attachments,
+        complete=raw.complete,
+    )
+
+
+def log_summary(path: Path | str) -> dict[str, Any]:
+    """A cheap overview of a log (for ``musclerun info``), from the summary section.
+
+    Unfinished files are scanned instead (messages are counted, not decoded). Returns::
+
+        {"path": str, "complete": bool, "problem": str (why incomplete, else ""),
+         "size_bytes": int, "message_count": int,
+         "start_s": float | None, "end_s": float | None,   # simulation time
+         "topics": {topic: {"messages": int, "schema": str, "fields": {name: length}}},
+         "metadata": [record names], "attachments": [attachment names]}
+
+    ``fields`` is empty for channels that are not musclerun streams.
+    """
+    path = Path(path)
+    raw = _collect(path, _Selection(None, collect=False))
+    topics: dict[str, dict[str, Any]] = {}
+    for channel in sorted(raw.channels.values(), key=lambda c: c.id):
+        schema = raw.schemas.get(channel.schema_id)
+        field_names = _field_names(schema, channel) or []
+        try:
+            lengths = _json_metadata(path, channel, "lengths", {})
+        except LogFormatError:
+            lengths = {}
+        entry = topics.setdefault(
+            channel.topic,
+            {
+                "messages": 0,
+                "schema": schema.name if schema else "",
+                "fields": {k: int(lengths.get(k, 0)) for k in field_names},
+            },
+        )
+        entry["messages"] += raw.counts.get(channel.id, 0)
+    return {
+        "path": str(path),
+        "complete": raw.complete,
+        "problem": raw.problem,
+        "size_bytes": path.stat().st_size,
+        "message_count": sum(raw.counts.values()),
+        "start_s": None if raw.start_ns is None else raw.start_ns / 1e9,
+        "end_s": None if raw.end_ns is None else raw.end_ns / 1e9,
+        "topics": topics,
+        "metadata": raw.metadata_names,
+        "attachments": raw.attachment_names,
+    }

@@ -1,0 +1,470 @@
+"""Gait metrics tested on synthetic legs with known answers (shared/GAIT_METRICS.md)."""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pytest
+
+from musclerun import gait
+from musclerun.gait import LEGS, TEMPLATES
+
+FS_HZ = 100.0
+MASS_KG = 0.6
+BODY_LENGTH_M = 0.24
+G = 9.81
+SPEED_M_PER_S = 0.07
+
+
+@dataclass
+class Synthetic:
+    """Consistent synthetic signals of a hexapod walking a template gait."""
+
+    time_s: np.ndarray
+    protraction_rad: np.ndarray
+    lift_rad: np.ndarray
+    contact_force_N: np.ndarray
+    stance: np.ndarray
+    body_position_m: np.ndarray
+    body_quat_wxyz: np.ndarray
+    force_N: np.ndarray
+    velocity_m_per_s: np.ndarray
+
+    def metrics(self, **kwargs: object) -> dict:
+        return gait.hexapod_metrics(
+            self.time_s,
+            self.protraction_rad,
+            self.lift_rad,
+            kwargs.pop("contact_force_N", self.contact_force_N),  # type: ignore[arg-type]
+            self.body_position_m,
+            self.body_quat_wxyz,
+            self.force_N,
+            self.velocity_m_per_s,
+            MASS_KG,
+            BODY_LENGTH_M,
+            **kwargs,  # type: ignore[arg-type]
+        )
+
+
+def synthetic_gait(
+    offsets_cycles: tuple[float, ...],
+    duty: float,
+    *,
+    freq_hz: float = 1.5,
+    duration_s: float = 20.0,
+    period_jitter: float = 0.04,
+    leg_jitter_s: float = 0.004,
+    seed: int = 0,
+) -> Synthetic:
+    """Legs stepping a template: leg j touches down at cycle k - offset_j (it leads L1).
+
+    Timing jitter: every stride period of the common rhythm is drawn independently
+    (relative std ``period_jitter``), and every touchdown and lift-off of every leg is
+    shifted independently (std ``leg_jitter_s``). Stance: foot down (lift ~0), loaded
+    (force = body weight / legs in stance), protraction moving backward linearly from +A to
+    -A. Swing: foot up (lift = L sin), unloaded, moving forward (-A cos). Sensor noise on all.
+    """
+    rng = np.random.default_rng(seed)
+    t = np.arange(0.0, duration_s, 1.0 / FS_HZ)
+    n_cycles = int(duration_s * freq_hz) + 8
+    periods = np.clip(1 + period_jitter * rng.standard_normal(n_cycles), 0.85, 1.15) / freq_hz
+    cycles = np.arange(n_cycles + 1) - 3.0
+    cycle_time = np.concatenate(([0.0], np.cumsum(periods))) - 3.0 / freq_hz
+    amp_p, amp_l = 0.35, 0.3
+    prot = np.zeros((t.size, 6))
+    lift = np.zeros((t.size, 6))
+    stance = np.zeros((t.size, 6), dtype=bool)
+    for j, o in enumerate(offsets_cycles):
+        k = np.arange(-2, n_cycles - 5)
+        td = np.interp(np.round(k - o, 12), cycles, cycle_time)
+        lo = np.interp(np.round(k - o + duty, 12), cycles, cycle_time)
+        td = td + leg_jitter_s * rng.standard_normal(td.size)
+        lo = lo + leg_jitter_s * rng.standard_normal(lo.size)
+        assert np.all(td[:-1] < lo[:-1]) and np.all(lo[:-1] < td[1:])
+        i = np.searchsorted(td, t, side="right") - 1
+        in_stance = t < lo[i]
+        frac_st = (t - td[i]) / (lo[i] - td[i])
+        frac_sw = (t - lo[i]) / (td[i + 1] - lo[i])
+        stance[:, j] = in_stance
+        prot[:, j] = np.where(in_stance, amp_p * (1 - 2 * frac_st), -amp_p * np.cos(np.pi * frac_sw))
+        lift[:, j] = np.where(in_stance, 0.0, amp_l * np.sin(np.pi * frac_sw))
+    n_stance = stance.sum(axis=1, keepdims=True)
+    load = np.where(stance, MASS_KG * G / np.maximum(n_stance, 1), 0.0)
+    contact = np.abs(load + 0.008 * rng.standard_normal(load.shape))
+    prot += 0.01 * rng.standard_normal(prot.shape)
+    lift += 0.003 * rng.standard_normal(lift.shape)
+    pos = np.stack((SPEED_M_PER_S * t, np.zeros_like(t), np.full_like(t, 0.05)), axis=1)
+    quat = np.tile([1.0, 0.0, 0.0, 0.0], (t.size, 1))
+    # 24 muscles, each pulling 1 N while its length oscillates
+    phase = 2 * np.pi * freq_hz * t[:, None] + np.linspace(0, 2 * np.pi, 24)[None, :]
+    force = -np.ones((t.size, 24))
+    velocity = 0.01 * np.cos(phase)
+    return Synthetic(t, prot, lift, contact, stance, pos, quat, force, velocity)
+
+
+def circ_diff_deg(a: float, b: float) -> float:
+    return abs((a - b + 180.0) % 360.0 - 180.0)
+
+
+MIRROR_TETRAPOD = gait.mirror_offsets(TEMPLATES["tetrapod"])
+
+
+@pytest.fixture(scope="module")
+def tripod() -> Synthetic:
+    return synthetic_gait(TEMPLATES["tripod"], 0.5, seed=1)
+
+
+@pytest.fixture(scope="module")
+def tripod_metrics(tripod: Synthetic) -> dict:
+    return tripod.metrics()
+
+
+# ---------------------------------------------------------------------- templates, end to end
+
+
+def test_tripod_template_gives_tripod_metrics(tripod_metrics: dict) -> None:
+    m = tripod_metrics
+    assert m["stance_source"] == "contacts"
+    assert m["r_tri"] > 0.9
+    assert m["r_a"] > 0.9 and m["r_b"] > 0.9
+    assert circ_diff_deg(m["tripod_phase_deg"], 180.0) < 15.0
+    assert m["tcs_mean"] > 0.8
+    assert m["tcs_steps"] >= 2 * 25  # two tripods, ~13 s window at 1.5 Hz
+    assert m["tcs_qualifying_steps"] == m["tcs_steps"]
+    assert m["gait_label"] == "tripod"
+    assert m["template_distance_rad"] < math.radians(15.0)
+    assert m["gait_class_fraction"]["tripod"] > 0.8
+    for leg in LEGS:
+        assert abs(m["duty_factor"][leg] - 0.5) < 0.05
+        assert abs(m["stride_frequency_hz"][leg] - 1.5) < 0.1
+        assert m["plv"][leg] > 0.9
+    assert m["r_tri_analytic"] > 0.8
+
+
+@pytest.mark.parametrize(
+    ("name", "offsets", "duty"),
+    [
+        ("tripod", TEMPLATES["tripod"], 1 / 2),
+        ("tetrapod", TEMPLATES["tetrapod"], 2 / 3),
+        ("tetrapod", MIRROR_TETRAPOD, 2 / 3),
+        ("wave", TEMPLATES["wave"], 5 / 6),
+    ],
+)
+def test_template_label_duty_and_relative_phases(
+    name: str, offsets: tuple[float, ...], duty: float
+) -> None:
+    # The ideal tetrapod's tripod-A swings abut exactly (L3 lifts off when L1 and R2 touch
+    # down), so any independent per-leg jitter would create genuine triple overlaps
+    # (t2 > 0). Its legs therefore get only the common stride-period jitter.
+    leg_jitter = 0.0 if name == "tetrapod" else 0.004
+    m = synthetic_gait(offsets, duty, leg_jitter_s=leg_jitter, seed=2).metrics()
+    assert m["gait_label"] == name
+    assert m["template_distance_rad"] < math.radians(15.0)
+    for leg, o in zip(LEGS, offsets, strict=True):
+        assert abs(m["duty_factor"][leg] - duty) < 0.05
+        assert circ_diff_deg(m["relative_phase_deg"][leg], 360.0 * o) < 15.0
+    if name != "tripod":
+        assert m["r_tri"] < 0.5
+        assert m["tcs_steps"] > 0
+        assert m["tcs_qualifying_steps"] == 0
+        assert m["tcs_mean"] == 0.0
+    if name == "tetrapod":
+        assert m["gait_class_fraction"]["tetrapod"] > 0.9
+
+
+def test_tetrapod_with_leg_jitter_has_only_marginal_tripod_overlap() -> None:
+    m = synthetic_gait(TEMPLATES["tetrapod"], 2 / 3, leg_jitter_s=0.004, seed=3).metrics()
+    assert m["gait_label"] == "tetrapod"
+    assert m["r_tri"] < 0.5
+    assert m["tcs_mean"] < 0.05
+
+
+def test_lift_fallback_gives_same_label_as_contacts(tripod: Synthetic, tripod_metrics: dict) -> None:
+    m = tripod.metrics(contact_force_N=None)
+    assert m["stance_source"] == "lift"
+    assert m["contact_threshold_N"] is None
+    assert m["gait_label"] == tripod_metrics["gait_label"] == "tripod"
+    assert m["r_tri"] > 0.9
+    for leg in LEGS:
+        assert abs(m["stride_frequency_hz"][leg] - 1.5) < 0.1
+
+
+def test_metrics_dict_is_plain_json(tripod_metrics: dict) -> None:
+    text = json.dumps(tripod_metrics, allow_nan=False)
+    assert json.loads(text) == tripod_metrics
+    assert len(tripod_metrics["relative_phase_matrix_deg"]) == 6
+    assert all(len(row) == 6 for row in tripod_metrics["plv_matrix"])
+
+
+def test_default_window_is_last_two_thirds(tripod: Synthetic, tripod_metrics: dict) -> None:
+    t_end = float(tripod.time_s[-1])
+    start, end = tripod_metrics["window_s"]
+    assert start == pytest.approx(t_end / 3.0, abs=0.011)
+    assert end == pytest.approx(t_end)
+    m = tripod.metrics(start_s=2.0, end_s=8.0)
+    assert m["window_s"] == pytest.approx([2.0, 8.0])
+    with pytest.raises(ValueError, match="end_s > start_s"):
+        tripod.metrics(start_s=8.0, end_s=2.0)
+
+
+def test_body_speed_and_work_in_synthetic_run(tripod_metrics: dict) -> None:
+    m = tripod_metrics
+    assert m["forward_speed_m_per_s"] == pytest.approx(SPEED_M_PER_S, rel=1e-6)
+    assert m["forward_speed_body_lengths_per_s"] == pytest.approx(SPEED_M_PER_S / BODY_LENGTH_M)
+    assert m["muscle_work_J"] > 0
+    assert m["cost_of_transport"] == pytest.approx(
+        m["muscle_work_J"] / (MASS_KG * G * m["forward_distance_m"])
+    )
+
+
+def test_analysis_arrays_have_documented_shapes(tripod: Synthetic) -> None:
+    a = gait.analyse_hexapod(
+        tripod.time_s,
+        tripod.protraction_rad,
+        tripod.lift_rad,
+        tripod.contact_force_N,
+        None,
+        None,
+        None,
+        None,
+        MASS_KG,
+        BODY_LENGTH_M,
+    )
+    n = tripod.time_s.size
+    assert a.stance.shape == a.phase_rad.shape == a.analytic_phase_rad.shape == (n, 6)
+    assert a.r_tri_series.shape == a.window.shape == (n,)
+    np.testing.assert_array_equal(a.stance, tripod.stance)  # noise never crosses threshold
+    assert np.nanmin(a.r_tri_series[a.window]) > 0.8
+    assert a.metrics["muscle_work_J"] is None and a.metrics["forward_speed_m_per_s"] is None
+
+
+# ---------------------------------------------------------------------- standing robot
+
+
+@pytest.mark.parametrize("with_contacts", [True, False])
+def test_standing_robot_does_not_crash(with_contacts: bool) -> None:
+    rng = np.random.default_rng(4)
+    t = np.arange(0.0, 10.0, 0.01)
+    n = t.size
+    prot = 0.1 + 1e-4 * rng.standard_normal((n, 6))
+    lift = np.full((n, 6), -0.05)
+    contact = np.full((n, 6), MASS_KG * G / 6) if with_contacts else None
+    pos = np.tile([0.0, 0.0, 0.05], (n, 1))
+    quat = np.tile([1.0, 0.0, 0.0, 0.0], (n, 1))
+    force = np.full((n, 24), -0.5)
+    vel = np.zeros((n, 24))
+    m = gait.hexapod_metrics(t, prot, lift, contact, pos, quat, force, vel, MASS_KG, BODY_LENGTH_M)
+    json.dumps(m, allow_nan=False)
+    assert m["gait_label"] == "none"
+    assert m["template_distance_rad"] is None
+    assert m["r_tri"] == 0.0
+    assert m["tcs_steps"] == 0 and m["tcs_mean"] is None
+    assert m["gait_class_fraction"]["grounded"] == 1.0
+    assert all(m["stride_frequency_hz"][leg] is None for leg in LEGS)
+    assert m["muscle_work_J"] == 0.0
+    assert m["cost_of_transport"] is None
+    assert m["forward_speed_m_per_s"] == pytest.approx(0.0)
+
+
+# ---------------------------------------------------------------------- stance and events
+
+
+def test_debouncing_removes_one_sample_glitches() -> None:
+    force = np.zeros((100, 6))
+    force[20:60] = 2.0
+    force[40, 0] = 0.0  # one-sample loss of contact in stance
+    force[80, 1] = 2.0  # one-sample contact spike in swing
+    stance = gait.stance_from_contacts(force, threshold_N=0.05, min_phase_samples=3)
+    expected = np.zeros(100, dtype=bool)
+    expected[20:60] = True
+    for j in range(6):
+        np.testing.assert_array_equal(stance[:, j], expected)
+    td, lo = gait.events(stance)
+    assert [list(x) for x in td] == [[20]] * 6
+    assert [list(x) for x in lo] == [[60]] * 6
+    raw = gait.stance_from_contacts(force, threshold_N=0.05, min_phase_samples=1)
+    assert len(gait.events(raw)[0][0]) == 2  # the glitch is real without debouncing
+
+
+def test_debounce_leaves_no_short_run_and_keeps_long_runs() -> None:
+    rng = np.random.default_rng(5)
+    base = (np.arange(2000) // 50) % 2 == 0  # runs of 50 samples
+    noisy = base ^ (rng.random(2000) < 0.03)
+    out = gait.debounce(noisy, 4)
+    change = np.flatnonzero(out[1:] != out[:-1]) + 1
+    runs = np.diff(np.concatenate(([0], change, [out.size])))
+    assert runs.min() >= 4
+    assert np.mean(out == base) > 0.97
+    np.testing.assert_array_equal(gait.debounce(out, 4), out)
+
+
+def test_schmitt_trigger_holds_state_between_levels() -> None:
+    lift = np.array([0.0, 0.05, 0.2, 0.08, 0.05, 0.01, 0.05, 0.2])[:, None]
+    stance = gait.stance_from_lift(lift, low=0.03, high=0.1)[:, 0]
+    assert stance.tolist() == [True, True, False, False, False, True, True, False]
+
+
+def test_event_phase_is_linear_between_touchdowns() -> None:
+    t = np.arange(0.0, 3.0, 0.01)
+    phase = gait.event_phase(t, [np.array([0.5, 1.5, 2.5]), np.array([1.0])])
+    assert np.isnan(phase[t < 0.5, 0]).all() and np.isnan(phase[t > 2.5 + 1e-9, 0]).all()
+    assert phase[100, 0] == pytest.approx(np.pi)  # t = 1.0: half-way through stride 0
+    assert phase[200, 0] == pytest.approx(3 * np.pi)
+    assert np.isnan(phase[:, 1]).all()
+
+
+def test_tcs_of_hand_made_swings() -> None:
+    """Tripod A swings [0, .4), [.1, .4), [0, .5) of each 1 s cycle: t2/t1 = .3/.5; B: 1."""
+    t = np.round(np.arange(0.0, 6.0, 0.01), 10)
+    phase = np.mod(t, 1.0)
+    swing_intervals = {
+        "L1": (0.0, 0.4),
+        "R2": (0.1, 0.4),
+        "L3": (0.0, 0.5),
+        "R1": (0.5, 0.9),
+        "L2": (0.5, 0.9),
+        "R3": (0.5, 0.9),
+    }
+    stance = np.ones((t.size, 6), dtype=bool)
+    for j, leg in enumerate(LEGS):
+        a, b = swing_intervals[leg]
+        stance[:, j] = ~((phase >= a - 1e-9) & (phase < b - 1e-9))
+    res = gait.tripod_coordination_strength(t, stance)
+    a_steps = res.values[res.values < 0.8]
+    assert res.steps >= 9 and res.qualifying_steps == res.steps
+    np.testing.assert_allclose(a_steps, 0.6, atol=1e-9)
+    np.testing.assert_allclose(res.values[res.values >= 0.8], 1.0)
+    # a window excludes swings that do not lie entirely inside it
+    assert gait.tripod_coordination_strength(t, stance, 1.05, 2.95).steps == 3
+
+
+def test_gait_classes_of_hand_made_patterns() -> None:
+    rows = [
+        [1, 1, 1, 1, 1, 1],  # grounded
+        [0, 0, 0, 0, 0, 0],  # airborne
+        [0, 1, 0, 1, 0, 1],  # tripod A (L1, L3, R2) swinging
+        [1, 0, 1, 0, 1, 0],  # tripod B swinging
+        [1, 0, 1, 0, 1, 1],  # L2, R1 swinging: tetrapod pair
+        [0, 1, 1, 1, 0, 1],  # L1, R2 swinging: tetrapod pair
+        [0, 0, 1, 1, 1, 1],  # L1, L2: other
+        [0, 1, 0, 1, 1, 1],  # L1, L3: other
+    ]
+    frac = gait.gait_class_fractions(np.array(rows, dtype=bool))
+    assert frac == {
+        "tripod": 2 / 8,
+        "tetrapod": 2 / 8,
+        "grounded": 1 / 8,
+        "airborne": 1 / 8,
+        "other": 2 / 8,
+    }
+
+
+def test_templates_are_their_own_nearest_template() -> None:
+    for name, offsets in TEMPLATES.items():
+        label, distance, distances = gait.nearest_template(2 * np.pi * np.array(offsets))
+        assert label == name and distance == pytest.approx(0.0, abs=1e-12)
+        assert min(d for n, d in distances.items() if n != name) > 1.0
+    # the wave and the tripod are mirror-symmetric; the tetrapod is not
+    assert gait.mirror_offsets(TEMPLATES["wave"]) == pytest.approx(TEMPLATES["wave"])
+    assert gait.mirror_offsets(TEMPLATES["tripod"]) == pytest.approx(TEMPLATES["tripod"])
+    label, _, _ = gait.nearest_template(2 * np.pi * np.array(MIRROR_TETRAPOD), mirror=False)
+    assert label == "wave"  # why mirroring is on by default
+    label, _, _ = gait.nearest_template(np.array([0, 1, 2, np.nan, 0, 1]))
+    assert label == "none"
+
+
+# ---------------------------------------------------------------------- whole body
+
+
+def test_forward_speed_along_rotated_heading() -> None:
+    t = np.arange(0.0, 10.0, 0.01)
+    heading = math.radians(30.0)
+    speed = 0.12
+    sway = 0.005 * np.sin(2 * np.pi * 1.5 * t)  # side-to-side sway of a walking torso
+    along = speed * t
+    pos = np.stack(
+        (
+            1.0 + along * math.cos(heading) - sway * math.sin(heading),
+            -2.0 + along * math.sin(heading) + sway * math.cos(heading),
+            np.full_like(t, 0.05),
+        ),
+        axis=1,
+    )
+    quat = np.tile([math.cos(heading / 2), 0.0, 0.0, math.sin(heading / 2)], (t.size, 1))
+    motion = gait.body_motion(t, pos, quat)
+    assert motion["forward_speed_m_per_s"] == pytest.approx(speed, rel=1e-3)
+    assert motion["lateral_drift_m"] == pytest.approx(sway[-1] - sway[0], abs=1e-9)
+    assert motion["heading_drift_deg_per_s"] == pytest.approx(0.0, abs=1e-9)
+    # the robot's heading, not the world x axis, defines "forward"
+    backward = gait.body_motion(t, pos, np.tile([0.0, 0.0, 0.0, 1.0], (t.size, 1)))
+    assert backward["forward_speed_m_per_s"] < 0
+
+
+def test_heading_drift_of_turning_torso() -> None:
+    t = np.arange(0.0, 20.0, 0.01)
+    rate_deg_per_s = -7.5  # turning right, past +-180 deg
+    yaw = np.radians(170.0 + rate_deg_per_s * t)
+    quat = np.stack((np.cos(yaw / 2), np.zeros_like(t), np.zeros_like(t), np.sin(yaw / 2)), axis=1)
+    pos = np.zeros((t.size, 3))
+    motion = gait.body_motion(t, pos, quat)
+    assert motion["heading_drift_deg_per_s"] == pytest.approx(rate_deg_per_s, rel=1e-6)
+    assert motion["heading_change_deg"] == pytest.approx(rate_deg_per_s * t[-1], rel=1e-6)
+
+
+def test_muscle_work_sign_convention() -> None:
+    t = np.linspace(0.0, 1.0, 101)
+    pulling = -2.0 * np.ones(101)
+    force = np.stack((pulling, pulling, np.zeros(101)), axis=1)
+    velocity = np.stack(
+        (
+            -0.1 * np.ones(101),  # pulls while shortening: delivers 0.2 W
+            +0.1 * np.ones(101),  # pulls while being stretched: absorbs, no positive work
+            -0.1 * np.ones(101),  # slack: no force, no work
+        ),
+        axis=1,
+    )
+    assert gait.muscle_positive_work(t, force, velocity) == pytest.approx(0.2)
+    assert gait.muscle_positive_work(t, force[:, 1:], velocity[:, 1:]) == 0.0
+    assert gait.cost_of_transport(0.2, MASS_KG, 0.5) == pytest.approx(0.2 / (MASS_KG * G * 0.5))
+    assert math.isnan(gait.cost_of_transport(0.2, MASS_KG, 0.0))
+
+
+# ---------------------------------------------------------------------- single joint / leg
+
+
+def test_oscillation_of_known_sinusoid() -> None:
+    rng = np.random.default_rng(6)
+    t = np.arange(0.0, 10.0, 0.01)
+    x = 0.2 + 0.3 * np.sin(2 * np.pi * 1.7 * t) + 0.005 * rng.standard_normal(t.size)
+    osc = gait.oscillation(x, t)
+    assert osc.amplitude == pytest.approx(0.3, rel=0.03)
+    assert osc.frequency_hz == pytest.approx(1.7, rel=0.01)
+    assert osc.sustained and osc.amplitude_ratio == pytest.approx(1.0, abs=0.05)
+    decaying = gait.oscillation(np.exp(-t / 2.0) * np.sin(2 * np.pi * 1.7 * t), t)
+    assert not decaying.sustained and decaying.amplitude_ratio < 0.5
+    flat = gait.oscillation(np.full(t.size, 0.4), t)
+    assert flat.amplitude == 0.0 and math.isnan(flat.frequency_hz) and not flat.sustained
+
+
+@pytest.mark.parametrize(("shift_deg", "lag_deg"), [(-90.0, 90.0), (90.0, -90.0), (180.0, 180.0)])
+def test_relative_phase_sign_convention(shift_deg: float, lag_deg: float) -> None:
+    """b = sin(w t + shift): shift -90 deg means b lags a by +90 deg."""
+    t = np.arange(0.0, 8.0, 0.01)
+    w = 2 * np.pi * 1.25
+    a = 1.0 + np.sin(w * t)
+    b = 0.3 * np.sin(w * t + math.radians(shift_deg))
+    rel = gait.relative_phase(a, b, t)
+    assert circ_diff_deg(rel.lag_deg, lag_deg) < 2.0
+    assert -180.0 < rel.lag_deg <= 180.0
+    assert rel.plv > 0.99
+    banded = gait.relative_phase(a, b, t, freq_hz=1.25)
+    assert circ_diff_deg(banded.lag_deg, lag_deg) < 2.0
+
+
+def test_relative_phase_of_flat_signal_is_undefined() -> None:
+    t = np.arange(0.0, 4.0, 0.01)
+    rel = gait.relative_phase(np.sin(t), np.zeros_like(t), t)
+    assert math.isnan(rel.lag_deg) and math.isnan(rel.plv)
