@@ -1,0 +1,194 @@
+"""The ``musclerun`` command line: parse, call the library, print.
+
+Heavy imports (mujoco, matplotlib) happen inside the commands. Every user error is a
+:class:`~musclerun.errors.MusclerunError` and is printed as one line with exit code 2.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+
+from musclerun.errors import MusclerunError
+
+app = typer.Typer(
+    add_completion=False,
+    no_args_is_help=True,
+    pretty_exceptions_enable=False,
+    help="Self-organized control of muscle-driven robots: simulate, validate, analyse.",
+)
+
+
+@contextmanager
+def user_errors() -> Iterator[None]:
+    """Turn user errors into one line on stderr and exit code 2 (no traceback)."""
+    try:
+        yield
+    except MusclerunError as err:
+        typer.echo(f"error: {err}", err=True)
+        raise typer.Exit(2) from None
+
+
+def _fmt_bytes(n: int) -> str:
+    for unit in ("B", "KB", "MB", "GB"):
+        if n < 1024 or unit == "GB":
+            return f"{n:.0f} {unit}" if unit == "B" else f"{n:.1f} {unit}"
+        n /= 1024  # type: ignore[assignment]
+    return f"{n} B"
+
+
+def _progress(total_s: float, label: str) -> tuple[Callable[[float], None], Callable[[], None]]:
+    """A progress bar over simulated time (to stderr), and a function that closes it."""
+    bar = typer.progressbar(length=1000, label=label, file=sys.stderr, show_eta=True)
+    bar.__enter__()
+    state = {"done": 0}
+
+    def update(t: float) -> None:
+        target = min(1000, int(1000 * t / total_s)) if total_s > 0 else 1000
+        if target > state["done"]:
+            bar.update(target - state["done"])
+            state["done"] = target
+
+    def close() -> None:
+        bar.__exit__(None, None, None)
+
+    return update, close
+
+
+@app.command()
+def simulate(
+    experiment: Annotated[Path, typer.Argument(help="experiment YAML file")],
+    output: Annotated[Path | None, typer.Option("-o", "--output", help="MCAP log path")] = None,
+    set_: Annotated[
+        list[str] | None,
+        typer.Option("--set", help="override a key: dotted.key=value (repeatable)"),
+    ] = None,
+    seed: Annotated[int | None, typer.Option(help="override the seed")] = None,
+    duration: Annotated[float | None, typer.Option(help="override duration_s [s]")] = None,
+    no_log: Annotated[bool, typer.Option("--no-log", help="do not write a log")] = False,
+    quiet: Annotated[bool, typer.Option("-q", "--quiet", help="no progress bar")] = False,
+) -> None:
+    """Run one experiment headless and write its MCAP log."""
+    with user_errors():
+        from musclerun.config import load_experiment
+        from musclerun.expand import resolve
+        from musclerun.simulate import simulate as run_simulation
+
+        exp = load_experiment(experiment, set_, seed=seed, duration_s=duration)
+        run = resolve(exp, experiment)
+        _print_gamma(run)
+        update, close = (None, None) if quiet else _progress(exp.duration_s, "simulating")
+        try:
+            result = run_simulation(
+                run, output, progress=update, log_enabled=False if no_log else None
+            )
+        finally:
+            if close is not None:
+                close()
+        where = f"{result.log_path} ({_fmt_bytes(result.log_bytes)})" if result.log_path else "-"
+        typer.echo(
+            f"{result.status}: {result.steps} steps, {result.sim_time_s:.3f} s simulated in "
+            f"{result.wall_time_s:.2f} s wall (real-time factor {result.real_time_factor:.1f}); "
+            f"log: {where}"
+        )
+        if result.message:
+            typer.echo(result.message)
+        if result.status == "interrupted":
+            raise typer.Exit(130)
+
+
+def _print_gamma(run: Any) -> None:
+    if run.experiment.muscle.gamma_N_s_per_m == "critical":
+        g = run.muscle.gamma_N_s_per_m
+        typer.echo(
+            f"gamma: critical damping resolved to {g.min():.1f}..{g.max():.1f} N s/m", err=True
+        )
+
+
+@app.command()
+def validate(
+    experiment: Annotated[Path, typer.Argument(help="experiment YAML file")],
+    set_: Annotated[
+        list[str] | None,
+        typer.Option("--set", help="override a key: dotted.key=value (repeatable)"),
+    ] = None,
+    show_matrix: Annotated[bool, typer.Option("--matrix/--no-matrix")] = True,
+) -> None:
+    """Check an experiment, print it resolved, and where each neuron sits w.r.t. the Hopf line."""
+    with user_errors():
+        import numpy as np
+
+        from musclerun.config import load_experiment
+        from musclerun.expand import resolve
+        from musclerun.neuron import hopf_margin
+
+        exp = load_experiment(experiment, set_)
+        run = resolve(exp, experiment)
+        typer.echo(f"experiment {exp.name}: {experiment}")
+        typer.echo(f"model: {exp.model}")
+        typer.echo(
+            f"duration {exp.duration_s} s, timestep {exp.timestep_s} s, control period "
+            f"{exp.control_dt_s} s ({exp.substeps} step(s)), log {exp.log.rate_hz:g} Hz, "
+            f"seed {exp.seed}"
+        )
+        margin = hopf_margin(run.neuron)
+        typer.echo(
+            "muscle            s_min[m]  s_max[m]  m_eff[kg]  gamma[N s/m]  "
+            "w_y   Hopf w_y  regime"
+        )
+        for i, name in enumerate(run.muscle_names):
+            hopf = run.neuron.w_y[i] + margin[i]
+            regime = "attractoring" if margin[i] > 0 else "CPG (self-oscillating)"
+            if abs(run.neuron.y_b[i] - 0.5) > 1e-12:
+                regime += " (Hopf line exact only for y_b=0.5)"
+            typer.echo(
+                f"{name:16s} {run.s_min_m[i]:9.5f} {run.s_max_m[i]:9.5f} "
+                f"{run.effective_mass_kg[i]:10.3f} {run.muscle.gamma_N_s_per_m[i]:12.2f}  "
+                f"{run.neuron.w_y[i]:5.3f}  {hopf:7.3f}  {regime} (margin {margin[i]:+.3f})"
+            )
+        n_cpg = int(np.sum(margin <= 0))
+        typer.echo(
+            f"{len(margin) - n_cpg} of {len(margin)} neurons attractoring, {n_cpg} above the "
+            "Hopf line"
+        )
+        if show_matrix:
+            typer.echo("mixing matrix (row: muscle target, entries: weight of neuron column):")
+            typer.echo(format_mixing(run.muscle_names, run.mixing))
+
+
+def format_mixing(names: list[str], mixing: Any) -> str:
+    """Compact rows ``target: self 0.55 | L1_down 0.15 ...`` of the mixing matrix."""
+    lines = []
+    for i, name in enumerate(names):
+        parts = [f"self {mixing[i, i]:.2f}"]
+        parts += [
+            f"{names[j]} {mixing[i, j]:.2f}"
+            for j in range(len(names))
+            if j != i and mixing[i, j] > 0
+        ]
+        lines.append(f"  {name:10s} " + " | ".join(parts))
+    return "\n".join(lines)
+
+
+@app.command()
+def info(log: Annotated[Path, typer.Argument(help="MCAP log written by simulate")]) -> None:
+    """Topics, message counts, duration and the embedded experiment of a log."""
+    with user_errors():
+        from musclerun.record import log_summary
+
+        s = log_summary(log)
+        typer.echo(json.dumps(s, indent=2, default=str))
+
+
+def main() -> None:  # pragma: no cover - console entry point
+    app()
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main()
