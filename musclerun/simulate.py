@@ -206,11 +206,11 @@ def simulate(
     has_legs, has_torso, has_feet = bool(body.legs), body.torso_id is not None, bool(
         body.foot_names
     )
-    status, message, steps = "completed", "", 0
+    status, message, steps, sim_t = "completed", "", 0, 0.0
     t0 = time.perf_counter()
     error: SimulationUnstable | None = None
     try:
-        with _stop_on_signals() as stop:
+        with _stop_on_signals() as stop, _capture_mujoco_warnings() as mj_warnings:
             for k in range(n_control):
                 mujoco.mj_step1(m, d)
                 length = body.muscle_lengths()
@@ -230,6 +230,7 @@ def simulate(
                 for _ in range(substeps - 1):
                     mujoco.mj_step(m, d)
                     steps += 1
+                sim_t = (k + 1) * exp.control_dt_s  # MuJoCo resets d.time on a bad state
                 if writer is not None and log_now:
                     writer.write("/neurons", t_ns, (ctrl.x, ctrl.b, ctrl.y))
                     writer.write(
@@ -249,9 +250,10 @@ def simulate(
                     problem = _instability(body, ctrl)
                     if problem:
                         status = "unstable"
+                        detail = f": {mj_warnings[0]}" if mj_warnings else ""
                         message = (
-                            f"{run.source}: simulation became unstable at t = {d.time:.4f} s "
-                            f"({problem}); try a smaller timestep_s or control_period_s, "
+                            f"{run.source}: simulation became unstable at t = {sim_t:.4f} s "
+                            f"({problem}{detail}); try a smaller timestep_s or control_period_s, "
                             "or a larger muscle.gamma_N_s_per_m"
                         )
                         error = SimulationUnstable(message)
@@ -259,10 +261,10 @@ def simulate(
                 if writer is not None and k % flush_every == flush_every - 1:
                     writer.flush()
                 if progress is not None and k % report_every == 0:
-                    progress(d.time)
+                    progress(sim_t)
                 if stop.is_set():
                     status = "interrupted"
-                    message = f"interrupted at t = {d.time:.3f} s; the log was finished cleanly"
+                    message = f"interrupted at t = {sim_t:.3f} s; the log was finished cleanly"
                     break
     finally:
         wall = time.perf_counter() - t0
@@ -270,17 +272,29 @@ def simulate(
         if writer is not None:
             writer.add_metadata(
                 "musclerun.run",
-                {"status": status, "message": message, "sim_time_s": repr(d.time),
+                {"status": status, "message": message, "sim_time_s": repr(sim_t),
                  "steps": str(steps)},
             )
             writer.close()
             nbytes = path.stat().st_size if path is not None else 0
     if progress is not None:
-        progress(d.time)
-    result = RunResult(status, steps, float(d.time), wall, path, nbytes, message)
+        progress(sim_t)
+    result = RunResult(status, steps, sim_t, wall, path, nbytes, message)
     if error is not None:
         raise error
     return result
+
+
+@contextmanager
+def _capture_mujoco_warnings() -> Iterator[list[str]]:
+    """Collect MuJoCo's warning texts instead of letting MuJoCo print them."""
+    texts: list[str] = []
+    previous = mujoco.get_mju_user_warning()
+    mujoco.set_mju_user_warning(lambda msg: texts.append(" ".join(str(msg).split())))
+    try:
+        yield texts
+    finally:
+        mujoco.set_mju_user_warning(previous)
 
 
 def _instability(body: Body, ctrl: NeuronController) -> str:
