@@ -82,6 +82,8 @@ class GaitSettings:
         lift_low_fraction: lift fallback, Schmitt "foot down" level as a fraction of each
             leg's lift range (2nd to 98th percentile): below it the foot is in stance.
         lift_high_fraction: lift fallback, "foot up" level: above it the foot is in swing.
+            The foot counts as in stance until it passes this level, so the lift fallback
+            overestimates the duty factor (by ~0.06 for a half-sine lift and duty 0.5).
         min_lift_hysteresis_rad: the foot-up level is at least this far above the foot-down
             level [rad], so that a standing robot's sensor noise is not read as steps.
         r_tri_window_s: width of the sliding window of the R_tri time series [s].
@@ -95,8 +97,8 @@ class GaitSettings:
 
     contact_threshold_fraction: float = 0.05
     min_phase_s: float = 0.03
-    lift_low_fraction: float = 0.25
-    lift_high_fraction: float = 0.5
+    lift_low_fraction: float = 0.15
+    lift_high_fraction: float = 0.35
     min_lift_hysteresis_rad: float = 0.02
     r_tri_window_s: float = 2.0
     band_rel_halfwidth: float = 0.5

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import pytest
@@ -33,19 +34,20 @@ class Synthetic:
     force_N: np.ndarray
     velocity_m_per_s: np.ndarray
 
-    def metrics(self, **kwargs: object) -> dict:
+    def metrics(self, **kwargs: Any) -> dict[str, Any]:
+        """hexapod_metrics of these signals; keyword arguments override or add."""
         return gait.hexapod_metrics(
             self.time_s,
             self.protraction_rad,
             self.lift_rad,
-            kwargs.pop("contact_force_N", self.contact_force_N),  # type: ignore[arg-type]
+            kwargs.pop("contact_force_N", self.contact_force_N),
             self.body_position_m,
             self.body_quat_wxyz,
             self.force_N,
             self.velocity_m_per_s,
             MASS_KG,
             BODY_LENGTH_M,
-            **kwargs,  # type: ignore[arg-type]
+            **kwargs,
         )
 
 
@@ -55,8 +57,8 @@ def synthetic_gait(
     *,
     freq_hz: float = 1.5,
     duration_s: float = 20.0,
-    period_jitter: float = 0.04,
-    leg_jitter_s: float = 0.004,
+    period_jitter: float = 0.05,
+    leg_jitter_s: float = 0.006,
     seed: int = 0,
 ) -> Synthetic:
     """Legs stepping a template: leg j touches down at cycle k - offset_j (it leads L1).
@@ -69,7 +71,7 @@ def synthetic_gait(
     """
     rng = np.random.default_rng(seed)
     t = np.arange(0.0, duration_s, 1.0 / FS_HZ)
-    n_cycles = int(duration_s * freq_hz) + 8
+    n_cycles = int(duration_s * freq_hz / 0.85) + 8  # enough even if every stride is short
     periods = np.clip(1 + period_jitter * rng.standard_normal(n_cycles), 0.85, 1.15) / freq_hz
     cycles = np.arange(n_cycles + 1) - 3.0
     cycle_time = np.concatenate(([0.0], np.cumsum(periods))) - 3.0 / freq_hz
@@ -89,7 +91,9 @@ def synthetic_gait(
         frac_st = (t - td[i]) / (lo[i] - td[i])
         frac_sw = (t - lo[i]) / (td[i + 1] - lo[i])
         stance[:, j] = in_stance
-        prot[:, j] = np.where(in_stance, amp_p * (1 - 2 * frac_st), -amp_p * np.cos(np.pi * frac_sw))
+        prot[:, j] = np.where(
+            in_stance, amp_p * (1 - 2 * frac_st), -amp_p * np.cos(np.pi * frac_sw)
+        )
         lift[:, j] = np.where(in_stance, 0.0, amp_l * np.sin(np.pi * frac_sw))
     n_stance = stance.sum(axis=1, keepdims=True)
     load = np.where(stance, MASS_KG * G / np.maximum(n_stance, 1), 0.0)
@@ -110,6 +114,7 @@ def circ_diff_deg(a: float, b: float) -> float:
 
 
 MIRROR_TETRAPOD = gait.mirror_offsets(TEMPLATES["tetrapod"])
+IDEAL_R_TRI = {"tripod": 1.0, "tetrapod": 1.0 / math.sqrt(3.0), "wave": 0.0}
 
 
 @pytest.fixture(scope="module")
@@ -132,7 +137,7 @@ def test_tripod_template_gives_tripod_metrics(tripod_metrics: dict) -> None:
     assert m["r_a"] > 0.9 and m["r_b"] > 0.9
     assert circ_diff_deg(m["tripod_phase_deg"], 180.0) < 15.0
     assert m["tcs_mean"] > 0.8
-    assert m["tcs_steps"] >= 2 * 25  # two tripods, ~13 s window at 1.5 Hz
+    assert m["tcs_steps"] >= 2 * 18  # two tripods, 13.3 s window at 1.5 Hz: ~20 strides each
     assert m["tcs_qualifying_steps"] == m["tcs_steps"]
     assert m["gait_label"] == "tripod"
     assert m["template_distance_rad"] < math.radians(15.0)
@@ -159,15 +164,16 @@ def test_template_label_duty_and_relative_phases(
     # The ideal tetrapod's tripod-A swings abut exactly (L3 lifts off when L1 and R2 touch
     # down), so any independent per-leg jitter would create genuine triple overlaps
     # (t2 > 0). Its legs therefore get only the common stride-period jitter.
-    leg_jitter = 0.0 if name == "tetrapod" else 0.004
+    leg_jitter = 0.0 if name == "tetrapod" else 0.006
     m = synthetic_gait(offsets, duty, leg_jitter_s=leg_jitter, seed=2).metrics()
     assert m["gait_label"] == name
     assert m["template_distance_rad"] < math.radians(15.0)
     for leg, o in zip(LEGS, offsets, strict=True):
         assert abs(m["duty_factor"][leg] - duty) < 0.05
         assert circ_diff_deg(m["relative_phase_deg"][leg], 360.0 * o) < 15.0
+    # ideal R_tri: 1 (tripod), 1/sqrt(3) = 0.577 (tetrapod: |2 - 2 exp(2 pi i/3)| / 6), 0 (wave)
+    assert m["r_tri"] == pytest.approx(IDEAL_R_TRI[name], abs=0.06)
     if name != "tripod":
-        assert m["r_tri"] < 0.5
         assert m["tcs_steps"] > 0
         assert m["tcs_qualifying_steps"] == 0
         assert m["tcs_mean"] == 0.0
@@ -176,13 +182,15 @@ def test_template_label_duty_and_relative_phases(
 
 
 def test_tetrapod_with_leg_jitter_has_only_marginal_tripod_overlap() -> None:
-    m = synthetic_gait(TEMPLATES["tetrapod"], 2 / 3, leg_jitter_s=0.004, seed=3).metrics()
+    m = synthetic_gait(TEMPLATES["tetrapod"], 2 / 3, leg_jitter_s=0.006, seed=3).metrics()
     assert m["gait_label"] == "tetrapod"
-    assert m["r_tri"] < 0.5
+    assert m["r_tri"] < 0.65
     assert m["tcs_mean"] < 0.05
 
 
-def test_lift_fallback_gives_same_label_as_contacts(tripod: Synthetic, tripod_metrics: dict) -> None:
+def test_lift_fallback_gives_same_label_as_contacts(
+    tripod: Synthetic, tripod_metrics: dict
+) -> None:
     m = tripod.metrics(contact_force_N=None)
     assert m["stance_source"] == "lift"
     assert m["contact_threshold_N"] is None
@@ -190,6 +198,32 @@ def test_lift_fallback_gives_same_label_as_contacts(tripod: Synthetic, tripod_me
     assert m["r_tri"] > 0.9
     for leg in LEGS:
         assert abs(m["stride_frequency_hz"][leg] - 1.5) < 0.1
+        # stance lasts until the foot rises above the Schmitt high level: biased upward
+        assert 0.5 <= m["duty_factor"][leg] < 0.6
+
+
+def test_one_leg_that_never_steps_leaves_the_phase_undefined(tripod: Synthetic) -> None:
+    contact = tripod.contact_force_N.copy()
+    contact[:, LEGS.index("R3")] = MASS_KG * G / 6  # R3 stays on the ground
+    m = tripod.metrics(contact_force_N=contact)
+    json.dumps(m, allow_nan=False)
+    assert m["stride_frequency_hz"]["R3"] is None and m["relative_phase_deg"]["R3"] is None
+    assert abs(m["stride_frequency_hz"]["L1"] - 1.5) < 0.1
+    assert circ_diff_deg(m["relative_phase_deg"]["R2"], 0.0) < 15.0
+    assert m["gait_label"] == "none" and m["r_tri"] == 0.0
+    assert m["tcs_steps"] > 0  # tripod A is unaffected; B has no complete group
+
+
+def test_tripod_order_of_ideal_templates() -> None:
+    t = np.arange(0.0, 4.0, 0.01)
+    for name, offsets in TEMPLATES.items():
+        phase = 2 * np.pi * (1.5 * t[:, None] + np.array(offsets)[None, :])
+        order = gait.tripod_order(phase)
+        assert order.r_tri == pytest.approx(IDEAL_R_TRI[name], abs=1e-9)
+        assert order.defined_fraction == 1.0
+    order = gait.tripod_order(2 * np.pi * (1.5 * t[:, None] + np.array(TEMPLATES["tripod"])))
+    assert order.r_a == pytest.approx(1.0) and order.r_b == pytest.approx(1.0)
+    assert order.tripod_phase_rad == pytest.approx(np.pi)
 
 
 def test_metrics_dict_is_plain_json(tripod_metrics: dict) -> None:
@@ -314,6 +348,23 @@ def test_event_phase_is_linear_between_touchdowns() -> None:
     assert phase[100, 0] == pytest.approx(np.pi)  # t = 1.0: half-way through stride 0
     assert phase[200, 0] == pytest.approx(3 * np.pi)
     assert np.isnan(phase[:, 1]).all()
+
+
+def test_analytic_phase_recovers_offsets_and_trims_ends() -> None:
+    rng = np.random.default_rng(8)
+    t = np.arange(0.0, 10.0, 0.01)
+    offsets = np.array(TEMPLATES["wave"])
+    prot = 0.2 + 0.3 * np.cos(2 * np.pi * (1.5 * t[:, None] + offsets[None, :]))
+    prot += 0.01 * rng.standard_normal(prot.shape)
+    phase = gait.analytic_phase(t, prot, 1.5)
+    trim = round(100 / 1.5)  # one stride period
+    assert np.isnan(phase[:trim]).all() and np.isnan(phase[-trim:]).all()
+    inner = phase[trim:-trim]
+    assert np.isfinite(inner).all()
+    lead = np.degrees(np.angle(np.mean(np.exp(1j * (inner - inner[:, :1])), axis=0))) % 360
+    for measured, o in zip(lead, offsets, strict=True):
+        assert circ_diff_deg(measured, 360.0 * o) < 3.0
+    assert np.isnan(gait.analytic_phase(t, prot, math.nan)).all()
 
 
 def test_tcs_of_hand_made_swings() -> None:
