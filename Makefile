@@ -1,0 +1,41 @@
+# musclerun: every target creates the virtual environment (.venv) when it is missing.
+PYTHON ?= python3
+VENV ?= .venv
+PY := $(VENV)/bin/python
+MR := $(VENV)/bin/musclerun
+STAMP := $(VENV)/.installed-stamp
+
+.PHONY: venv test test-fast lint format reproduce-figure bench clean
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -e ".[dev]"
+	touch $(STAMP)
+
+venv: $(STAMP)
+
+## test: the whole suite (slow figure-scale runs included)
+test: $(STAMP)
+	$(PY) -m pytest -q
+
+## test-fast: the suite without the runs marked slow
+test-fast: $(STAMP)
+	$(PY) -m pytest -q -m "not slow"
+
+lint: $(STAMP)
+	$(VENV)/bin/ruff check musclerun tests models benchmarks
+	$(VENV)/bin/ruff format --check musclerun tests models benchmarks
+	$(VENV)/bin/mypy musclerun
+
+format: $(STAMP)
+	$(VENV)/bin/ruff format musclerun tests models benchmarks
+	$(VENV)/bin/ruff check --fix musclerun tests models benchmarks
+
+## reproduce-figure: the paper's Fig. 2 from experiments/hexapod_tripod.yaml into figures/
+reproduce-figure: $(STAMP)
+	$(MR) simulate experiments/hexapod_tripod.yaml -o out/hexapod_tripod.mcap
+	$(MR) analyze out/hexapod_tripod.mcap -o figures
+
+clean:
+	rm -rf out .pytest_cache .mypy_cache .ruff_cache
