@@ -129,7 +129,8 @@ def hexapod() -> str:
         HEADER.format(model="hexapod", body_length=2 * hx)
         + f"""    <body name="torso" pos="0 0 0.09">
       <freejoint name="root"/>
-      <camera name="track" mode="trackcom" pos="0.25 -0.55 0.3" xyaxes="0.91 0.41 0 -0.15 0.34 0.93"/>
+      <camera name="track" mode="trackcom" pos="0.25 -0.55 0.3"
+              xyaxes="0.91 0.41 0 -0.15 0.34 0.93"/>
       <camera name="side" mode="trackcom" pos="0 -0.7 0.05" xyaxes="1 0 0 0 0 1"/>
       <geom name="torso_geom" type="box" size="{hx:g} {hy:g} {hz:g}" mass="{TORSO_MASS:g}"
             rgba="0.8 0.6 0.3 1"/>

@@ -27,7 +27,8 @@
     <geom name="floor" type="plane" size="5 5 0.05" material="grid"/>
     <body name="torso" pos="0 0 0.09">
       <freejoint name="root"/>
-      <camera name="track" mode="trackcom" pos="0.25 -0.55 0.3" xyaxes="0.91 0.41 0 -0.15 0.34 0.93"/>
+      <camera name="track" mode="trackcom" pos="0.25 -0.55 0.3"
+              xyaxes="0.91 0.41 0 -0.15 0.34 0.93"/>
       <camera name="side" mode="trackcom" pos="0 -0.7 0.05" xyaxes="1 0 0 0 0 1"/>
       <geom name="torso_geom" type="box" size="0.12 0.06 0.02" mass="0.6"
             rgba="0.8 0.6 0.3 1"/>

@@ -69,7 +69,9 @@ class Body:
         self.model = load_model(path)
         self.data = mujoco.MjData(self.model)
         m = self.model
-        act_ids = [i for i in range(m.nu) if m.actuator_trntype[i] == int(mujoco.mjtTrn.mjTRN_TENDON)]
+        act_ids = [
+            i for i in range(m.nu) if m.actuator_trntype[i] == int(mujoco.mjtTrn.mjTRN_TENDON)
+        ]
         if not act_ids:
             raise ModelError(f"{path}: the model has no tendon actuators (muscles)")
         self.actuator_ids = np.array(act_ids)
@@ -85,7 +87,9 @@ class Body:
         free = [j for j in range(m.njnt) if m.jnt_type[j] == int(mujoco.mjtJoint.mjJNT_FREE)]
         self.free_qpos: int | None = int(m.jnt_qposadr[free[0]]) if free else None
         self.torso_id: int | None = int(m.jnt_bodyid[free[0]]) if free else None
-        self.torso_name = _name(m, mujoco.mjtObj.mjOBJ_BODY, self.torso_id) if free else None
+        self.torso_name = (
+            _name(m, mujoco.mjtObj.mjOBJ_BODY, self.torso_id) if self.torso_id is not None else None
+        )
         self.legs = self._find_legs()
         by_name = dict(zip(self.joint_names, self.joint_qpos, strict=True))
         self.lift_qpos = np.array([by_name[f"{leg}_lift"] for leg in self.legs], dtype=int)

@@ -139,8 +139,7 @@ def validate(
         )
         margin = hopf_margin(run.neuron)
         typer.echo(
-            "muscle            s_min[m]  s_max[m]  m_eff[kg]  gamma[N s/m]  "
-            "w_y   Hopf w_y  regime"
+            "muscle            s_min[m]  s_max[m]  m_eff[kg]  gamma[N s/m]  w_y   Hopf w_y  regime"
         )
         for i, name in enumerate(run.muscle_names):
             hopf = run.neuron.w_y[i] + margin[i]

@@ -141,7 +141,7 @@ RangeOrValue = float | tuple[float, float]
 
 
 class InitialStateConfig(Strict):
-    """Initial neuron states: a number fixes it, a [low, high] pair draws uniformly from the seed."""
+    """Initial neuron states: a number fixes it; a [low, high] pair draws from the seed."""
 
     x: RangeOrValue = Field((0.0, 1.0), description="membrane potential x(0), or [low, high]")
     b: RangeOrValue = Field((0.0, 1.0), description="threshold b(0), or [low, high]")
@@ -160,12 +160,57 @@ class LogConfig(Strict):
 
     enabled: bool = Field(True, description="write an MCAP log")
     path: Path | None = Field(
-        None, description="log file; relative paths are relative to the working directory; "
-        "default out/<name>.mcap"
+        None,
+        description="log file; relative paths are relative to the working directory; "
+        "default out/<name>.mcap",
     )
     rate_hz: float = Field(100.0, gt=0, description="log rate [Hz]; divides the control rate")
     flush_interval_s: float = Field(
         1.0, gt=0, description="flush to disk every this much simulated time [s]"
+    )
+
+
+class LinearRange(Strict):
+    """``num`` evenly spaced values from ``start`` to ``stop`` (both included)."""
+
+    start: float
+    stop: float
+    num: int = Field(..., ge=1, le=100_000)
+
+    def values(self) -> list[float]:
+        if self.num == 1:
+            return [self.start]
+        step = (self.stop - self.start) / (self.num - 1)
+        return [self.start + i * step for i in range(self.num)]
+
+
+SweepValues = list[Any] | LinearRange
+
+
+class RandomSweep(Strict):
+    """``n`` points drawn uniformly from per-key [low, high] ranges with their own seed."""
+
+    n: int = Field(..., ge=1, le=100_000, description="number of random points")
+    seed: int = Field(0, ge=0, description="seed of the draw (independent of the run seeds)")
+    ranges: dict[str, tuple[float, float]] = Field(..., description="dotted key -> [low, high]")
+
+
+class SweepConfig(Strict):
+    """How one experiment file expands into many runs (eagerly, before any run starts).
+
+    The runs are the Cartesian product of: the ``grid`` (product over its keys), the ``zip``
+    rows (parallel lists of equal length), the ``random`` points, and the ``seeds``.
+    """
+
+    grid: dict[str, SweepValues] = Field(
+        default_factory=dict, description="dotted key -> list of values or {start, stop, num}"
+    )
+    zip: dict[str, SweepValues] = Field(
+        default_factory=dict, description="dotted keys whose value lists advance together"
+    )
+    random: RandomSweep | None = Field(None, description="random points from ranges")
+    seeds: int | list[int] | None = Field(
+        None, description="a count (seeds 0..n-1) or a list of seeds; default: the base seed"
     )
 
 
@@ -178,15 +223,20 @@ class Experiment(Strict):
     duration_s: float = Field(..., gt=0, description="simulated time [s]")
     timestep_s: float = Field(0.002, gt=0, le=0.02, description="physics timestep [s]")
     control_period_s: float | None = Field(
-        None, gt=0, description="neuron update period [s], an integer multiple of timestep_s; "
-        "default: timestep_s"
+        None,
+        gt=0,
+        description="neuron update period [s], an integer multiple of timestep_s; "
+        "default: timestep_s",
     )
     seed: int = Field(0, ge=0, description="seed of the random initial state")
-    neuron: NeuronConfig = Field(default_factory=NeuronConfig)
-    muscle: MuscleConfig = Field(default_factory=MuscleConfig)
-    coupling: CouplingConfig = Field(default_factory=CouplingConfig)
-    initial_state: InitialStateConfig = Field(default_factory=InitialStateConfig)
-    log: LogConfig = Field(default_factory=LogConfig)
+    neuron: NeuronConfig = Field(default_factory=lambda: NeuronConfig())
+    muscle: MuscleConfig = Field(default_factory=lambda: MuscleConfig())
+    coupling: CouplingConfig = Field(default_factory=lambda: CouplingConfig())
+    initial_state: InitialStateConfig = Field(default_factory=lambda: InitialStateConfig())
+    log: LogConfig = Field(default_factory=lambda: LogConfig())
+    sweep: SweepConfig | None = Field(
+        None, description="expansion into many runs (musclerun sweep); see SweepConfig"
+    )
 
     @property
     def control_dt_s(self) -> float:

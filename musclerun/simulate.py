@@ -203,8 +203,10 @@ def simulate(
     log_every = exp.log_every
     flush_every = max(1, int(round(exp.log.flush_interval_s / exp.control_dt_s)))
     report_every = max(1, n_control // 100)
-    has_legs, has_torso, has_feet = bool(body.legs), body.torso_id is not None, bool(
-        body.foot_names
+    has_legs, has_torso, has_feet = (
+        bool(body.legs),
+        body.torso_id is not None,
+        bool(body.foot_names),
     )
     status, message, steps, sim_t = "completed", "", 0, 0.0
     t0 = time.perf_counter()
@@ -272,8 +274,12 @@ def simulate(
         if writer is not None:
             writer.add_metadata(
                 "musclerun.run",
-                {"status": status, "message": message, "sim_time_s": repr(sim_t),
-                 "steps": str(steps)},
+                {
+                    "status": status,
+                    "message": message,
+                    "sim_time_s": repr(sim_t),
+                    "steps": str(steps),
+                },
             )
             writer.close()
             nbytes = path.stat().st_size if path is not None else 0

@@ -100,8 +100,11 @@ def test_unknown_muscle_in_override(tmp_path, single_joint_yaml) -> None:
 
 def test_model_without_named_muscles(tmp_path, single_leg_yaml) -> None:
     """The single-leg circle names muscles the single-joint model does not have."""
-    p = _write(tmp_path, single_leg_yaml, {"model": str(single_leg_yaml.parent.parent /
-                                                     "models" / "single_joint.xml")})
+    p = _write(
+        tmp_path,
+        single_leg_yaml,
+        {"model": str(single_leg_yaml.parent.parent / "models" / "single_joint.xml")},
+    )
     msg = _error(p)
     assert "leg_up" in msg and "flexor" in msg
 

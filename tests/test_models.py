@@ -51,9 +51,10 @@ def test_muscles_are_pull_only_tendon_actuators(path: Path) -> None:
     m = body.model
     for a, t in zip(body.actuator_ids, body.tendon_ids, strict=True):
         assert m.actuator_forcerange[a, 1] == 0.0 and m.actuator_forcerange[a, 0] < 0
-        assert mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_TENDON, t) == body.muscle_names[
-            list(body.actuator_ids).index(a)
-        ]
+        assert (
+            mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_TENDON, t)
+            == body.muscle_names[list(body.actuator_ids).index(a)]
+        )
     s_min, s_max = body.length_range()
     assert np.all(s_max - s_min > 1e-3)
 

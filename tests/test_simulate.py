@@ -149,9 +149,21 @@ def test_unstable_run_raises_and_keeps_log(tmp_path, single_joint_yaml) -> None:
 def test_signal_finishes_the_log(tmp_path, single_joint_yaml, sig) -> None:
     out = tmp_path / "sig.mcap"
     proc = subprocess.Popen(
-        [sys.executable, "-m", "musclerun.cli", "simulate", str(single_joint_yaml), "-o",
-         str(out), "--duration", "2000", "-q"],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        [
+            sys.executable,
+            "-m",
+            "musclerun.cli",
+            "simulate",
+            str(single_joint_yaml),
+            "-o",
+            str(out),
+            "--duration",
+            "2000",
+            "-q",
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
     )
     deadline = time.time() + 60
     while not out.exists() or out.stat().st_size < 50_000:
