@@ -109,7 +109,8 @@ def main() -> None:
                 f" ({size / 1e6:.2f} MB), read_log {len(TOPICS)} x {args.steps}: "
                 f"{read_s * 1e3:6.1f} ms"
             )
-        print(f"mcap iter_messages reference (lz4): {bench_iter_messages(out / 'bench_lz4.mcap'):.2f} s")
+        ref_s = bench_iter_messages(out / "bench_lz4.mcap")
+        print(f"mcap iter_messages + np.frombuffer reference (lz4): {ref_s:.2f} s")
 
 
 if __name__ == "__main__":

@@ -128,7 +128,7 @@ class StreamSpec:
     schema_name: str
     fields: tuple[tuple[str, int], ...]
     names: tuple[str, ...] = ()
-    units: dict[str, str] = field(default_factory=dict)
+    units: dict[str, str] = field(default_factory=dict, hash=False)
 
     def __post_init__(self) -> None:
         if not isinstance(self.topic, str) or not self.topic or self.topic != self.topic.strip():
@@ -230,6 +230,19 @@ def _library_identifier() -> str:
     return f"musclerun/{own}; {LIBRARY_IDENTIFIER}"
 
 
+def _end_chunk(writer: Writer) -> None:
+    """Writes the chunk in progress (if it holds messages) and flushes the output stream.
+
+    mcap >= 1.6 has ``Writer.flush()`` for this; older versions only close a chunk when it
+    exceeds ``chunk_size``, so their private chunk finalizer is called instead.
+    """
+    if hasattr(writer, "flush"):
+        writer.flush()
+    else:  # pragma: no cover - mcap < 1.6
+        writer._Writer__finalize_chunk()  # type: ignore[attr-defined]
+        writer._Writer__stream.flush()  # type: ignore[attr-defined]
+
+
 def _compression_available(name: str) -> bool:
     try:
         if name == "lz4":
@@ -255,9 +268,9 @@ class LogWriter:
         chunk_size: uncompressed chunk size in bytes at which a chunk is closed.
         compression: chunk compression. ``None`` (default) picks ``"lz4"`` when the lz4
             package is installed, else ``"none"``. float64 simulation data barely
-            compresses: measured on smooth 24-element signals, lz4 saves ~5% for ~1 us per
-            1 KB message, zstd (mcap's fixed level 3) ~11% for ~7 us per message (as much as
-            the rest of the writer), so zstd is opt-in.
+            compresses: measured on smooth 24-element signals with 1e-3 noise, lz4 saves
+            ~6% (0.6 KB messages) for ~0.5-2 us per message; zstd (mcap's fixed level 3)
+            ~12% for ~2-7 us per message and reads ~1.7x slower, so it is opt-in.
 
     Use as a context manager (``with LogWriter(...) as log:``); the file is finished (summary
     and indexes written) on exit, also when an exception escapes.
@@ -359,7 +372,9 @@ class LogWriter:
 
         ``values`` holds one 1-D array per field, in the order of the stream's
         ``StreamSpec.fields``, each with exactly that field's length (else ``ValueError``).
-        Values are copied; the arrays may be reused by the caller.
+        Values are copied; the arrays may be reused by the caller. ``time_ns`` must be an
+        integer >= 0 (a float raises ``TypeError``); times may repeat or go back (the reader
+        sorts). Costs ~6 us per message (1-2 us encoding, the rest mcap's writer).
         """
         stream = self._streams.get(topic)
         writer = self._writer
@@ -378,18 +393,21 @@ class LogWriter:
             self._since_flush += 1
             if self._since_flush >= self._flush_interval:
                 self._since_flush = 0
-                writer.flush()
+                _end_chunk(writer)
 
     def flush(self) -> None:
         """Closes the current chunk and forces everything written so far to disk (fsync).
 
-        After this returns, a crash (even of the machine) loses nothing written before; the
-        unfinished file is readable by :func:`read_log` (``complete=False``).
+        After this returns, a crash of the process (or, as far as ``fsync`` guarantees, of
+        the machine) loses nothing written before; the unfinished file is readable by
+        :func:`read_log` (``complete=False``). Costs an fsync (~ms on real disks): call it at
+        checkpoints, not per step; ``flush_interval_messages`` covers process crashes.
         """
         writer = self._require_open()
-        writer.flush()  # mcap >= 1.6: ends the chunk in progress, writes and flushes the stream
+        _end_chunk(writer)
         self._since_flush = 0
         assert self._file is not None
+        self._file.flush()
         os.fsync(self._file.fileno())
 
     def close(self) -> None:
@@ -495,11 +513,16 @@ class _Corrupt(Exception):
     """Internal: a record of the file cannot be parsed."""
 
 
+class _Inconsistent(LogFormatError):
+    """The messages of a channel do not share one musclerun layout."""
+
+
 @dataclass
 class _Raw:
     """What a pass over the file collected, before decoding."""
 
     complete: bool = False
+    indexed: bool = False  # read through the summary and indexes
     problem: str = ""
     schemas: dict[int, Schema] = field(default_factory=dict)
     channels: dict[int, Channel] = field(default_factory=dict)
@@ -575,7 +598,7 @@ def _chunk_payload(body: memoryview) -> tuple[bytes | memoryview, int, int]:
         if compression == "lz4":
             import lz4.frame
 
-            data = lz4.frame.decompress(bytes(data))
+            data = lz4.frame.decompress(data)
         elif compression == "zstd":
             import zstandard
 
@@ -671,7 +694,7 @@ def _read_indexed(
     if summary_crc != 0 and zlib.crc32(tail[:25], zlib.crc32(summ)) != summary_crc:
         return None
 
-    raw = _Raw(complete=True)
+    raw = _Raw(complete=True, indexed=True)
     chunk_indexes: list[ChunkIndex] = []
     metadata_indexes: list[MetadataIndex] = []
     attachment_indexes: list[AttachmentIndex] = []
@@ -736,6 +759,8 @@ def _read_indexed(
         offsets = ci.message_index_offsets
         if offsets and not any(cid in sel.ids for cid in offsets):
             continue
+        if ci.chunk_start_offset + ci.chunk_length + ci.message_index_length > size:
+            raise _Corrupt("chunk index points past the end of the file")
         f.seek(ci.chunk_start_offset)
         chunk_rec = memoryview(f.read(ci.chunk_length + ci.message_index_length))
         if len(chunk_rec) < ci.chunk_length or _RECORD_HEAD.unpack_from(chunk_rec, 0) != (
@@ -754,7 +779,7 @@ def _read_indexed(
         for cid, index_offset in offsets.items():
             if cid not in sel.ids:
                 continue
-            msg_offsets = _message_index_offsets(
+            index_times, msg_offsets = _message_index(
                 chunk_rec, index_offset - ci.chunk_start_offset, cid
             )
             if not msg_offsets:
@@ -762,14 +787,17 @@ def _read_indexed(
             (length,) = struct.unpack_from("<Q", cmv, msg_offsets[0] + 1)
             rsize = 9 + length
             blob = b"".join([cmv[o : o + rsize] for o in msg_offsets])
-            if len(blob) != rsize * len(msg_offsets):
+            if rsize < _MESSAGE_HEAD_LEN or len(blob) != rsize * len(msg_offsets):
                 raise _Corrupt(f"message index of channel {cid} points past its chunk")
+            head = np.dtype([("head", "V15"), ("log", "<u8"), ("rest", f"V{rsize - 23}")])
+            if not np.array_equal(np.frombuffer(blob, dtype=head)["log"], index_times):
+                raise _Corrupt(f"message index of channel {cid} does not match its messages")
             raw.blobs.setdefault(cid, []).append(blob)
     return raw
 
 
-def _message_index_offsets(rec: memoryview, pos: int, cid: int) -> list[int]:
-    """Offsets (into the uncompressed chunk) of a channel's messages from a message index."""
+def _message_index(rec: memoryview, pos: int, cid: int) -> tuple[npt.NDArray[np.uint64], list[int]]:
+    """Log times and offsets (into the uncompressed chunk) of a channel's messages."""
     try:
         op, length, index_cid, nbytes = struct.unpack_from("<BQHI", rec, pos)
     except struct.error:
@@ -777,8 +805,8 @@ def _message_index_offsets(rec: memoryview, pos: int, cid: int) -> list[int]:
     if op != _MESSAGE_INDEX or index_cid != cid or nbytes % 16 or pos + 15 + nbytes > len(rec):
         raise _Corrupt(f"bad message index record for channel {cid}")
     entries = np.frombuffer(rec, dtype="<u8", count=nbytes // 8, offset=pos + 15)
-    result: list[int] = entries[1::2].tolist()
-    return result
+    offsets: list[int] = entries[1::2].tolist()
+    return entries[0::2], offsets
 
 
 def _attachment(body: memoryview) -> tuple[str, bytes]:
@@ -887,16 +915,24 @@ def _open(path: Path) -> tuple[IO[bytes], int]:
     return f, size
 
 
-def _collect(path: Path, sel: _Selection, t0: int | None = None, t1: int | None = None) -> _Raw:
+def _collect(
+    path: Path,
+    sel: _Selection,
+    t0: int | None = None,
+    t1: int | None = None,
+    *,
+    scan: bool = False,
+) -> _Raw:
+    """Reads the file through its indexes, or with a linear scan if that fails or ``scan``."""
     f, size = _open(path)
     try:
         raw: _Raw | None = None
         try:
-            raw = _read_indexed(f, size, sel, t0, t1)
+            raw = None if scan else _read_indexed(f, size, sel, t0, t1)
         except (_Corrupt, McapError, struct.error, UnicodeDecodeError, ValueError):
-            sel.ids.clear()
             raw = None  # the indexes lie; read what the data section holds
         if raw is None:
+            sel.ids.clear()
             raw = _scan(f, size, sel)
         return raw
     except OSError as e:
@@ -921,6 +957,15 @@ def _json_metadata(path: Path, channel: Channel, key: str, default: Any) -> Any:
             f"{'list' if isinstance(default, list) else 'object'}"
         )
     return value
+
+
+def _lengths_metadata(channel: Channel) -> dict[str, int]:
+    """Field lengths from the channel metadata (empty where absent or unreadable)."""
+    try:
+        value = json.loads(channel.metadata.get("lengths", "{}"))
+        return {str(k): int(v) for k, v in value.items()}
+    except (ValueError, TypeError, AttributeError):
+        return {}
 
 
 def _record_dtype(lengths: Sequence[int]) -> np.dtype[Any]:
@@ -973,23 +1018,23 @@ def _decode_stream(
     units = {str(k): str(v) for k, v in _json_metadata(path, channel, "units", {}).items()}
     blob = blobs[0] if len(blobs) == 1 else b"".join(blobs)
     if not blob:
-        lengths_meta = _json_metadata(path, channel, "lengths", {})
+        lengths_meta = _lengths_metadata(channel)
         return Stream(
             topic=topic,
             names=names,
             time_s=np.empty(0),
-            fields={k: np.empty((0, int(lengths_meta.get(k, 0)))) for k in field_names},
+            fields={k: np.empty((0, lengths_meta.get(k, 0))) for k in field_names},
             units=units,
         )
     lengths = _layout(blob, len(field_names))
     if lengths is None:
-        raise LogFormatError(
+        raise _Inconsistent(
             f"{path}: {topic}: messages do not have the musclerun CDR layout "
             f"(float64[] fields {field_names})"
         )
     dtype = _record_dtype(lengths)
     if len(blob) % dtype.itemsize:
-        raise LogFormatError(f"{path}: {topic}: messages differ in size (field lengths changed)")
+        raise _Inconsistent(f"{path}: {topic}: messages differ in size (field lengths changed)")
     arr = np.frombuffer(blob, dtype=dtype)
     ok = (
         bool(np.all(arr["op"] == _MESSAGE))
@@ -999,7 +1044,7 @@ def _decode_stream(
     )
     ok = ok and all(bool(np.all(arr[f"n{i}"] == n)) for i, n in enumerate(lengths))
     if not ok:
-        raise LogFormatError(f"{path}: {topic}: messages differ in layout (field lengths changed)")
+        raise _Inconsistent(f"{path}: {topic}: messages differ in layout (field lengths changed)")
     times = arr["log"].astype(np.int64)
     index: npt.NDArray[np.intp] | None = None
     if times.size > 1 and bool(np.any(times[1:] < times[:-1])):
@@ -1026,6 +1071,42 @@ def _seconds_to_ns(t: float | None, what: str) -> int | None:
     if not math.isfinite(t):
         raise ValueError(f"{what} must be finite, got {t}")
     return round(t * 1e9)
+
+
+def _decode_all(
+    path: Path, raw: _Raw, topics: Sequence[str] | None, t0: int | None, t1: int | None
+) -> dict[str, Stream]:
+    """Decodes the selected topics (all musclerun streams when ``topics`` is None)."""
+
+    by_topic: dict[str, Channel] = {}
+    for channel in sorted(raw.channels.values(), key=lambda c: c.id):
+        by_topic.setdefault(channel.topic, channel)
+    if topics is None:
+        selected = [t for t, c in by_topic.items() if _field_names(raw.schemas.get(c.schema_id), c)]
+    else:
+        missing = [t for t in topics if t not in by_topic]
+        if missing:
+            state = "" if raw.complete else " (unfinished file)"
+            raise LogFormatError(
+                f"{path}: topic(s) {missing} not in log{state}; topics present: "
+                f"{sorted(by_topic) or 'none'}"
+            )
+        selected = list(dict.fromkeys(topics))
+    streams: dict[str, Stream] = {}
+    for topic in selected:
+        channel = by_topic[topic]
+        schema = raw.schemas.get(channel.schema_id)
+        field_names = _field_names(schema, channel)
+        if field_names is None:
+            raise LogFormatError(
+                f"{path}: {topic} is not a musclerun stream (schema "
+                f"{schema.name if schema else None!r}, encoding {channel.message_encoding!r}; "
+                "expected ros2msg float64[] fields in cdr)"
+            )
+        streams[topic] = _decode_stream(
+            path, channel, field_names, raw.blobs.get(channel.id, []), t0, t1
+        )
+    return streams
 
 
 def read_log(
@@ -1060,37 +1141,15 @@ def read_log(
     t1 = _seconds_to_ns(end_s, "end_s")
     if t0 is not None and t1 is not None and t0 > t1:
         raise ValueError(f"start_s ({start_s}) is after end_s ({end_s})")
-    wanted = None if topics is None else set(topics)
-    raw = _collect(path, _Selection(wanted, collect=True), t0, t1)
-
-    by_topic: dict[str, Channel] = {}
-    for channel in sorted(raw.channels.values(), key=lambda c: c.id):
-        by_topic.setdefault(channel.topic, channel)
-    if topics is None:
-        selected = [t for t, c in by_topic.items() if _field_names(raw.schemas.get(c.schema_id), c)]
-    else:
-        missing = [t for t in topics if t not in by_topic]
-        if missing:
-            state = "" if raw.complete else " (unfinished file)"
-            raise LogFormatError(
-                f"{path}: topic(s) {missing} not in log{state}; topics present: "
-                f"{sorted(by_topic) or 'none'}"
-            )
-        selected = list(dict.fromkeys(topics))
-    streams: dict[str, Stream] = {}
-    for topic in selected:
-        channel = by_topic[topic]
-        schema = raw.schemas.get(channel.schema_id)
-        field_names = _field_names(schema, channel)
-        if field_names is None:
-            raise LogFormatError(
-                f"{path}: {topic} is not a musclerun stream (schema "
-                f"{schema.name if schema else None!r}, encoding {channel.message_encoding!r}; "
-                "expected ros2msg float64[] fields in cdr)"
-            )
-        streams[topic] = _decode_stream(
-            path, channel, field_names, raw.blobs.get(channel.id, []), t0, t1
-        )
+    sel = _Selection(None if topics is None else set(topics), collect=True)
+    raw = _collect(path, sel, t0, t1)
+    try:
+        streams = _decode_all(path, raw, topics, t0, t1)
+    except _Inconsistent:
+        if not raw.indexed:
+            raise
+        raw = _collect(path, sel, t0, t1, scan=True)  # a damaged index? read the data itself
+        streams = _decode_all(path, raw, topics, t0, t1)
     if not raw.complete:
         n = sum(raw.counts.values())
         until = "" if raw.end_ns is None else f" up to t = {raw.end_ns / 1e9:.9g} s"
@@ -1127,16 +1186,13 @@ def log_summary(path: Path | str) -> dict[str, Any]:
     for channel in sorted(raw.channels.values(), key=lambda c: c.id):
         schema = raw.schemas.get(channel.schema_id)
         field_names = _field_names(schema, channel) or []
-        try:
-            lengths = _json_metadata(path, channel, "lengths", {})
-        except LogFormatError:
-            lengths = {}
+        lengths = _lengths_metadata(channel)
         entry = topics.setdefault(
             channel.topic,
             {
                 "messages": 0,
                 "schema": schema.name if schema else "",
-                "fields": {k: int(lengths.get(k, 0)) for k in field_names},
+                "fields": {k: lengths.get(k, 0) for k in field_names},
             },
         )
         entry["messages"] += raw.counts.get(channel.id, 0)
