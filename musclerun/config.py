@@ -168,6 +168,9 @@ class LogConfig(Strict):
     flush_interval_s: float = Field(
         1.0, gt=0, description="flush to disk every this much simulated time [s]"
     )
+    scene_rate_hz: float = Field(
+        50.0, ge=0, description="Foxglove 3D scene (/tf transforms) rate [Hz]; 0 turns it off"
+    )
 
 
 class LinearRange(Strict):
