@@ -57,9 +57,12 @@ class NeuronParams:
 
 
 def sigmoid_activity(x: FloatArray, b: FloatArray, a: FloatArray) -> FloatArray:
-    """Neural activity y = 1 / (1 + exp(a (b - x))) in [0, 1], shape like x."""
-    z = np.clip(a * (b - x), -60.0, 60.0)
-    return np.asarray(1.0 / (1.0 + np.exp(z)), dtype=np.float64)
+    """Neural activity y = 1 / (1 + exp(a (b - x))) in [0, 1], shape like x.
+
+    Evaluated as (1 + tanh(a (x - b) / 2)) / 2, which is the same function and cannot
+    overflow.
+    """
+    return np.asarray(0.5 * (1.0 + np.tanh(0.5 * a * (x - b))), dtype=np.float64)
 
 
 def hopf_line_w_y(a: float, tau_x_s: float, tau_b_s: float) -> float:
@@ -75,7 +78,9 @@ def hopf_margin(params: NeuronParams) -> FloatArray:
 class NeuronController:
     """Vectorised neuron dynamics for n muscles with a fixed control period.
 
-    The state (x, b) lives in preallocated arrays that are updated in place.
+    The state (x, b, y) and the outputs live in preallocated arrays that are updated in
+    place (``step`` allocates nothing), because at 24 muscles the cost of a control step
+    is the number of numpy calls, not the arithmetic.
     """
 
     def __init__(
@@ -98,11 +103,16 @@ class NeuronController:
         self.dt = float(dt_s)
         self.x = np.array(x0, dtype=np.float64)
         self.b = np.array(b0, dtype=np.float64)
-        self._decay = np.exp(-self.dt / params.tau_x_s)
-        self._db_gain = self.dt / params.tau_b_s
         self.y = sigmoid_activity(self.x, self.b, params.a)
         self.s_rel = np.zeros(n)
         self.target = self.s_min + self.span * (self.mixing @ self.y)
+        # constants of the update, precomputed once
+        self._decay = np.exp(-self.dt / params.tau_x_s)
+        self._db_gain = self.dt / params.tau_b_s
+        self._inv_span = 1.0 / self.span
+        self._mix_span = np.ascontiguousarray(self.span[:, None] * self.mixing)
+        self._u = np.empty(n)
+        self._tmp = np.empty(n)
 
     def relative_length(self, length_m: FloatArray) -> FloatArray:
         """s_rel = (s - s_min) / (s_max - s_min), shape (n_muscles,)."""
@@ -113,13 +123,30 @@ class NeuronController:
 
         Returns the target lengths s_t [m], shape (n,) (the array is reused between calls).
         """
-        p = self.params
-        np.divide(length_m - self.s_min, self.span, out=self.s_rel)
-        u = p.w_s * self.s_rel + p.w_y * self.y
-        self.x = u + (self.x - u) * self._decay
-        self.b += self._db_gain * (self.y - p.y_b)
-        self.y = sigmoid_activity(self.x, self.b, p.a)
-        self.target = self.s_min + self.span * (self.mixing @ self.y)
+        p, u, tmp, x, y = self.params, self._u, self._tmp, self.x, self.y
+        s_rel = np.subtract(length_m, self.s_min, out=self.s_rel)
+        s_rel *= self._inv_span
+        # x <- u + (x - u) exp(-dt/tau_x),  u = w_s s_rel + w_y y
+        np.multiply(p.w_s, s_rel, out=u)
+        np.multiply(p.w_y, y, out=tmp)
+        u += tmp
+        x -= u
+        x *= self._decay
+        x += u
+        # b <- b + dt (y - y_b) / tau_b
+        np.subtract(y, p.y_b, out=tmp)
+        tmp *= self._db_gain
+        self.b += tmp
+        # y = 1 / (1 + exp(a (b - x))) = (1 + tanh(a (x - b) / 2)) / 2
+        np.subtract(x, self.b, out=tmp)
+        tmp *= p.a
+        tmp *= 0.5
+        np.tanh(tmp, out=tmp)
+        tmp += 1.0
+        np.multiply(tmp, 0.5, out=y)
+        # s_t = s_min + span * (W y)
+        np.matmul(self._mix_span, y, out=self.target)
+        self.target += self.s_min
         return self.target
 
 
