@@ -37,5 +37,9 @@ reproduce-figure: $(STAMP)
 	$(MR) simulate experiments/hexapod_tripod.yaml -o out/hexapod_tripod.mcap
 	$(MR) analyze out/hexapod_tripod.mcap -o figures
 
+## bench: pipeline vs raw MuJoCo speed, log cost, analysis time, sweep throughput
+bench: $(STAMP)
+	$(PY) benchmarks/bench.py --json out/bench.json
+
 clean:
 	rm -rf out .pytest_cache .mypy_cache .ruff_cache

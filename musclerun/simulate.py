@@ -126,7 +126,10 @@ def versions() -> dict[str, str]:
 
 def _open_log(run: ResolvedRun, path: Path) -> LogWriter:
     exp = run.experiment
-    writer = LogWriter(path, stream_specs(run))
+    specs = stream_specs(run)
+    # the writer hands a finished chunk to the OS every flush_interval_s of simulated time
+    per_flush = exp.log.flush_interval_s * exp.log.rate_hz * len(specs)
+    writer = LogWriter(path, specs, flush_interval_messages=max(1, round(per_flush)))
     writer.add_metadata(
         "musclerun.experiment",
         {
@@ -201,7 +204,6 @@ def simulate(
     n_control = int(round(exp.duration_s / exp.control_dt_s))
     substeps = exp.substeps
     log_every = exp.log_every
-    flush_every = max(1, int(round(exp.log.flush_interval_s / exp.control_dt_s)))
     report_every = max(1, n_control // 100)
     has_legs, has_torso, has_feet = (
         bool(body.legs),
@@ -260,8 +262,6 @@ def simulate(
                         )
                         error = SimulationUnstable(message)
                         break
-                if writer is not None and k % flush_every == flush_every - 1:
-                    writer.flush()
                 if progress is not None and k % report_every == 0:
                     progress(sim_t)
                 if stop.is_set():

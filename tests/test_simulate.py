@@ -175,3 +175,37 @@ def test_signal_finishes_the_log(tmp_path, single_joint_yaml, sig) -> None:
     log = read_log(out)
     assert log.complete and log.metadata["musclerun.run"]["status"] == "interrupted"
     assert len(log.stream("/neurons").time_s) > 100
+
+
+def test_killed_run_leaves_a_recoverable_log(tmp_path, single_joint_yaml) -> None:
+    """SIGKILL gives no chance to finish the file; the periodic flushes are still readable."""
+    from musclerun.record import LogRecoveryWarning
+
+    out = tmp_path / "killed.mcap"
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "musclerun.cli",
+            "simulate",
+            str(single_joint_yaml),
+            "-o",
+            str(out),
+            "--duration",
+            "2000",
+            "-q",
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )
+    deadline = time.time() + 60
+    while not out.exists() or out.stat().st_size < 100_000:
+        assert time.time() < deadline and proc.poll() is None
+        time.sleep(0.2)
+    proc.kill()
+    proc.communicate(timeout=60)
+    with pytest.warns(LogRecoveryWarning):
+        log = read_log(out)
+    assert not log.complete
+    t = log.stream("/neurons").time_s
+    assert len(t) > 100 and np.all(np.diff(t) > 0)

@@ -1,0 +1,188 @@
+"""musclerun benchmark: pipeline speed against raw MuJoCo stepping, log cost, analysis time.
+
+Run with ``make bench`` (or ``python benchmarks/bench.py [--reps N] [--json PATH]``).
+Everything is measured in one process on the same model and timestep; the machine is
+noisy, so each figure is the median of several repetitions with its spread (min..max),
+and the ratios (pipeline / raw) are what count.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import statistics
+import tempfile
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from musclerun.config import load_experiment
+from musclerun.expand import resolve
+from musclerun.simulate import simulate
+
+ROOT = Path(__file__).resolve().parents[1]
+HEXAPOD = ROOT / "experiments" / "hexapod_tripod.yaml"
+
+
+def _stats(values: list[float]) -> dict[str, float]:
+    return {"median": statistics.median(values), "min": min(values), "max": max(values)}
+
+
+def _repeat(fn: Callable[[], float], reps: int) -> dict[str, float]:
+    return _stats([fn() for _ in range(reps)])
+
+
+def raw_steps_per_s(duration_s: float) -> float:
+    """mj_step alone on the hexapod with constant controls (the physical limit)."""
+    run = resolve(load_experiment(HEXAPOD))
+    m, d = run.body.model, run.body.data
+    mujoco.mj_resetData(m, d)
+    run.body.set_targets((run.s_min_m + run.s_max_m) / 2)
+    n = int(round(duration_s / m.opt.timestep))
+    t0 = time.perf_counter()
+    for _ in range(n):
+        mujoco.mj_step(m, d)
+    return n / (time.perf_counter() - t0)
+
+
+def pipeline(duration_s: float, sets: list[str], out: Path | None) -> tuple[float, int]:
+    """simulate() steps/s and log bytes for the hexapod experiment with overrides."""
+    run = resolve(load_experiment(HEXAPOD, [*sets, f"duration_s={duration_s}"]), HEXAPOD)
+    result = simulate(run, out, log_enabled=out is not None)
+    return result.steps / result.wall_time_s, result.log_bytes
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--reps", type=int, default=5)
+    parser.add_argument("--duration", type=float, default=10.0, help="simulated seconds per rep")
+    parser.add_argument("--json", type=Path, default=None, help="also write the results here")
+    args = parser.parse_args()
+    tmp = Path(tempfile.mkdtemp(prefix="musclerun-bench-"))
+    exp = load_experiment(HEXAPOD)
+    control_hz = 1.0 / exp.control_dt_s
+    cases = {
+        "logging off": ([], None),
+        f"log {exp.log.rate_hz:g} Hz (default)": ([], tmp / "default.mcap"),
+        f"log every control step ({control_hz:g} Hz)": (
+            [f"log.rate_hz={control_hz}"],
+            tmp / "every.mcap",
+        ),
+    }
+    results: dict[str, object] = {
+        "date": time.strftime("%Y-%m-%d"),
+        "machine": f"{platform.machine()}, {platform.processor() or 'cpu'}, "
+        f"{__import__('os').cpu_count()} cores",
+        "versions": {
+            "mujoco": mujoco.__version__,
+            "numpy": np.__version__,
+            "python": platform.python_version(),
+        },
+        "timestep_s": exp.timestep_s,
+        "control_period_s": exp.control_dt_s,
+        "simulated_s_per_rep": args.duration,
+        "reps": args.reps,
+    }
+    rows = []
+    raw_all, pipe_all = [], {name: [] for name in cases}
+    sizes: dict[str, int] = {}
+    for _ in range(args.reps):  # interleaved, so drifts in machine load hit every case alike
+        raw_all.append(raw_steps_per_s(args.duration))
+        for name, (sets, out) in cases.items():
+            sps, nbytes = pipeline(args.duration, sets, out)
+            pipe_all[name].append(sps)
+            sizes[name] = nbytes
+    raw = _stats(raw_all)
+    rows.append(("raw mj_step (constant controls)", raw, 1.0, None))
+    for name in cases:
+        ratios = [p / r for p, r in zip(pipe_all[name], raw_all, strict=True)]
+        rows.append(
+            (f"simulate, {name}", _stats(pipe_all[name]), statistics.median(ratios), sizes[name])
+        )
+    print(f"\nmusclerun benchmark {results['date']} on {results['machine']}")
+    print(
+        f"hexapod, dt {exp.timestep_s} s, control {exp.control_dt_s} s, "
+        f"{args.duration:g} s simulated x {args.reps} reps (median, min..max)\n"
+    )
+    print(
+        f"{'case':48s} {'steps/s':>10s} {'spread':>17s} {'/raw':>6s} {'RTF':>6s} "
+        f"{'log B/sim s':>12s}"
+    )
+    table = []
+    for name, st, ratio, nbytes in rows:
+        rtf = st["median"] * exp.timestep_s
+        per_s = f"{nbytes / args.duration:12.0f}" if nbytes else f"{'-':>12s}"
+        print(
+            f"{name:48s} {st['median']:10.0f} {st['min']:8.0f}..{st['max']:<8.0f} "
+            f"{ratio:6.2f} {rtf:6.1f} {per_s}"
+        )
+        table.append(
+            {
+                "case": name,
+                "steps_per_s": st,
+                "ratio_to_raw": ratio,
+                "real_time_factor": rtf,
+                "log_bytes_per_sim_s": nbytes / args.duration if nbytes else None,
+            }
+        )
+    results["table"] = table
+    # MCAP write cost per logged step, from the difference of the logged and unlogged runs
+    off = statistics.median(pipe_all["logging off"])
+    for name, (sets, out) in cases.items():
+        if out is None:
+            continue
+        on = statistics.median(pipe_all[name])
+        logged_steps_per_step = 1.0 if "every" in name else 1.0 / (exp.log_every)
+        cost_us = (1.0 / on - 1.0 / off) / logged_steps_per_step * 1e6
+        print(f"log write cost per logged step ({name}): {cost_us:.1f} us")
+        results[f"log_cost_us_per_logged_step[{name}]"] = cost_us
+    results.update(_analysis_bench(tmp, args.reps))
+    results.update(_sweep_bench())
+    if args.json:
+        args.json.write_text(json.dumps(results, indent=2))
+        print(f"\nwrote {args.json}")
+
+
+def _analysis_bench(tmp: Path, reps: int) -> dict[str, object]:
+    """Wall time of analysing a 60 s hexapod log (metrics only, and with figures)."""
+    try:
+        from musclerun.analysis import analyze_log
+    except ImportError:
+        return {}
+    log = tmp / "analyze60.mcap"
+    pipeline(60.0, [], log)
+    out: dict[str, object] = {}
+    for figures in (False, True):
+        times = []
+        for _ in range(max(1, reps if not figures else 2)):
+            t0 = time.perf_counter()
+            analyze_log(log, tmp / "analysis", figures=figures)
+            times.append(time.perf_counter() - t0)
+        st = _stats(times)
+        label = "with figures" if figures else "metrics only"
+        print(
+            f"analyze 60 s hexapod log, {label}: {st['median']:.3f} s "
+            f"({st['min']:.3f}..{st['max']:.3f})"
+        )
+        out[f"analyze_60s_{label.replace(' ', '_')}_s"] = st
+    return out
+
+
+def _sweep_bench() -> dict[str, object]:
+    """Runs per minute of a 16-run hexapod sweep with 1 and 2 workers (when sweeps exist)."""
+    bench = ROOT / "benchmarks" / "bench_sweep.py"
+    if not bench.exists():
+        return {}
+    import runpy
+
+    module = runpy.run_path(str(bench))
+    fn = module.get("sweep_throughput")
+    return {"sweep": fn()} if callable(fn) else {}
+
+
+if __name__ == "__main__":
+    main()
