@@ -185,6 +185,50 @@ def info(log: Annotated[Path, typer.Argument(help="MCAP log written by simulate"
         typer.echo(json.dumps(s, indent=2, default=str))
 
 
+@app.command()
+def analyze(
+    log: Annotated[Path, typer.Argument(help="MCAP log written by simulate")],
+    output: Annotated[
+        Path | None,
+        typer.Option("-o", "--output", help="output folder (default: <log>_analysis/)"),
+    ] = None,
+    from_s: Annotated[
+        float | None, typer.Option("--from", help="window start [s] (default: 1/3 of the run)")
+    ] = None,
+    to_s: Annotated[float | None, typer.Option("--to", help="window end [s]")] = None,
+    as_json: Annotated[bool, typer.Option("--json", help="print metrics as JSON")] = False,
+    formats: Annotated[
+        str, typer.Option("--format", help="figure formats, comma separated: png,svg,pdf")
+    ] = "png",
+    no_figures: Annotated[bool, typer.Option("--no-figures", help="metrics only")] = False,
+) -> None:
+    """Gait metrics (metrics.json) and figures of a log."""
+    with user_errors():
+        import warnings
+
+        from musclerun.analysis import analyze_log, format_table
+        from musclerun.errors import ConfigError
+
+        fmts = tuple(f.strip().lower() for f in formats.split(",") if f.strip())
+        bad = [f for f in fmts if f not in ("png", "svg", "pdf")]
+        if bad:
+            raise ConfigError(f"--format: unknown format {bad[0]!r}; valid: png, svg, pdf")
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            result = analyze_log(
+                log, output, start_s=from_s, end_s=to_s, formats=fmts, figures=not no_figures
+            )
+        for w in caught:
+            typer.echo(f"warning: {w.message}", err=True)
+        if as_json:
+            typer.echo(json.dumps(result.metrics, indent=2))
+        else:
+            typer.echo(format_table(result.metrics, result.kind))
+        typer.echo(f"metrics: {result.metrics_path}", err=as_json)
+        for fig in result.figures:
+            typer.echo(f"figure: {fig}", err=as_json)
+
+
 def main() -> None:  # pragma: no cover - console entry point
     app()
 
