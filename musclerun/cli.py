@@ -176,13 +176,48 @@ def format_mixing(names: list[str], mixing: Any) -> str:
 
 
 @app.command()
-def info(log: Annotated[Path, typer.Argument(help="MCAP log written by simulate")]) -> None:
+def info(
+    log: Annotated[Path, typer.Argument(help="MCAP log written by simulate")],
+    as_json: Annotated[bool, typer.Option("--json", help="print as JSON")] = False,
+) -> None:
     """Topics, message counts, duration and the embedded experiment of a log."""
     with user_errors():
-        from musclerun.record import log_summary
+        import warnings
 
-        s = log_summary(log)
-        typer.echo(json.dumps(s, indent=2, default=str))
+        from musclerun.record import log_summary, read_log
+
+        summary = log_summary(log)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            meta = read_log(log, topics=[]).metadata
+        experiment = json.loads(meta.get("musclerun.experiment", {}).get("json", "{}"))
+        if as_json:
+            summary["experiment"] = experiment
+            summary["metadata_records"] = meta
+            typer.echo(json.dumps(summary, indent=2, default=str))
+            return
+        state = "complete" if summary["complete"] else f"UNFINISHED ({summary['problem']})"
+        typer.echo(f"log: {log} ({state}, {_fmt_bytes(summary['size_bytes'])})")
+        typer.echo(
+            f"time: {summary['start_s']:.3f} .. {summary['end_s']:.3f} s simulated, "
+            f"{summary['message_count']} messages"
+        )
+        typer.echo("topics:")
+        for topic, t in summary["topics"].items():
+            fields = " ".join(f"{k}[{n}]" for k, n in t["fields"].items())
+            typer.echo(f"  {topic:10s} {t['messages']:7d} messages  {t['schema']}  {fields}")
+        run = meta.get("musclerun.run", {})
+        if run:
+            typer.echo(f"run: {run.get('status')} {run.get('message', '')}".rstrip())
+        if experiment:
+            typer.echo(
+                f"experiment: {experiment.get('name')} (model {Path(experiment['model']).name}, "
+                f"duration {experiment.get('duration_s')} s, seed {experiment.get('seed')})"
+            )
+        versions = meta.get("musclerun.versions", {})
+        if versions:
+            typer.echo("versions: " + ", ".join(f"{k} {v}" for k, v in versions.items()))
+        typer.echo("attachments: " + ", ".join(summary["attachments"]))
 
 
 @app.command()
