@@ -1,0 +1,549 @@
+"""Figures of an analysed run (matplotlib lives here and only here).
+
+Every function takes plain arrays (or a :class:`musclerun.gait.GaitAnalysis`) and an output
+path *stem* (``out/fig_footfall``), writes ``<stem>.png`` (plus ``.svg`` / ``.pdf`` when
+listed in ``formats``) and returns the written paths.
+
+All figures are ``FIGSIZE_IN = (8, 4.5)`` inches at ``DPI = 120``, i.e. 960 x 540 pixels,
+saved without tight cropping so that every PNG has exactly that size. Figures are built
+with the object-oriented :class:`matplotlib.figure.Figure` and rendered by the Agg canvas
+(``FigureCanvasAgg``): non-interactive, no pyplot state, nothing to close and no global
+backend switch for a program that imports this module.
+
+Conventions: time in seconds, leg angles in radians (as the paper's Fig. 2), joint angles
+in degrees, forces in newtons (negative = pulling). Legs are coloured consistently in every
+figure (``LEG_COLOURS``).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+from matplotlib.axes import Axes
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+from matplotlib.patches import Patch
+from matplotlib.projections.polar import PolarAxes
+
+from musclerun import gait
+
+__all__ = [
+    "DEFAULT_SPAN_S",
+    "DPI",
+    "FIGSIZE_IN",
+    "LEG_COLOURS",
+    "activities",
+    "foot_loop",
+    "footfall",
+    "joint_angles",
+    "leg_angles",
+    "limit_cycles",
+    "neuron_portrait",
+    "r_tri",
+    "relative_phase",
+]
+
+FloatArray = npt.NDArray[np.float64]
+BoolArray = npt.NDArray[np.bool_]
+
+FIGSIZE_IN: tuple[float, float] = (8.0, 4.5)
+DPI = 120
+DEFAULT_SPAN_S = 6.0  # time-series figures show the last few seconds of the window
+FORMATS: tuple[str, ...] = ("png", "svg", "pdf")
+
+_TAB10 = (
+    "#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd",
+    "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22", "#17becf",
+)  # fmt: skip
+LEG_COLOURS: dict[str, str] = dict(zip(gait.LEGS, _TAB10, strict=False))
+TRIPOD_COLOURS = {"A": "#1f77b4", "B": "#d62728"}
+
+
+def _colour(name: str, i: int) -> str:
+    return LEG_COLOURS.get(name, _TAB10[i % len(_TAB10)])
+
+
+def _figure() -> Figure:
+    fig = Figure(figsize=FIGSIZE_IN, dpi=DPI, layout="constrained")
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def _save(fig: Figure, stem: Path, formats: Sequence[str]) -> list[Path]:
+    """Write ``fig`` as ``<stem>.<fmt>`` for each format; returns the paths."""
+    stem = Path(stem)
+    stem.parent.mkdir(parents=True, exist_ok=True)
+    out: list[Path] = []
+    for fmt in formats:
+        f = fmt.lower().lstrip(".")
+        if f not in FORMATS:
+            raise ValueError(f"unknown figure format {fmt!r}; valid: {list(FORMATS)}")
+        path = stem.with_name(f"{stem.name}.{f}")
+        fig.savefig(path, dpi=DPI, format=f)
+        out.append(path)
+    fig.clear()
+    return out
+
+
+def _suptitle(fig: Figure, what: str, title: str) -> None:
+    fig.suptitle(f"{title}: {what}" if title else what, fontsize=11)
+
+
+def _span(time_s: FloatArray, window: BoolArray | None, span_s: float | None) -> BoolArray:
+    """Samples of the last ``span_s`` seconds of the window (whole window if None)."""
+    t = np.asarray(time_s, dtype=float)
+    w = np.ones(t.shape, dtype=bool) if window is None else np.asarray(window, dtype=bool)
+    if not np.any(w):
+        w = np.ones(t.shape, dtype=bool)
+    end = float(t[w][-1])
+    if span_s is None:
+        return w
+    return w & (t >= end - span_s)
+
+
+# --------------------------------------------------------------------------------------------
+# hexapod
+# --------------------------------------------------------------------------------------------
+
+
+def leg_angles(
+    time_s: npt.ArrayLike,
+    protraction_rad: npt.ArrayLike,
+    legs: Sequence[str],
+    stem: Path,
+    *,
+    window: npt.ArrayLike | None = None,
+    span_s: float | None = DEFAULT_SPAN_S,
+    title: str = "",
+    formats: Sequence[str] = ("png",),
+) -> list[Path]:
+    """Protraction angle of each leg over time, left and right legs in two panels.
+
+    The paper's Fig. 2 style: angle [rad] against time [s], one colour per leg, a dot at
+    each leg's angle at the last time step shown.
+
+    Args:
+        time_s: sample times [s], shape (n,).
+        protraction_rad: protraction angle [rad] (positive = foot forward), shape (n, legs).
+        legs: leg names, shape (legs,); names starting with "L" go to the left panel.
+        stem: output path without suffix.
+        window: analysed window mask, shape (n,) (default: everything).
+        span_s: show the last ``span_s`` seconds of the window (None: the whole window).
+    """
+    t = np.asarray(time_s, dtype=float)
+    p = np.asarray(protraction_rad, dtype=float)
+    show = _span(t, None if window is None else np.asarray(window, dtype=bool), span_s)
+    fig = _figure()
+    axes = fig.subplots(2, 1, sharex=True, sharey=True)
+    sides = (("left legs", "L"), ("right legs", "R"))
+    for ax, (label, side) in zip(axes, sides, strict=True):
+        for j, leg in enumerate(legs):
+            if not leg.startswith(side):
+                continue
+            c = _colour(leg, j)
+            ax.plot(t[show], p[show, j], color=c, lw=1.4, label=leg)
+            last = np.flatnonzero(show)[-1]
+            ax.plot(t[last], p[last, j], "o", color=c, ms=7, mec="black", mew=0.6)
+        ax.set_ylabel("protraction [rad]")
+        ax.set_title(label, fontsize=9, loc="left")
+        ax.axhline(0.0, color="0.8", lw=0.6, zorder=0)
+        ax.legend(loc="center left", bbox_to_anchor=(1.0, 0.5), fontsize=8, frameon=False)
+        ax.grid(alpha=0.3)
+    axes[-1].set_xlabel("time [s]")
+    _suptitle(fig, "leg protraction angles (dot: last time step)", title)
+    return _save(fig, stem, formats)
+
+
+def footfall(
+    analysis: gait.GaitAnalysis,
+    stem: Path,
+    *,
+    span_s: float | None = DEFAULT_SPAN_S,
+    title: str = "",
+    formats: Sequence[str] = ("png",),
+) -> list[Path]:
+    """Footfall (gait) diagram: one row per leg L1..L3, R1..R3, a bar wherever it is in stance.
+
+    Bars are coloured by tripod (A = {L1, R2, L3}, B = {R1, L2, R3}).
+
+    Args:
+        analysis: the gait analysis (``stance`` (n, 6), ``time_s``, ``window``).
+        span_s: show the last ``span_s`` seconds of the window (None: the whole window).
+    """
+    t = analysis.time_s
+    show = _span(t, analysis.window, span_s)
+    idx = np.flatnonzero(show)
+    dt = float(np.median(np.diff(t)))
+    fig = _figure()
+    ax = fig.subplots()
+    for row, leg in enumerate(gait.LEGS):
+        s = analysis.stance[idx, row]
+        edges = np.flatnonzero(np.diff(np.concatenate(([0], s.astype(np.int8), [0]))))
+        bars = [
+            (float(t[idx[a]]), float(t[idx[b - 1]] - t[idx[a]] + dt))
+            for a, b in zip(edges[::2], edges[1::2], strict=True)
+        ]
+        tripod = "A" if leg in gait.TRIPOD_A else "B"
+        ax.broken_barh(bars, (row - 0.35, 0.7), facecolors=TRIPOD_COLOURS[tripod])
+    ax.set_yticks(range(len(gait.LEGS)), list(gait.LEGS))
+    ax.set_ylim(len(gait.LEGS) - 0.5, -0.5)
+    ax.set_xlim(float(t[idx[0]]), float(t[idx[-1]] + dt))
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("leg")
+    handles = [
+        Patch(color=TRIPOD_COLOURS[k], label=f"stance, tripod {k} ({', '.join(legs)})")
+        for k, legs in (("A", gait.TRIPOD_A), ("B", gait.TRIPOD_B))
+    ]
+    ax.legend(
+        handles=handles,
+        loc="upper center",
+        bbox_to_anchor=(0.5, -0.13),
+        ncol=2,
+        fontsize=8,
+        frameon=False,
+    )
+    ax.grid(axis="x", alpha=0.3)
+    _suptitle(fig, "footfall diagram (bars: stance)", title)
+    return _save(fig, stem, formats)
+
+
+def relative_phase(
+    analysis: gait.GaitAnalysis,
+    stem: Path,
+    *,
+    bins: int = 36,
+    title: str = "",
+    formats: Sequence[str] = ("png",),
+) -> list[Path]:
+    """Polar histograms of each leg's phase relative to L1 over the window, with the mean.
+
+    phi_j(t) = wrap(theta_j - theta_L1) (lead of leg j over L1, event phase); the arrow is
+    the circular mean with length = PLV (radial axis normalised to the fullest bin = 1), the
+    dashed line the ideal tripod offset.
+    """
+    th = analysis.phase_rad[analysis.window]
+    ref = gait.LEGS.index("L1")
+    fig = _figure()
+    axes = fig.subplots(2, 3, subplot_kw={"projection": "polar"})
+    edges = np.linspace(0.0, 2 * math.pi, bins + 1)
+    width = 2 * math.pi / bins
+    for j, leg in enumerate(gait.LEGS):
+        ax: PolarAxes = axes.flat[j]
+        phi = np.mod(th[:, j] - th[:, ref], 2 * math.pi)
+        phi = phi[np.isfinite(phi)]
+        c = _colour(leg, j)
+        ideal = 2 * math.pi * gait.TEMPLATES["tripod"][j]
+        ax.plot([ideal, ideal], [0.0, 1.1], ls="--", color="0.4", lw=0.9)
+        if phi.size:
+            counts, _ = np.histogram(phi, bins=edges)
+            ax.bar(
+                edges[:-1],
+                counts / max(1, counts.max()),
+                width=width,
+                align="edge",
+                color=c,
+                alpha=0.55,
+                edgecolor=c,
+            )
+            z = np.mean(np.exp(1j * phi))
+            mean, plv = float(np.angle(z)), float(abs(z))
+            ax.annotate(
+                "",
+                xy=(mean, plv),
+                xytext=(0.0, 0.0),
+                arrowprops={"arrowstyle": "-|>", "color": "black", "lw": 1.5},
+            )
+            label = f"{leg}: {math.degrees(mean) % 360:.0f}° (PLV {plv:.2f})"
+        else:
+            label = f"{leg}: no phase"
+        ax.set_title(label, fontsize=8, pad=12)
+        ax.set_ylim(0.0, 1.1)
+        ax.set_yticks([0.5, 1.0], ["", ""])
+        ax.set_xticks(np.radians([0, 90, 180, 270]), ["0°", "90°", "180°", "270°"], fontsize=7)
+    _suptitle(fig, "phase lead over L1 [deg] (arrow: mean, length PLV; dashed: tripod)", title)
+    return _save(fig, stem, formats)
+
+
+def limit_cycles(
+    protraction_rad: npt.ArrayLike,
+    lift_rad: npt.ArrayLike,
+    legs: Sequence[str],
+    window: npt.ArrayLike,
+    stem: Path,
+    *,
+    title: str = "",
+    formats: Sequence[str] = ("png",),
+) -> list[Path]:
+    """Per-leg limit-cycle portrait: lift [rad] against protraction [rad] in the window.
+
+    2 x 3 panels (top row the left legs, bottom row the right legs, as in ``legs`` order
+    L1 L2 L3 R1 R2 R3); the dot marks the last sample.
+
+    Args:
+        protraction_rad, lift_rad: shape (n, legs). window: mask, shape (n,).
+    """
+    p = np.asarray(protraction_rad, dtype=float)
+    q = np.asarray(lift_rad, dtype=float)
+    w = np.asarray(window, dtype=bool)
+    fig = _figure()
+    axes = fig.subplots(2, 3, sharex=True, sharey=True)
+    for j, leg in enumerate(legs[:6]):
+        ax: Axes = axes.flat[j]
+        c = _colour(leg, j)
+        ax.plot(p[w, j], q[w, j], color=c, lw=0.7, alpha=0.8)
+        ax.plot(p[w, j][-1], q[w, j][-1], "o", color=c, mec="black", mew=0.6)
+        ax.set_title(leg, fontsize=9)
+        ax.grid(alpha=0.3)
+    for ax in axes[-1]:
+        ax.set_xlabel("protraction [rad]")
+    for ax in axes[:, 0]:
+        ax.set_ylabel("lift [rad]")
+    _suptitle(fig, "leg limit cycles in the window (lift vs protraction)", title)
+    return _save(fig, stem, formats)
+
+
+def r_tri(
+    analysis: gait.GaitAnalysis,
+    stem: Path,
+    *,
+    r_tri_mean: float | None = None,
+    window_s: float = gait.GaitSettings.r_tri_window_s,
+    title: str = "",
+    formats: Sequence[str] = ("png",),
+) -> list[Path]:
+    """Tripod order parameter R_tri in a sliding window over the whole run.
+
+    The analysed window is shaded; ``r_tri_mean`` (the window's R_tri) is drawn as a line.
+    """
+    t = analysis.time_s
+    fig = _figure()
+    ax = fig.subplots()
+    w = np.flatnonzero(analysis.window)
+    ax.axvspan(float(t[w[0]]), float(t[w[-1]]), color="0.9", label="analysed window")
+    ax.plot(
+        t,
+        analysis.r_tri_series,
+        color="black",
+        lw=1.2,
+        label=f"R_tri, sliding {window_s:g} s window",
+    )
+    if r_tri_mean is not None and math.isfinite(r_tri_mean):
+        ax.hlines(
+            r_tri_mean,
+            float(t[w[0]]),
+            float(t[w[-1]]),
+            colors="#d62728",
+            ls="--",
+            label=f"window mean {r_tri_mean:.3f}",
+        )
+    ax.set_ylim(0.0, 1.05)
+    ax.set_xlim(float(t[0]), float(t[-1]))
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("R_tri [1]")
+    ax.legend(loc="lower right", fontsize=8)
+    ax.grid(alpha=0.3)
+    _suptitle(fig, "tripod order parameter R_tri (1 = ideal tripod)", title)
+    return _save(fig, stem, formats)
+
+
+# --------------------------------------------------------------------------------------------
+# single joint / single leg
+# --------------------------------------------------------------------------------------------
+
+
+def neuron_portrait(
+    x: npt.ArrayLike,
+    b: npt.ArrayLike,
+    names: Sequence[str],
+    window: npt.ArrayLike,
+    stem: Path,
+    *,
+    title: str = "",
+    formats: Sequence[str] = ("png",),
+) -> list[Path]:
+    """Phase portrait of each neuron: membrane potential x against threshold b.
+
+    The whole run in grey (the transient from the initial state), the window in colour; one
+    panel per neuron (at most 8).
+
+    Args:
+        x, b: shape (n, neurons) (dimensionless). names: neuron names. window: mask (n,).
+    """
+    xa = np.asarray(x, dtype=float)
+    ba = np.asarray(b, dtype=float)
+    w = np.asarray(window, dtype=bool)
+    k = min(len(names), 8)
+    cols = k if k <= 4 else 4
+    rows = 1 if k <= 4 else 2
+    fig = _figure()
+    axes = np.atleast_1d(fig.subplots(rows, cols, squeeze=False).ravel())
+    for i in range(k):
+        ax: Axes = axes[i]
+        ax.plot(xa[:, i], ba[:, i], color="0.75", lw=0.6, label="whole run")
+        ax.plot(xa[w, i], ba[w, i], color=_colour(names[i], i), lw=1.0, label="window")
+        ax.plot(xa[0, i], ba[0, i], "k^", ms=5, label="start")
+        ax.set_title(names[i], fontsize=9)
+        ax.set_xlabel("x [1]")
+        ax.grid(alpha=0.3)
+        if i % cols == 0:
+            ax.set_ylabel("b [1]")
+    for ax in axes[k:]:
+        ax.set_visible(False)
+    axes[0].legend(fontsize=7, loc="best")
+    _suptitle(fig, "neuron phase portraits (membrane potential x against threshold b)", title)
+    return _save(fig, stem, formats)
+
+
+def joint_angles(
+    time_s: npt.ArrayLike,
+    angles_rad: Mapping[str, npt.ArrayLike],
+    window: npt.ArrayLike,
+    stem: Path,
+    *,
+    title: str = "",
+    formats: Sequence[str] = ("png",),
+) -> list[Path]:
+    """Joint angles [deg] over the whole run, the analysed window shaded.
+
+    Args:
+        time_s: shape (n,). angles_rad: {joint name: angle [rad], shape (n,)}.
+    """
+    t = np.asarray(time_s, dtype=float)
+    w = np.flatnonzero(np.asarray(window, dtype=bool))
+    fig = _figure()
+    ax = fig.subplots()
+    ax.axvspan(float(t[w[0]]), float(t[w[-1]]), color="0.92", label="analysed window")
+    for i, (name, a) in enumerate(angles_rad.items()):
+        ax.plot(
+            t, np.degrees(np.asarray(a, dtype=float)), color=_colour(name, i), lw=1.0, label=name
+        )
+    ax.set_xlim(float(t[0]), float(t[-1]))
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("joint angle [deg]")
+    ax.legend(loc="center left", bbox_to_anchor=(1.0, 0.5), fontsize=8, frameon=False)
+    ax.grid(alpha=0.3)
+    _suptitle(fig, "joint angle over the run", title)
+    return _save(fig, stem, formats)
+
+
+def _last_cycle_marks(signal: FloatArray, count: int) -> list[int]:
+    """``count`` sample indices spread over the last cycle of ``signal`` (between its last
+    two upward crossings of the median), each followed by one more sample; [] if < 1 cycle."""
+    xc = signal - np.median(signal)
+    ups = np.flatnonzero((xc[:-1] < 0) & (xc[1:] >= 0))
+    if ups.size < 2 or ups[-1] - ups[-2] < 2 * count:
+        return []
+    return [int(i) for i in np.linspace(ups[-2], ups[-1] - 1, count, endpoint=False)]
+
+
+def foot_loop(
+    protraction_rad: npt.ArrayLike,
+    lift_rad: npt.ArrayLike,
+    legs: Sequence[str],
+    window: npt.ArrayLike,
+    stem: Path,
+    *,
+    loop: Mapping[str, Any] | None = None,
+    title: str = "",
+    formats: Sequence[str] = ("png",),
+) -> list[Path]:
+    """Foot loop of each leg: lift [rad] against swing (protraction) [rad] in the window.
+
+    Arrowheads at eight points of the last cycle show the direction of travel; ``loop``
+    ({leg: direction string}) is printed in the panel title.
+
+    Args:
+        protraction_rad, lift_rad: shape (n, legs). window: mask, shape (n,).
+    """
+    p = np.asarray(protraction_rad, dtype=float)
+    q = np.asarray(lift_rad, dtype=float)
+    w = np.asarray(window, dtype=bool)
+    k = min(len(legs), 6)
+    fig = _figure()
+    axes = np.atleast_1d(fig.subplots(1, k, squeeze=False).ravel())
+    for j in range(k):
+        ax: Axes = axes[j]
+        leg = legs[j]
+        c = _colour(leg, j)
+        pw, qw = p[w, j], q[w, j]
+        ax.plot(pw, qw, color=c, lw=0.8, alpha=0.7)
+        for i in _last_cycle_marks(qw, 8):
+            ax.annotate(
+                "",
+                xy=(pw[i + 1], qw[i + 1]),
+                xytext=(pw[i], qw[i]),
+                arrowprops={"arrowstyle": "-|>", "color": "black", "lw": 1.0, "mutation_scale": 14},
+            )
+        ax.plot(pw[-1], qw[-1], "o", color=c, mec="black", mew=0.6, label="last sample")
+        direction = (loop or {}).get(leg)
+        ax.set_title(f"{leg}: {direction}" if direction else leg, fontsize=9)
+        ax.set_xlabel("swing (protraction, + forward) [rad]")
+        ax.set_ylabel("lift (+ up) [rad]")
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.grid(alpha=0.3)
+    _suptitle(fig, "foot loop in the window (arrows: direction of travel)", title)
+    return _save(fig, stem, formats)
+
+
+def activities(
+    time_s: npt.ArrayLike,
+    y: npt.ArrayLike,
+    force_N: npt.ArrayLike,
+    names: Sequence[str],
+    stem: Path,
+    *,
+    window: npt.ArrayLike | None = None,
+    angles_rad: Mapping[str, npt.ArrayLike] | None = None,
+    span_s: float | None = DEFAULT_SPAN_S,
+    title: str = "",
+    formats: Sequence[str] = ("png",),
+) -> list[Path]:
+    """Neuron activities y and muscle forces over time (and angles, if given).
+
+    Panels top to bottom: the angles [deg] (if ``angles_rad``), the activities y [0, 1] of
+    each neuron, the muscle forces [N] (negative = pulling); the last ``span_s`` seconds of
+    the window.
+
+    Args:
+        time_s: shape (n,). y, force_N: shape (n, muscles). names: muscle names.
+        angles_rad: {name: angle [rad], shape (n,)}.
+    """
+    t = np.asarray(time_s, dtype=float)
+    ya = np.asarray(y, dtype=float)
+    fa = np.asarray(force_N, dtype=float)
+    show = _span(t, None if window is None else np.asarray(window, dtype=bool), span_s)
+    panels = 3 if angles_rad else 2
+    fig = _figure()
+    axes = np.atleast_1d(fig.subplots(panels, 1, sharex=True))
+    i = 0
+    if angles_rad:
+        ax = axes[0]
+        for k, (name, a) in enumerate(angles_rad.items()):
+            ax.plot(
+                t[show],
+                np.degrees(np.asarray(a, dtype=float)[show]),
+                color=_TAB10[(k + 6) % 10],
+                lw=1.2,
+                label=name,
+            )
+        ax.set_ylabel("angle [deg]")
+        ax.legend(loc="center left", bbox_to_anchor=(1.0, 0.5), fontsize=7, frameon=False)
+        i = 1
+    for j, name in enumerate(names):
+        c = _colour(name, j)
+        axes[i].plot(t[show], ya[show, j], color=c, lw=1.2, label=name)
+        axes[i + 1].plot(t[show], fa[show, j], color=c, lw=1.2, label=name)
+    axes[i].set_ylabel("activity y [1]")
+    axes[i].set_ylim(-0.05, 1.05)
+    axes[i + 1].set_ylabel("force [N]")
+    axes[i].legend(loc="center left", bbox_to_anchor=(1.0, 0.5), fontsize=7, frameon=False)
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    axes[-1].set_xlabel("time [s]")
+    _suptitle(fig, "neuron activities and muscle forces (force < 0: pulling)", title)
+    return _save(fig, stem, formats)
