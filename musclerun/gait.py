@@ -32,7 +32,6 @@ from typing import Any
 
 import numpy as np
 import numpy.typing as npt
-from scipy import signal as sps
 
 FloatArray = npt.NDArray[np.float64]
 BoolArray = npt.NDArray[np.bool_]
@@ -502,31 +501,58 @@ def event_phase(time_s: npt.ArrayLike, touchdown_times: Sequence[npt.ArrayLike])
     return out
 
 
-def _bandpass_sos(fs_hz: float, freq_hz: float, rel_halfwidth: float) -> FloatArray | None:
-    """Order-2 Butterworth band-pass SOS around freq_hz, or None if the band is invalid."""
+Band = tuple[float, float, float]  # (low [Hz], high [Hz], sampling rate [Hz])
+
+
+def _pass_band(fs_hz: float, freq_hz: float, rel_halfwidth: float) -> Band | None:
+    """The pass band around freq_hz (low, high, fs) [Hz], or None if the band is invalid."""
     nyq = 0.5 * fs_hz
     low = freq_hz * (1.0 - rel_halfwidth)
     high = min(freq_hz * (1.0 + rel_halfwidth), 0.9 * nyq)
     if not (0.0 < low < high):
         return None
-    return np.asarray(sps.butter(2, [low, high], btype="bandpass", fs=fs_hz, output="sos"))
+    return (low, high, fs_hz)
 
 
-def _hilbert_phase(x: FloatArray, sos: FloatArray | None) -> FloatArray:
-    """Unwrapped Hilbert phase [rad] of the centred (and optionally band-passed) 1-D signal.
+def _band_gain(freq_hz: FloatArray, band: Band) -> FloatArray:
+    """Zero-phase band-pass gain: 1 inside [low, high], cosine-tapered to 0 over a quarter
+    of the band width on either side (a smooth edge keeps the filter from ringing)."""
+    low, high, _ = band
+    taper = 0.25 * (high - low)
+    f = np.abs(freq_hz)
+    gain = np.zeros_like(f)
+    gain[(f >= low) & (f <= high)] = 1.0
+    for edge, outside in (
+        (low, (f < low) & (f > low - taper)),
+        (high, (f > high) & (f < high + taper)),
+    ):
+        gain[outside] = np.cos(0.5 * np.pi * np.abs(f[outside] - edge) / taper) ** 2
+    return gain
 
-    All NaN if the signal is flat or too short for the filter.
+
+def _hilbert_phase(x: FloatArray, band: Band | None) -> FloatArray:
+    """Unwrapped phase [rad] of the analytic signal of the centred 1-D signal.
+
+    The analytic signal is computed with the FFT (positive frequencies doubled, negative
+    ones removed, as scipy.signal.hilbert does); with a band, the spectrum is also
+    weighted by a zero-phase band-pass gain. All NaN if the signal is flat.
     """
     xc = x - np.mean(x)
     scale = float(np.max(np.abs(xc))) if xc.size else 0.0
     if not math.isfinite(scale) or scale <= 1e-12 * max(1.0, float(np.max(np.abs(x)))):
         return np.full(x.shape, np.nan)
-    if sos is not None:
-        try:
-            xc = sps.sosfiltfilt(sos, xc)
-        except ValueError:  # signal shorter than the filter's padding
-            return np.full(x.shape, np.nan)
-    return np.asarray(np.unwrap(np.angle(sps.hilbert(xc))), dtype=float)
+    n = xc.size
+    fs = band[2] if band is not None else 1.0
+    freq = np.asarray(np.fft.fftfreq(n, d=1.0 / fs), dtype=np.float64)
+    weight = np.zeros(n)
+    weight[freq > 0] = 2.0
+    weight[0] = 1.0
+    if n % 2 == 0:
+        weight[n // 2] = 1.0
+    if band is not None:
+        weight *= _band_gain(freq, band)
+    analytic = np.fft.ifft(np.fft.fft(xc) * weight)
+    return np.asarray(np.unwrap(np.angle(analytic)), dtype=float)
 
 
 def analytic_phase(
@@ -558,11 +584,11 @@ def analytic_phase(
     if not (math.isfinite(stride_freq_hz) and stride_freq_hz > 0):
         return out
     fs = 1.0 / _sample_period(t)
-    sos = _bandpass_sos(fs, stride_freq_hz, rel_halfwidth)
-    if sos is None:
+    band = _pass_band(fs, stride_freq_hz, rel_halfwidth)
+    if band is None:
         return out
     for j in range(p.shape[1]):
-        out[:, j] = _hilbert_phase(p[:, j], sos)
+        out[:, j] = _hilbert_phase(p[:, j], band)
     trim = int(round(trim_cycles * fs / stride_freq_hz))
     if 2 * trim >= t.size:
         return np.full(p.shape, np.nan)
@@ -1083,10 +1109,10 @@ def relative_phase(
     b = np.asarray(sig_b, dtype=float)
     if a.shape != t.shape or b.shape != t.shape:
         raise ValueError(f"sig_a and sig_b must have shape {t.shape}, got {a.shape}, {b.shape}")
-    sos = None
+    band = None
     if freq_hz is not None:
-        sos = _bandpass_sos(1.0 / _sample_period(t), freq_hz, GaitSettings.band_rel_halfwidth)
-    diff = _hilbert_phase(a, sos) - _hilbert_phase(b, sos)
+        band = _pass_band(1.0 / _sample_period(t), freq_hz, GaitSettings.band_rel_halfwidth)
+    diff = _hilbert_phase(a, band) - _hilbert_phase(b, band)
     trim = int(trim_fraction * t.size)
     diff = diff[trim : t.size - trim]
     lag, plv = _circular_mean(diff)
