@@ -2,6 +2,9 @@
 # each, no neuron-to-neuron coupling. Every isolated neuron is below the Hopf line
 # (attractoring); the rhythm exists only through the body, and force-mediated couplings
 # (mixing of activities into muscle targets) lock the legs into a tripod gait.
+# Parameters from a random search (/tmp/search, ~2,400 runs): seeds 0-9 all give
+# R_tri ~0.997, phases within ~6 deg of the ideal tripod, ~0.45 body lengths/s, |heading
+# change| < 4 deg over 20 s; it still holds with each of alpha, the betas, K_s, w_s at +-10%.
 name: hexapod_tripod
 description: Emergent tripod gait from force-mediated coupling (paper Fig. 2).
 model: ../models/hexapod.xml
@@ -11,27 +14,27 @@ control_period_s: 0.002
 seed: 0
 neuron:
   tau_x_s: 0.05            # tau_x [s]
-  tau_b_s: 0.5             # tau_b [s]
+  tau_b_s: 0.85            # tau_b [s]
   a: 10.0                  # a
-  w_s: 1.0                 # w_s
-  w_y: 0.05                # w_y (Hopf line 0.5: attractoring)
+  w_s: 0.71                # w_s (oscillation needs w_s >~ 0.6; tripod holds for 0.64-0.78)
+  w_y: 0.03                # w_y (Hopf line 4/a + tau_x/tau_b = 0.459: attractoring)
   y_b: 0.5                 # y_b
 muscle:
-  K_s_N: 100.0             # K_s [N]
-  gamma_N_s_per_m: critical
+  K_s_N: 140.0             # K_s [N]
+  gamma_N_s_per_m: critical  # gamma = 2 sqrt(m_eff K_s / (s_max - s_min)), the paper's choice
   F_max_N: 50.0
 coupling:
-  alpha: 0.15              # alpha: intra-leg circular coupling
+  alpha: 0.2               # alpha: intra-leg circular coupling
   legs: [L1, L2, L3, R1, R2, R3]
   leg_circle: [up, back, down, fwd]   # foot goes up, forward, down, back: walks forward
   groups:
     - name: ipsilateral      # neighbours on one side, through the swing muscles
-      beta: 0.34             # beta
+      beta: 0.33             # beta (middle-leg fwd muscle: alpha + 2 beta = 0.86 <= 1)
       target: fwd
       source: back
       pairs: [[L1, L2], [L2, L3], [R1, R2], [R2, R3]]
     - name: contralateral    # left-right pairs, through the lift muscles
-      beta: 0.15             # beta
+      beta: 0.25             # beta
       target: up
       source: down
       pairs: [[L1, R1], [L2, R2], [L3, R3]]
