@@ -1,0 +1,41 @@
+# Robustness study: experiments/hexapod_tripod.yaml with the inter-leg couplings switched
+# off (both betas 0; intra-leg alpha kept). Measured: the legs still oscillate, the body
+# alone locks them, but not into a tripod (see the README's robustness table).
+name: hexapod_no_interleg
+description: Robustness study - the tripod experiment without inter-leg couplings (beta = 0).
+model: ../models/hexapod.xml
+duration_s: 30.0
+timestep_s: 0.002
+control_period_s: 0.002
+seed: 0
+neuron:
+  tau_x_s: 0.05            # tau_x [s]
+  tau_b_s: 0.85            # tau_b [s]
+  a: 10.0                  # a
+  w_s: 0.71                # w_s (oscillation needs w_s >~ 0.6; tripod holds for 0.64-0.78)
+  w_y: 0.03                # w_y (Hopf line 4/a + tau_x/tau_b = 0.459: attractoring)
+  y_b: 0.5                 # y_b
+muscle:
+  K_s_N: 140.0             # K_s [N]
+  gamma_N_s_per_m: critical  # gamma = 2 sqrt(m_eff K_s / (s_max - s_min)), the paper's choice
+  F_max_N: 50.0
+coupling:
+  alpha: 0.2               # alpha: intra-leg circular coupling
+  legs: [L1, L2, L3, R1, R2, R3]
+  leg_circle: [up, back, down, fwd]   # foot goes up, forward, down, back: walks forward
+  groups:
+    - name: ipsilateral      # neighbours on one side, through the swing muscles
+      beta: 0.0              # beta switched off (tripod experiment: 0.33)
+      target: fwd
+      source: back
+      pairs: [[L1, L2], [L2, L3], [R1, R2], [R2, R3]]
+    - name: contralateral    # left-right pairs, through the lift muscles
+      beta: 0.0              # beta switched off (tripod experiment: 0.25)
+      target: up
+      source: down
+      pairs: [[L1, R1], [L2, R2], [L3, R3]]
+initial_state:
+  x: [0.0, 1.0]
+  b: [0.0, 1.0]
+log:
+  rate_hz: 100.0
