@@ -132,7 +132,7 @@ def main() -> None:
     results["table"] = table
     # MCAP write cost per logged step, from the difference of the logged and unlogged runs
     off = statistics.median(pipe_all["logging off"])
-    for name, (sets, out) in cases.items():
+    for name, (_, out) in cases.items():
         if out is None:
             continue
         on = statistics.median(pipe_all[name])

@@ -264,6 +264,55 @@ def analyze(
             typer.echo(f"figure: {fig}", err=as_json)
 
 
+@app.command()
+def render(
+    log: Annotated[Path, typer.Argument(help="MCAP log written by simulate")],
+    output: Annotated[
+        Path | None, typer.Option("-o", "--output", help="MP4 path (default: LOG.mp4)")
+    ] = None,
+    fps: Annotated[int, typer.Option(min=1, max=240, help="frames per second")] = 30,
+    size: Annotated[str, typer.Option(help="frame size WIDTHxHEIGHT")] = "640x480",
+    from_s: Annotated[float | None, typer.Option("--from", help="start [s]")] = None,
+    to_s: Annotated[float | None, typer.Option("--to", help="end [s]")] = None,
+    camera: Annotated[
+        str | None, typer.Option(help="model camera (default: tracks the torso)")
+    ] = None,
+    gif: Annotated[bool, typer.Option("--gif", help="also write a short GIF")] = False,
+    quiet: Annotated[bool, typer.Option("-q", "--quiet", help="no progress bar")] = False,
+) -> None:
+    """Replay a log as a video (no re-simulation); muscles coloured by their force."""
+    with user_errors():
+        # no mujoco import before the GL backend is chosen (MUJOCO_GL is read at import)
+        from musclerun.render import RenderError, ensure_gl_backend, render_log
+
+        ensure_gl_backend()
+        try:
+            w, h = (int(v) for v in size.lower().split("x"))
+        except ValueError:
+            raise RenderError(f"--size {size!r}: expected WIDTHxHEIGHT, e.g. 640x480") from None
+        update, close = (None, None) if quiet else _progress(1.0, "rendering")
+        try:
+            res = render_log(
+                log,
+                output or log.with_suffix(".mp4"),
+                fps=fps,
+                size=(w, h),
+                start_s=from_s,
+                end_s=to_s,
+                camera=camera,
+                gif=gif,
+                progress=update,
+            )
+        finally:
+            if close is not None:
+                close()
+        typer.echo(
+            f"{res.path}: {res.frames} frames, {res.seconds:.1f} s at {res.fps:g} fps, "
+            f"{w}x{h}, {res.wall_time_s:.1f} s wall ({res.backend})"
+            + (f"; GIF {res.gif_path}" if res.gif_path else "")
+        )
+
+
 def main() -> None:  # pragma: no cover - console entry point
     app()
 

@@ -342,6 +342,10 @@ class LogWriter:
             raise
         self._flush_interval = flush_interval_messages
         self._since_flush = 0
+        # raw channels (add_raw_channel): topic -> channel id, sequence counters, schema ids
+        self._raw_topics: dict[str, int] = {}
+        self._raw_seq: dict[int, int] = {}
+        self._raw_schemas: dict[tuple[str, str, bytes], int] = {}
 
     def _require_open(self) -> Writer:
         if self._writer is None:
@@ -394,6 +398,62 @@ class LogWriter:
             if self._since_flush >= self._flush_interval:
                 self._since_flush = 0
                 _end_chunk(writer)
+
+    # ---- raw channels: messages the caller encodes (e.g. protobuf for Foxglove) ----------
+
+    def add_raw_channel(
+        self,
+        topic: str,
+        schema_name: str,
+        schema_encoding: str,
+        schema_data: bytes,
+        message_encoding: str,
+        metadata: dict[str, str] | None = None,
+    ) -> int:
+        """Registers a channel whose messages are encoded by the caller; returns its id.
+
+        E.g. ``("/tf", "foxglove.FrameTransforms", "protobuf", <FileDescriptorSet bytes>,
+        "protobuf")``. A schema (name, encoding, data) is registered once however many
+        channels use it. Such channels are not musclerun streams: :func:`read_log` skips
+        them (unless asked for their topic, which it cannot decode), :func:`log_summary`
+        lists them with empty ``fields``; standard MCAP readers decode them.
+        """
+        writer = self._require_open()
+        if not isinstance(topic, str) or not topic or topic != topic.strip():
+            raise ValueError(f"channel topic must be a non-empty string, got {topic!r}")
+        if topic in self._streams or topic in self._raw_topics:
+            raise ValueError(f"{self.path}: topic {topic!r} is already registered")
+        key = (schema_name, schema_encoding, bytes(schema_data))
+        if key not in self._raw_schemas:
+            self._raw_schemas[key] = writer.register_schema(*key)
+        channel_id = writer.register_channel(
+            topic, message_encoding, self._raw_schemas[key], dict(metadata or {})
+        )
+        self._raw_topics[topic] = channel_id
+        self._raw_seq[channel_id] = 0
+        return channel_id
+
+    def write_raw(self, channel_id: int, time_ns: int, data: bytes) -> None:
+        """Logs one pre-encoded message on a channel of :meth:`add_raw_channel`.
+
+        ``time_ns``: simulation time, integer nanoseconds >= 0 (log and publish time).
+        """
+        writer = self._require_open()
+        seq = self._raw_seq.get(channel_id)
+        if seq is None:
+            raise ValueError(f"{self.path}: {channel_id} is not a raw channel of this log")
+        t = operator.index(time_ns)
+        if t < 0:
+            raise ValueError(f"channel {channel_id}: time_ns must be >= 0, got {t}")
+        seq = self._raw_seq[channel_id] = (seq + 1) & 0xFFFFFFFF
+        writer.add_message(channel_id, t, data, t, seq)
+        if self._flush_interval:
+            self._since_flush += 1
+            if self._since_flush >= self._flush_interval:
+                self._since_flush = 0
+                _end_chunk(writer)
+
+    # ---- end of raw channels --------------------------------------------------------------
 
     def flush(self) -> None:
         """Closes the current chunk and forces everything written so far to disk (fsync).

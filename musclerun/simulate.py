@@ -30,6 +30,7 @@ from musclerun.errors import SimulationUnstable
 from musclerun.expand import ResolvedRun
 from musclerun.neuron import NeuronController
 from musclerun.record import LogWriter, StreamSpec
+from musclerun.scene import open_scene
 
 
 @dataclass
@@ -211,12 +212,17 @@ def simulate(
         bool(body.foot_names),
     )
     status, message, steps, sim_t = "completed", "", 0, 0.0
+    # Foxglove 3D scene (musclerun.scene): /scene once, /tf at log.scene_rate_hz
+    scene_rate = exp.log.scene_rate_hz if has_torso else 0.0  # robots with a free body
+    scene = open_scene(m, writer, scene_rate, exp.control_dt_s)
     t0 = time.perf_counter()
     error: SimulationUnstable | None = None
     try:
         with _stop_on_signals() as stop, _capture_mujoco_warnings() as mj_warnings:
             for k in range(n_control):
                 mujoco.mj_step1(m, d)
+                if scene is not None and k % scene.every == 0:
+                    scene.record(d)  # body poses of this instant (kinematics of mj_step1)
                 length = body.muscle_lengths()
                 target = ctrl.step(length)
                 body.set_targets(target)
@@ -272,6 +278,8 @@ def simulate(
         wall = time.perf_counter() - t0
         nbytes = 0
         if writer is not None:
+            if scene is not None:
+                scene.flush()  # the last /tf samples
             writer.add_metadata(
                 "musclerun.run",
                 {

@@ -1,0 +1,449 @@
+"""The Foxglove 3D scene of a log: robot geometry on ``/scene``, body poses on ``/tf``.
+
+For robots with a free body, :func:`open_scene` adds two protobuf channels to the log
+(schemas: ``foxglove.SceneUpdate`` and ``foxglove.FrameTransforms`` from
+``foxglove-schemas-protobuf``, registered as FileDescriptorSets, schema and message
+encoding ``protobuf``; the musclerun reader skips them):
+
+* ``/scene``: one ``SceneUpdate`` at log time 0 with one entity per body that has visible
+  geoms (``id`` = ``frame_id`` = the body name, ``frame_locked``, no lifetime); the geoms
+  become primitives in the body frame: box -> cube, sphere/ellipsoid -> sphere, cylinder ->
+  cylinder, capsule -> cylinder + two spheres, plane -> thin cube (20 m where infinite),
+  mesh -> triangle list. Geoms in groups >= 3 or fully transparent are left out, as MuJoCo's
+  viewer does by default;
+* ``/tf``: ``FrameTransforms`` at ``log.scene_rate_hz``, one transform per body but the
+  world: parent frame = the parent body's name (``world`` for the torso), the pose of the
+  body relative to its parent from ``data.xpos``/``data.xquat`` (so ``world -> torso`` is
+  the logged ``/body`` pose), quaternions in Foxglove's order (x, y, z, w); the transform
+  timestamps equal the log time.
+
+Cost (the scene must not slow a run down noticeably): :meth:`SceneRecorder.record` only
+copies ``xpos``/``xquat``/``xmat`` into a batch buffer (~2-5 us); every 25 samples the
+relative poses of the whole batch are computed with a handful of numpy calls and encoded by
+patching the numbers into a precomputed protobuf byte layout
+(:class:`FrameTransformsEncoder`, ~4 us a message, where filling ``FrameTransform``
+objects costs ~13 us), then written (~9 us a message in mcap's writer). Tests check that
+the standard protobuf decoder reads what the message objects would hold.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import mujoco
+import numpy as np
+import numpy.typing as npt
+from foxglove_schemas_protobuf.Color_pb2 import Color
+from foxglove_schemas_protobuf.CubePrimitive_pb2 import CubePrimitive
+from foxglove_schemas_protobuf.CylinderPrimitive_pb2 import CylinderPrimitive
+from foxglove_schemas_protobuf.FrameTransforms_pb2 import FrameTransforms
+from foxglove_schemas_protobuf.Point3_pb2 import Point3
+from foxglove_schemas_protobuf.Pose_pb2 import Pose
+from foxglove_schemas_protobuf.Quaternion_pb2 import Quaternion
+from foxglove_schemas_protobuf.SceneEntity_pb2 import SceneEntity
+from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
+from foxglove_schemas_protobuf.SpherePrimitive_pb2 import SpherePrimitive
+from foxglove_schemas_protobuf.TriangleListPrimitive_pb2 import TriangleListPrimitive
+from foxglove_schemas_protobuf.Vector3_pb2 import Vector3
+from google.protobuf.descriptor import FileDescriptor
+from google.protobuf.descriptor_pb2 import FileDescriptorSet
+
+from musclerun.record import LogWriter
+
+__all__ = [
+    "FrameTransformsEncoder",
+    "SceneRecorder",
+    "file_descriptor_set",
+    "open_scene",
+    "scene_update",
+]
+
+SCENE_TOPIC = "/scene"
+TF_TOPIC = "/tf"
+PLANE_THICKNESS_M = 0.002  # the floor plane as a cube this thick, its top face at z = 0
+INFINITE_PLANE_M = 20.0  # side of the cube standing in for an infinite plane
+VISIBLE_GROUPS = 3  # geom groups 0..2 are drawn (MuJoCo's default)
+
+FloatArray = npt.NDArray[np.float64]
+
+
+def file_descriptor_set(message_class: Any) -> bytes:
+    """Serialized ``FileDescriptorSet`` of a protobuf message class and its dependencies.
+
+    This is the MCAP ``protobuf`` schema encoding (as ``mcap-protobuf-support`` builds it):
+    every ``.proto`` file the message needs, dependencies first.
+    """
+    fds = FileDescriptorSet()
+    seen: set[str] = set()
+
+    def add(fd: FileDescriptor) -> None:
+        for dep in fd.dependencies:
+            if dep.name not in seen:
+                seen.add(dep.name)
+                add(dep)
+        fd.CopyToProto(fds.file.add())
+
+    add(message_class.DESCRIPTOR.file)
+    return fds.SerializeToString()
+
+
+def _name(model: mujoco.MjModel, body: int) -> str:
+    """Body name, ``world`` for body 0, ``body<i>`` for unnamed bodies."""
+    if body == 0:
+        return "world"
+    return mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, body) or f"body{body}"
+
+
+# --------------------------------------------------------------------------------------
+# /scene: the geometry, once
+# --------------------------------------------------------------------------------------
+
+
+def _pose(pos: Any, quat_wxyz: Any) -> Pose:
+    w, x, y, z = (float(v) for v in quat_wxyz)
+    px, py, pz = (float(v) for v in pos)
+    return Pose(position=Vector3(x=px, y=py, z=pz), orientation=Quaternion(x=x, y=y, z=z, w=w))
+
+
+def _geom_color(model: mujoco.MjModel, g: int) -> Color:
+    """The geom's colour: its rgba, or its material's when it kept the default rgba."""
+    rgba = model.geom_rgba[g]
+    mat = int(model.geom_matid[g])
+    if mat >= 0 and np.allclose(rgba, (0.5, 0.5, 0.5, 1.0)):
+        rgba = model.mat_rgba[mat]
+    r, gr, b, a = (float(v) for v in rgba)
+    return Color(r=r, g=gr, b=b, a=a)
+
+
+def _add_geom(entity: SceneEntity, model: mujoco.MjModel, g: int) -> None:
+    """Append the primitives of geom ``g`` (in its body's frame) to ``entity``."""
+    gt = mujoco.mjtGeom
+    kind = int(model.geom_type[g])
+    size = model.geom_size[g]
+    pos, quat = model.geom_pos[g], model.geom_quat[g]
+    color = _geom_color(model, g)
+    if kind == int(gt.mjGEOM_BOX):
+        entity.cubes.append(CubePrimitive(pose=_pose(pos, quat), size=_vec(2 * size), color=color))
+    elif kind == int(gt.mjGEOM_SPHERE):
+        d = 2 * float(size[0])
+        entity.spheres.append(
+            SpherePrimitive(pose=_pose(pos, quat), size=Vector3(x=d, y=d, z=d), color=color)
+        )
+    elif kind == int(gt.mjGEOM_ELLIPSOID):
+        entity.spheres.append(
+            SpherePrimitive(pose=_pose(pos, quat), size=_vec(2 * size), color=color)
+        )
+    elif kind in (int(gt.mjGEOM_CYLINDER), int(gt.mjGEOM_CAPSULE)):
+        r, half = float(size[0]), float(size[1])
+        entity.cylinders.append(
+            CylinderPrimitive(
+                pose=_pose(pos, quat),
+                size=Vector3(x=2 * r, y=2 * r, z=2 * half),
+                bottom_scale=1.0,
+                top_scale=1.0,
+                color=color,
+            )
+        )
+        if kind == int(gt.mjGEOM_CAPSULE):  # the end caps
+            axis = np.zeros(3)
+            mujoco.mju_rotVecQuat(axis, np.array([0.0, 0.0, half]), quat)
+            for sign in (1.0, -1.0):
+                entity.spheres.append(
+                    SpherePrimitive(
+                        pose=_pose(pos + sign * axis, quat),
+                        size=Vector3(x=2 * r, y=2 * r, z=2 * r),
+                        color=color,
+                    )
+                )
+    elif kind == int(gt.mjGEOM_PLANE):
+        sx = 2 * float(size[0]) if size[0] > 0 else INFINITE_PLANE_M
+        sy = 2 * float(size[1]) if size[1] > 0 else INFINITE_PLANE_M
+        below = np.zeros(3)
+        mujoco.mju_rotVecQuat(below, np.array([0.0, 0.0, -PLANE_THICKNESS_M / 2]), quat)
+        entity.cubes.append(
+            CubePrimitive(
+                pose=_pose(pos + below, quat),
+                size=Vector3(x=sx, y=sy, z=PLANE_THICKNESS_M),
+                color=color,
+            )
+        )
+    elif kind == int(gt.mjGEOM_MESH):
+        mesh = int(model.geom_dataid[g])
+        vadr, vnum = int(model.mesh_vertadr[mesh]), int(model.mesh_vertnum[mesh])
+        fadr, fnum = int(model.mesh_faceadr[mesh]), int(model.mesh_facenum[mesh])
+        verts = model.mesh_vert[vadr : vadr + vnum]
+        faces = model.mesh_face[fadr : fadr + fnum]
+        entity.triangles.append(
+            TriangleListPrimitive(
+                pose=_pose(pos, quat),
+                points=[Point3(x=float(x), y=float(y), z=float(z)) for x, y, z in verts],
+                indices=[int(i) for i in faces.ravel()],
+                color=color,
+            )
+        )
+    # heightfields, SDFs and flexes are not drawn
+
+
+def _vec(v: Any) -> Vector3:
+    return Vector3(x=float(v[0]), y=float(v[1]), z=float(v[2]))
+
+
+def scene_update(model: mujoco.MjModel) -> SceneUpdate:
+    """One entity per body with visible geoms, its primitives in the body frame."""
+    update = SceneUpdate()
+    for body in range(model.nbody):
+        first = int(model.body_geomadr[body])
+        geoms = [
+            g
+            for g in range(first, first + int(model.body_geomnum[body]))
+            if model.geom_group[g] < VISIBLE_GROUPS and model.geom_rgba[g, 3] > 0
+        ]
+        if not geoms:
+            continue
+        name = _name(model, body)
+        entity = SceneEntity(frame_id=name, id=name, frame_locked=True)
+        for g in geoms:
+            _add_geom(entity, model, g)
+        update.entities.append(entity)
+    return update
+
+
+# --------------------------------------------------------------------------------------
+# /tf: the body poses, at the scene rate
+# --------------------------------------------------------------------------------------
+
+
+def _varint(n: int) -> bytes:
+    out = bytearray()
+    while True:
+        byte = n & 0x7F
+        n >>= 7
+        if n:
+            out.append(byte | 0x80)
+        else:
+            out.append(byte)
+            return bytes(out)
+
+
+def _field(number: int, payload: bytes) -> bytes:
+    """A length-delimited protobuf field (wire type 2)."""
+    return _varint(number << 3 | 2) + _varint(len(payload)) + payload
+
+
+def _timestamp(t_ns: int) -> bytes:
+    """``google.protobuf.Timestamp`` payload (zero fields omitted, as protobuf does)."""
+    seconds, nanos = divmod(t_ns, 1_000_000_000)
+    out = b""
+    if seconds:
+        out += b"\x08" + _varint(seconds)
+    if nanos:
+        out += b"\x10" + _varint(nanos)
+    return out
+
+
+# Vector3 (x=1, y=2, z=3) and Quaternion (x=1, y=2, z=3, w=4) with every double present
+# (fixed64, wire type 1) as FrameTransform fields 4 and 5; the numbers are patched in.
+_TRANSLATION = _field(4, b"".join(bytes([n << 3 | 1]) + bytes(8) for n in (1, 2, 3)))
+_ROTATION = _field(5, b"".join(bytes([n << 3 | 1]) + bytes(8) for n in (1, 2, 3, 4)))
+_NUMBER_OFFSETS = [3, 12, 21] + [len(_TRANSLATION) + 3 + 9 * i for i in range(4)]
+
+_Layout = tuple[npt.NDArray[np.uint8], npt.NDArray[np.intp], npt.NDArray[np.intp]]
+
+
+class FrameTransformsEncoder:
+    """Encodes ``foxglove.FrameTransforms`` messages of fixed frames, numbers patched in.
+
+    Each ``FrameTransform`` is written as timestamp, parent_frame_id, child_frame_id,
+    translation, rotation, with every double present (0.0 is written where the protobuf
+    library would leave the field out; decoders read the same message). The byte layout
+    depends only on the length of the timestamp, so one template per length is built once;
+    a batch of messages then costs a few numpy calls and one copy per message.
+
+    Args:
+        parents, children: frame names of the transforms, in message order.
+    """
+
+    def __init__(self, parents: list[str], children: list[str]) -> None:
+        if len(parents) != len(children):
+            raise ValueError("parents and children must have the same length")
+        self.n = len(children)
+        self._frames = [
+            _field(2, p.encode()) + _field(3, c.encode())
+            for p, c in zip(parents, children, strict=True)
+        ]
+        self._layouts: dict[int, _Layout] = {}
+
+    def _layout(self, ts_len: int) -> _Layout:
+        """Template, byte positions of the numbers (n * 56,) and of the stamps (n * ts_len,)."""
+        layout = self._layouts.get(ts_len)
+        if layout is not None:
+            return layout
+        buf = bytearray()
+        num_pos: list[int] = []
+        ts_pos: list[int] = []
+        for frame in self._frames:
+            body = b"\x0a" + _varint(ts_len) + bytes(ts_len) + frame + _TRANSLATION + _ROTATION
+            buf += b"\x0a" + _varint(len(body))
+            ts_start = len(buf) + 1 + len(_varint(ts_len))
+            ts_pos.extend(range(ts_start, ts_start + ts_len))
+            numbers = ts_start + ts_len + len(frame)
+            for off in _NUMBER_OFFSETS:
+                num_pos.extend(range(numbers + off, numbers + off + 8))
+            buf += body
+        layout = (
+            np.frombuffer(bytes(buf), dtype=np.uint8),
+            np.array(num_pos, dtype=np.intp),
+            np.array(ts_pos, dtype=np.intp),
+        )
+        self._layouts[ts_len] = layout
+        return layout
+
+    def encode(
+        self, times_ns: list[int], translation: FloatArray, rotation_xyzw: FloatArray
+    ) -> list[bytes]:
+        """Messages for ``k`` instants: translations (k, n, 3) [m], rotations (k, n, 4) as
+        x, y, z, w; ``times_ns`` (k integers) are the transform timestamps [ns]."""
+        k = len(times_ns)
+        values = np.empty((k, self.n, 7), dtype="<f8")
+        values[:, :, :3] = translation
+        values[:, :, 3:] = rotation_xyzw
+        number_bytes = values.view(np.uint8).reshape(k, -1)
+        stamps = [_timestamp(t) for t in times_ns]
+        out: list[bytes] = [b""] * k
+        for ts_len in sorted({len(s) for s in stamps}):
+            rows = [i for i, s in enumerate(stamps) if len(s) == ts_len]
+            template, num_pos, ts_pos = self._layout(ts_len)
+            block = np.empty((len(rows), len(template)), dtype=np.uint8)
+            block[:] = template
+            block[:, num_pos] = number_bytes[rows]
+            if ts_len:
+                ts = np.frombuffer(b"".join(stamps[i] for i in rows), dtype=np.uint8)
+                block[:, ts_pos] = np.tile(ts.reshape(len(rows), ts_len), (1, self.n))
+            for j, i in enumerate(rows):
+                out[i] = block[j].tobytes()
+        return out
+
+
+def _conj_mul_matrix() -> FloatArray:
+    """T (4, 16) with ``(p @ T).reshape(4, 4) @ c == conj(p) * c`` in x, y, z, w order.
+
+    ``p``, ``c``: MuJoCo quaternions (w, x, y, z) of parent and child; the product is the
+    child's rotation relative to its parent.
+    """
+    t = np.zeros((4, 4, 4))
+    conj = np.array([1.0, -1.0, -1.0, -1.0])
+    for j in range(4):
+        for k in range(4):
+            a, b, out = np.zeros(4), np.zeros(4), np.zeros(4)
+            a[j], b[k] = conj[j], 1.0
+            mujoco.mju_mulQuat(out, a, b)
+            t[j, :, k] = out[[1, 2, 3, 0]]
+    return t.reshape(4, 16)
+
+
+_CONJ_MUL = _conj_mul_matrix()
+
+
+def relative_poses(
+    xpos: FloatArray, xquat: FloatArray, xmat: FloatArray, parents: npt.NDArray[np.intp]
+) -> tuple[FloatArray, FloatArray]:
+    """Pose of bodies 1..nb-1 in their parent's frame, from world poses.
+
+    ``xpos`` (..., nb, 3), ``xquat`` (..., nb, 4) w x y z, ``xmat`` (..., nb, 9) as in
+    ``mjData``; ``parents`` (nb - 1,) the parent of each body 1..nb-1. Returns translations
+    ``R_p^T (x_c - x_p)`` (..., nb - 1, 3) [m] and rotations ``conj(q_p) q_c`` (..., nb - 1, 4)
+    as x, y, z, w.
+    """
+    lead = xpos.shape[:-2]
+    n = len(parents)
+    dx = xpos[..., 1:, :] - xpos[..., parents, :]
+    rot = xmat[..., parents, :].reshape(*lead, n, 3, 3)
+    translation = (dx[..., None, :] @ rot)[..., 0, :]
+    left = (xquat[..., parents, :] @ _CONJ_MUL).reshape(*lead, n, 4, 4)
+    rotation = (left @ xquat[..., 1:, :, None])[..., 0]
+    return translation, rotation
+
+
+class SceneRecorder:
+    """Writes ``/scene`` once and the body poses on ``/tf`` (batched).
+
+    :meth:`record` only copies ``xpos``/``xquat``/``xmat`` (~2 us); every ``batch`` samples,
+    and on :meth:`flush`, the relative poses of the whole batch are computed and written at
+    once, so the numpy overhead is paid once per batch. Call :meth:`flush` before the log
+    is closed; a crash loses at most the last ``batch`` samples of ``/tf``.
+
+    Args:
+        model: the compiled model being simulated.
+        writer: the open log.
+        every: control periods between two ``/tf`` samples (the caller's loop counter
+            decides when to call :meth:`record`).
+        batch: samples per batch.
+    """
+
+    def __init__(
+        self, model: mujoco.MjModel, writer: LogWriter, every: int, batch: int = 25
+    ) -> None:
+        self.every = every
+        self._writer = writer
+        nb = model.nbody
+        self._parents = np.asarray(model.body_parentid[1:], dtype=np.intp)
+        self.encoder = FrameTransformsEncoder(
+            [_name(model, int(p)) for p in self._parents], [_name(model, b) for b in range(1, nb)]
+        )
+        self._xpos = np.empty((batch, nb, 3))
+        self._xquat = np.empty((batch, nb, 4))
+        self._xmat = np.empty((batch, nb, 9))
+        self._times: list[int] = []
+        scene_id = writer.add_raw_channel(
+            SCENE_TOPIC,
+            SceneUpdate.DESCRIPTOR.full_name,
+            "protobuf",
+            file_descriptor_set(SceneUpdate),
+            "protobuf",
+        )
+        self._tf_id = writer.add_raw_channel(
+            TF_TOPIC,
+            FrameTransforms.DESCRIPTOR.full_name,
+            "protobuf",
+            file_descriptor_set(FrameTransforms),
+            "protobuf",
+        )
+        writer.write_raw(scene_id, 0, scene_update(model).SerializeToString())
+
+    def record(self, data: mujoco.MjData) -> None:
+        """Samples the body poses at ``data.time`` (after ``mj_step1``: that time's kinematics)."""
+        k = len(self._times)
+        self._xpos[k] = data.xpos
+        self._xquat[k] = data.xquat
+        self._xmat[k] = data.xmat
+        self._times.append(round(data.time * 1e9))
+        if k + 1 == len(self._xpos):
+            self.flush()
+
+    def flush(self) -> None:
+        """Writes the sampled ``/tf`` messages."""
+        k = len(self._times)
+        if not k:
+            return
+        translation, rotation = relative_poses(
+            self._xpos[:k], self._xquat[:k], self._xmat[:k], self._parents
+        )
+        write, tf_id = self._writer.write_raw, self._tf_id
+        messages = self.encoder.encode(self._times, translation, rotation)
+        for t, msg in zip(self._times, messages, strict=True):
+            write(tf_id, t, msg)
+        self._times = []
+
+
+def open_scene(
+    model: mujoco.MjModel, writer: LogWriter | None, rate_hz: float, control_dt_s: float
+) -> SceneRecorder | None:
+    """A :class:`SceneRecorder` on ``writer``, or None (no log, or ``rate_hz == 0``).
+
+    ``/tf`` is sampled every ``round(1 / (rate_hz * control_dt_s))`` control periods (at
+    least every period). Meant for robots with a free body.
+    """
+    if writer is None or rate_hz <= 0:
+        return None
+    every = max(1, int(round(1.0 / (rate_hz * control_dt_s))))
+    return SceneRecorder(model, writer, every)
