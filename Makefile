@@ -36,6 +36,7 @@ format: $(STAMP)
 reproduce-figure: $(STAMP)
 	$(MR) simulate experiments/hexapod_tripod.yaml -o out/hexapod_tripod.mcap
 	$(MR) analyze out/hexapod_tripod.mcap -o figures
+	$(MR) render out/hexapod_tripod.mcap -o figures/hexapod_tripod.mp4 --from 24 --to 30 --gif
 
 ## bench: pipeline vs raw MuJoCo speed, log cost, analysis time, sweep throughput
 bench: $(STAMP)
