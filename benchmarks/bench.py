@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import platform
 import statistics
 import tempfile
@@ -20,9 +21,10 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from musclerun.config import load_experiment
+from musclerun.config import Experiment, load_experiment
 from musclerun.expand import resolve
-from musclerun.simulate import simulate
+from musclerun.record import read_log
+from musclerun.simulate import simulate, versions
 
 ROOT = Path(__file__).resolve().parents[1]
 HEXAPOD = ROOT / "experiments" / "hexapod_tripod.yaml"
@@ -49,6 +51,21 @@ def raw_steps_per_s(duration_s: float) -> float:
     return n / (time.perf_counter() - t0)
 
 
+def replay_steps_per_s(targets: np.ndarray, substeps: int) -> float:
+    """mj_step replaying the recorded muscle targets of a run open loop: the same walking
+    motion as the pipeline (contacts and all), with nothing but setting ctrl in the loop."""
+    run = resolve(load_experiment(HEXAPOD))
+    m, d = run.body.model, run.body.data
+    mujoco.mj_resetData(m, d)
+    ctrl = d.ctrl
+    t0 = time.perf_counter()
+    for row in targets:
+        ctrl[:] = row
+        for _ in range(substeps):
+            mujoco.mj_step(m, d)
+    return len(targets) * substeps / (time.perf_counter() - t0)
+
+
 def pipeline(duration_s: float, sets: list[str], out: Path | None) -> tuple[float, int]:
     """simulate() steps/s and log bytes for the hexapod experiment with overrides."""
     run = resolve(load_experiment(HEXAPOD, [*sets, f"duration_s={duration_s}"]), HEXAPOD)
@@ -56,93 +73,112 @@ def pipeline(duration_s: float, sets: list[str], out: Path | None) -> tuple[floa
     return result.steps / result.wall_time_s, result.log_bytes
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--reps", type=int, default=5)
-    parser.add_argument("--duration", type=float, default=10.0, help="simulated seconds per rep")
-    parser.add_argument("--json", type=Path, default=None, help="also write the results here")
-    args = parser.parse_args()
-    tmp = Path(tempfile.mkdtemp(prefix="musclerun-bench-"))
-    exp = load_experiment(HEXAPOD)
+def _cases(exp: Experiment, tmp: Path) -> dict[str, tuple[list[str], Path | None]]:
     control_hz = 1.0 / exp.control_dt_s
-    cases = {
+    physics_hz = 1.0 / exp.timestep_s
+    return {
         "logging off": ([], None),
         f"log {exp.log.rate_hz:g} Hz (default)": ([], tmp / "default.mcap"),
         f"log every control step ({control_hz:g} Hz)": (
             [f"log.rate_hz={control_hz}"],
             tmp / "every.mcap",
         ),
+        f"control + log every physics step ({physics_hz:g} Hz)": (
+            [f"control_period_s={exp.timestep_s}", f"log.rate_hz={physics_hz}"],
+            tmp / "physics.mcap",
+        ),
     }
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--reps", type=int, default=5)
+    parser.add_argument("--duration", type=float, default=10.0, help="simulated seconds per rep")
+    parser.add_argument("--json", type=Path, default=None, help="also write the results here")
+    parser.add_argument("--no-sweep", action="store_true", help="skip the sweep throughput")
+    args = parser.parse_args()
+    tmp = Path(tempfile.mkdtemp(prefix="musclerun-bench-"))
+    exp = load_experiment(HEXAPOD)
+    cases = _cases(exp, tmp)
+    pipeline(args.duration, [f"log.rate_hz={1.0 / exp.control_dt_s}"], tmp / "targets.mcap")
+    targets = read_log(tmp / "targets.mcap", ["/muscles"]).stream("/muscles").fields["target"]
     results: dict[str, object] = {
         "date": time.strftime("%Y-%m-%d"),
-        "machine": f"{platform.machine()}, {platform.processor() or 'cpu'}, "
-        f"{__import__('os').cpu_count()} cores",
-        "versions": {
-            "mujoco": mujoco.__version__,
-            "numpy": np.__version__,
-            "python": platform.python_version(),
-        },
+        "machine": f"{platform.machine()}, {os.cpu_count()} cores",
+        "versions": versions(),
         "timestep_s": exp.timestep_s,
         "control_period_s": exp.control_dt_s,
         "simulated_s_per_rep": args.duration,
         "reps": args.reps,
     }
-    rows = []
-    raw_all, pipe_all = [], {name: [] for name in cases}
+    raw_all: list[float] = []
+    replay_all: list[float] = []
+    pipe_all: dict[str, list[float]] = {name: [] for name in cases}
     sizes: dict[str, int] = {}
     for _ in range(args.reps):  # interleaved, so drifts in machine load hit every case alike
         raw_all.append(raw_steps_per_s(args.duration))
+        replay_all.append(replay_steps_per_s(targets, exp.substeps))
         for name, (sets, out) in cases.items():
             sps, nbytes = pipeline(args.duration, sets, out)
             pipe_all[name].append(sps)
             sizes[name] = nbytes
-    raw = _stats(raw_all)
-    rows.append(("raw mj_step (constant controls)", raw, 1.0, None))
+
+    def ratio(a: list[float], b: list[float]) -> float:
+        return statistics.median([x / y for x, y in zip(a, b, strict=True)])
+
+    rows = [
+        ("raw mj_step, constant controls (standing)", raw_all, 1.0, None, 0),
+        ("raw mj_step, replaying a run's targets", replay_all, ratio(replay_all, raw_all), 1.0, 0),
+    ]
     for name in cases:
-        ratios = [p / r for p, r in zip(pipe_all[name], raw_all, strict=True)]
-        rows.append(
-            (f"simulate, {name}", _stats(pipe_all[name]), statistics.median(ratios), sizes[name])
-        )
+        p = pipe_all[name]
+        rows.append((f"simulate, {name}", p, ratio(p, raw_all), ratio(p, replay_all), sizes[name]))
     print(f"\nmusclerun benchmark {results['date']} on {results['machine']}")
     print(
         f"hexapod, dt {exp.timestep_s} s, control {exp.control_dt_s} s, "
         f"{args.duration:g} s simulated x {args.reps} reps (median, min..max)\n"
     )
     print(
-        f"{'case':48s} {'steps/s':>10s} {'spread':>17s} {'/raw':>6s} {'RTF':>6s} "
-        f"{'log B/sim s':>12s}"
+        f"{'case':56s} {'steps/s':>8s} {'spread':>13s} {'/raw':>5s} {'/replay':>7s} "
+        f"{'RTF':>5s} {'log B/sim s':>11s}"
     )
     table = []
-    for name, st, ratio, nbytes in rows:
+    for name, values, vs_raw, vs_replay, nbytes in rows:
+        st = _stats(values)
         rtf = st["median"] * exp.timestep_s
-        per_s = f"{nbytes / args.duration:12.0f}" if nbytes else f"{'-':>12s}"
+        per_s = f"{nbytes / args.duration:11.0f}" if nbytes else f"{'-':>11s}"
+        rep = f"{vs_replay:7.2f}" if vs_replay is not None else f"{'-':>7s}"
         print(
-            f"{name:48s} {st['median']:10.0f} {st['min']:8.0f}..{st['max']:<8.0f} "
-            f"{ratio:6.2f} {rtf:6.1f} {per_s}"
+            f"{name:56s} {st['median']:8.0f} {st['min']:6.0f}..{st['max']:<6.0f} "
+            f"{vs_raw:5.2f} {rep} {rtf:5.1f} {per_s}"
         )
         table.append(
             {
                 "case": name,
                 "steps_per_s": st,
-                "ratio_to_raw": ratio,
+                "ratio_to_raw": vs_raw,
+                "ratio_to_replay": vs_replay,
                 "real_time_factor": rtf,
                 "log_bytes_per_sim_s": nbytes / args.duration if nbytes else None,
             }
         )
     results["table"] = table
-    # MCAP write cost per logged step, from the difference of the logged and unlogged runs
+    # MCAP write cost per logged step: logged minus unlogged run at the same control period
     off = statistics.median(pipe_all["logging off"])
-    for name, (_, out) in cases.items():
-        if out is None:
+    for name, (sets, out) in cases.items():
+        case_exp = load_experiment(HEXAPOD, sets)
+        if out is None or case_exp.control_dt_s != exp.control_dt_s:
             continue
         on = statistics.median(pipe_all[name])
-        logged_steps_per_step = 1.0 if "every" in name else 1.0 / (exp.log_every)
-        cost_us = (1.0 / on - 1.0 / off) / logged_steps_per_step * 1e6
-        print(f"log write cost per logged step ({name}): {cost_us:.1f} us")
+        logged_per_step = 1.0 / (case_exp.log_every * case_exp.substeps)
+        cost_us = (1.0 / on - 1.0 / off) / logged_per_step * 1e6
+        print(f"log cost per logged step, {name}: {cost_us:.1f} us")
         results[f"log_cost_us_per_logged_step[{name}]"] = cost_us
     results.update(_analysis_bench(tmp, args.reps))
-    results.update(_sweep_bench())
+    if not args.no_sweep:
+        results.update(_sweep_bench())
     if args.json:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps(results, indent=2))
         print(f"\nwrote {args.json}")
 

@@ -6,7 +6,7 @@ description: Robustness study - the tripod experiment without sensory feedback (
 model: ../models/hexapod.xml
 duration_s: 30.0
 timestep_s: 0.002
-control_period_s: 0.002
+control_period_s: 0.01      # neuron update period [s]: a 100 Hz controller, 5 physics steps
 seed: 0
 neuron:
   tau_x_s: 0.05            # tau_x [s]

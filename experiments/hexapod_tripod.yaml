@@ -10,7 +10,7 @@ description: Emergent tripod gait from force-mediated coupling (paper Fig. 2).
 model: ../models/hexapod.xml
 duration_s: 30.0
 timestep_s: 0.002
-control_period_s: 0.002
+control_period_s: 0.01      # neuron update period [s]: a 100 Hz controller, 5 physics steps
 seed: 0
 neuron:
   tau_x_s: 0.05            # tau_x [s]

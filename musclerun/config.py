@@ -376,7 +376,7 @@ def format_validation_error(source: str, err: ValidationError) -> str:
     errors = err.errors()
     first = errors[0]
     loc = tuple(p for p in first["loc"] if not (isinstance(p, str) and p.startswith("function-")))
-    field = ".".join(str(p) for p in loc) or "(top level)"
+    field = ".".join(str(p) for p in loc)
     if first["type"] == "extra_forbidden":
         valid = _valid_keys_at(loc)
         msg = f"unknown key; valid keys: {valid}" if valid else "unknown key"
@@ -387,6 +387,8 @@ def format_validation_error(source: str, err: ValidationError) -> str:
         if "input" in first and not isinstance(first["input"], dict):
             msg += f" (got {first['input']!r})"
     more = f" (and {len(errors) - 1} more)" if len(errors) > 1 else ""
+    if not loc:  # a cross-field check: its message names the fields
+        return f"{source}: {msg}{more}"
     return f"{source}: {field}: {msg}{more}"
 
 

@@ -33,6 +33,9 @@ from musclerun.record import LogWriter, StreamSpec
 from musclerun.scene import open_scene
 
 
+CHECK_INTERVAL_S = 0.05  # how often the state is checked for NaN and MuJoCo warnings [s]
+
+
 @dataclass
 class RunResult:
     """What a finished (or stopped) run reports."""
@@ -206,6 +209,7 @@ def simulate(
     substeps = exp.substeps
     log_every = exp.log_every
     report_every = max(1, n_control // 100)
+    check_every = max(1, int(round(CHECK_INTERVAL_S / exp.control_dt_s)))
     has_legs, has_torso, has_feet = (
         bool(body.legs),
         body.torso_id is not None,
@@ -256,7 +260,7 @@ def simulate(
                         writer.write("/body", t_ns, pose)
                     if has_feet:
                         writer.write("/contacts", t_ns, (body.foot_forces(),))
-                if k % log_every == 0 or k == n_control - 1:
+                if k % check_every == 0 or k == n_control - 1:
                     problem = _instability(body, ctrl)
                     if problem:
                         status = "unstable"
