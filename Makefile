@@ -5,7 +5,7 @@ PY := $(VENV)/bin/python
 MR := $(VENV)/bin/musclerun
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: venv test test-fast lint format reproduce-figure bench clean
+.PHONY: venv test test-fast lint format reproduce-figure bench study-single-joint study-hexapod clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -37,6 +37,18 @@ reproduce-figure: $(STAMP)
 	$(MR) simulate experiments/hexapod_tripod.yaml -o out/hexapod_tripod.mcap
 	$(MR) analyze out/hexapod_tripod.mcap -o figures
 	$(MR) render out/hexapod_tripod.mcap -o figures/hexapod_tripod.mp4 --from 24 --to 30 --gif
+
+## study-single-joint: regime map of the single joint over (w_s, w_y) with the Hopf line
+study-single-joint: $(STAMP)
+	$(MR) sweep experiments/study_single_joint_regime.yaml -o out/study_single_joint_regime
+	$(MR) plot-sweep out/study_single_joint_regime --x neuron.w_s --y neuron.w_y \
+		--metric joint_amplitude_deg.hinge -o figures/regime_single_joint
+
+## study-hexapod: R_tri of the hexapod over the two inter-leg coupling weights
+study-hexapod: $(STAMP)
+	$(MR) sweep experiments/study_hexapod_coupling.yaml -o out/study_hexapod_coupling
+	$(MR) plot-sweep out/study_hexapod_coupling --x coupling.groups.0.beta \
+		--y coupling.groups.1.beta --metric r_tri -o figures/regime_hexapod
 
 ## bench: pipeline vs raw MuJoCo speed, log cost, analysis time, sweep throughput
 bench: $(STAMP)

@@ -77,10 +77,16 @@ def simulate(
     """Run one experiment headless and write its MCAP log."""
     with user_errors():
         from musclerun.config import load_experiment
+        from musclerun.errors import ConfigError
         from musclerun.expand import resolve
         from musclerun.simulate import simulate as run_simulation
 
         exp = load_experiment(experiment, set_, seed=seed, duration_s=duration)
+        if exp.sweep is not None:
+            raise ConfigError(
+                f"{experiment}: sweep: this file expands into many runs; run it with "
+                f"'musclerun sweep {experiment}', or remove the sweep section"
+            )
         run = resolve(exp, experiment)
         _print_gamma(run)
         update, close = (None, None) if quiet else _progress(exp.duration_s, "simulating")
@@ -129,6 +135,14 @@ def validate(
         from musclerun.neuron import hopf_margin
 
         exp = load_experiment(experiment, set_)
+        if exp.sweep is not None:
+            from musclerun.sweep import expand_study
+
+            study = expand_study(experiment, set_)
+            ids = [r.run_id for r in study.runs]
+            shown = ", ".join(ids[:5]) + (", ..." if len(ids) > 5 else "")
+            typer.echo(f"sweep: {len(ids)} runs, all valid; first: {shown}")
+            typer.echo("the base experiment (without the sweep's overrides):")
         run = resolve(exp, experiment)
         typer.echo(f"experiment {exp.name}: {experiment}")
         typer.echo(f"model: {exp.model}")
@@ -311,6 +325,84 @@ def render(
             f"{w}x{h}, {res.wall_time_s:.1f} s wall ({res.backend})"
             + (f"; GIF {res.gif_path}" if res.gif_path else "")
         )
+
+
+@app.command()
+def sweep(
+    experiment: Annotated[Path, typer.Argument(help="experiment YAML file with a sweep section")],
+    output: Annotated[
+        Path | None, typer.Option("-o", "--output", help="output folder (default: out/<name>)")
+    ] = None,
+    set_: Annotated[
+        list[str] | None,
+        typer.Option("--set", help="override a key of the base experiment (repeatable)"),
+    ] = None,
+    workers: Annotated[
+        int | None, typer.Option(min=1, help="parallel runs (default: the number of cores)")
+    ] = None,
+    dask: Annotated[
+        str | None,
+        typer.Option(help="run on Dask: 'local' (a LocalCluster) or a scheduler tcp://host:port"),
+    ] = None,
+    no_resume: Annotated[
+        bool, typer.Option("--no-resume", help="re-run runs that completed before")
+    ] = False,
+    quiet: Annotated[bool, typer.Option("-q", "--quiet", help="no progress bar")] = False,
+) -> None:
+    """Expand an experiment's sweep into runs, run them all, write OUT/summary.csv."""
+    with user_errors():
+        from musclerun.sweep import expand_study, run_sweep
+
+        study = expand_study(experiment, set_)
+        out = output or Path("out") / study.name
+        typer.echo(f"sweep {study.name}: {len(study)} runs -> {out}", err=True)
+        bar = None if quiet else typer.progressbar(length=len(study), label="runs", file=sys.stderr)
+        if bar is not None:
+            bar.__enter__()
+        try:
+            result = run_sweep(
+                study,
+                out,
+                workers=workers,
+                dask=dask,
+                resume=not no_resume,
+                progress=(lambda outcome, done, total: bar.update(1)) if bar else None,
+            )
+        finally:
+            if bar is not None:
+                bar.__exit__(None, None, None)
+        counts = ", ".join(f"{n} {status}" for status, n in sorted(result.counts.items()))
+        typer.echo(
+            f"{len(result.runs)} runs ({counts}; {result.skipped} skipped as already complete) "
+            f"in {result.wall_time_s:.1f} s ({result.executor}); summary: {result.summary_csv}"
+        )
+        for r in result.runs:
+            if r.status != "completed":
+                typer.echo(f"  {r.status}: {r.run_id}: {r.error}", err=True)
+        if result.counts.get("interrupted"):
+            raise typer.Exit(130)
+        if not result.ok:
+            raise typer.Exit(1)
+
+
+@app.command("plot-sweep")
+def plot_sweep_command(
+    out_dir: Annotated[Path, typer.Argument(help="folder written by musclerun sweep")],
+    x: Annotated[str, typer.Option("--x", help="swept key on the x axis, e.g. neuron.w_s")],
+    y: Annotated[str, typer.Option("--y", help="swept key on the y axis, e.g. neuron.w_y")],
+    metric: Annotated[str, typer.Option(help="summary.csv column, e.g. r_tri")],
+    output: Annotated[
+        Path | None, typer.Option("-o", "--output", help="figure path without suffix")
+    ] = None,
+    formats: Annotated[str, typer.Option("--format", help="png,svg,pdf")] = "png",
+) -> None:
+    """Regime map: a metric over two swept keys (mean over seeds), Hopf line where it applies."""
+    with user_errors():
+        from musclerun.sweep import plot_sweep
+
+        fmts = tuple(f.strip() for f in formats.split(",") if f.strip())
+        for path in plot_sweep(out_dir, x, y, metric, path=output, formats=fmts):
+            typer.echo(f"figure: {path}")
 
 
 def main() -> None:  # pragma: no cover - console entry point

@@ -18,7 +18,7 @@ figure (``LEG_COLOURS``).
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -33,6 +33,7 @@ from matplotlib.projections.polar import PolarAxes
 from musclerun import gait
 
 __all__ = [
+    "plot_regime_map",
     "DEFAULT_SPAN_S",
     "DPI",
     "FIGSIZE_IN",
@@ -547,3 +548,79 @@ def activities(
     axes[-1].set_xlabel("time [s]")
     _suptitle(fig, "neuron activities and muscle forces (force < 0: pulling)", title)
     return _save(fig, stem, formats)
+
+
+# ----------------------------------------------------------------- sweeps
+
+
+def _cell_edges(centres: FloatArray) -> FloatArray:
+    """Edges of cells centred on sorted values (midpoints; the ends mirrored), shape (n + 1,)."""
+    c = np.asarray(centres, dtype=float)
+    if c.size == 1:
+        half = 0.5 * abs(c[0]) if c[0] != 0 else 0.5
+        return np.array([c[0] - half, c[0] + half])
+    mid = 0.5 * (c[1:] + c[:-1])
+    return np.concatenate(([c[0] - (mid[0] - c[0])], mid, [c[-1] + (c[-1] - mid[-1])]))
+
+
+def plot_regime_map(
+    xs: npt.ArrayLike,
+    ys: npt.ArrayLike,
+    grid: npt.ArrayLike,
+    x_label: str,
+    y_label: str,
+    metric: str,
+    path: Path | str,
+    hopf_line: Callable[[FloatArray], Any] | None = None,
+    formats: Sequence[str] = ("png",),
+) -> list[Path]:
+    """Regime map of a two-parameter sweep: one cell per (x, y) point, coloured by a metric.
+
+    Args:
+        xs: swept x values, sorted, shape (nx,); ys: swept y values, sorted, shape (ny,).
+        grid: the metric per cell, shape (ny, nx) (e.g. the mean over seeds from
+            ``musclerun.sweep.regime_table``); NaN cells (no completed run) are grey.
+        x_label, y_label: axis labels (the sweep keys, e.g. ``neuron.w_s``, ``neuron.w_y``).
+        metric: colour-bar label (the metric column, e.g. ``joint_amplitude_deg.hinge``).
+        path: output path stem; writes ``<stem>.<fmt>`` for each format.
+        hopf_line: optional y(x) drawn on top as a dashed line, e.g. the Hopf line
+            ``w_y = 4/a + tau_x/tau_b`` of the isolated neuron; takes an array of x values.
+        formats: any of ``"png"``, ``"svg"``, ``"pdf"``.
+
+    Returns:
+        The written files.
+    """
+    x = np.asarray(xs, dtype=float)
+    y = np.asarray(ys, dtype=float)
+    z = np.asarray(grid, dtype=float)
+    if x.ndim != 1 or y.ndim != 1 or x.size == 0 or y.size == 0:
+        raise ValueError(f"xs and ys must be non-empty 1-D arrays, got {x.shape} and {y.shape}")
+    if z.shape != (y.size, x.size):
+        raise ValueError(f"grid must have shape (ny, nx) = {(y.size, x.size)}, got {z.shape}")
+    xe, ye = _cell_edges(x), _cell_edges(y)
+    fig = _figure()
+    ax = fig.add_subplot()
+    ax.set_facecolor("0.8")  # cells without a value
+    finite = z[np.isfinite(z)]
+    vmin, vmax = (float(finite.min()), float(finite.max())) if finite.size else (0.0, 1.0)
+    mesh = ax.pcolormesh(
+        xe, ye, np.ma.masked_invalid(z), cmap="viridis", shading="flat", vmin=vmin, vmax=vmax
+    )
+    fig.colorbar(mesh, ax=ax, label=metric)
+    if hopf_line is not None:
+        xx = np.linspace(xe[0], xe[-1], 200)
+        yy = np.broadcast_to(np.asarray(hopf_line(xx), dtype=float), xx.shape)
+        ax.plot(xx, yy, color="#d62728", lw=2.0, ls="--", label="Hopf line (isolated neuron)")
+        ax.legend(loc="upper right", fontsize=8, framealpha=0.8)
+    if x.size <= 12:
+        ax.set_xticks(x, [f"{v:g}" for v in x])
+    if y.size <= 12:
+        ax.set_yticks(y, [f"{v:g}" for v in y])
+    ax.set_xlim(xe[0], xe[-1])
+    ax.set_ylim(ye[0], ye[-1])
+    ax.set_xlabel(x_label)
+    ax.set_ylabel(y_label)
+    n_missing = int(np.sum(~np.isfinite(z)))
+    note = f" ({n_missing} cell(s) without a completed run)" if n_missing else ""
+    ax.set_title(f"{metric} over {x_label} x {y_label}{note}", fontsize=10)
+    return _save(fig, Path(path), formats)

@@ -1,0 +1,384 @@
+"""Sweeps: eager expansion and validation, real runs on the pool, resume, failures, Dask."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import shutil
+import signal
+import subprocess
+import sys
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+import yaml
+
+from musclerun import sweep as sw
+from musclerun.config import load_experiment
+from musclerun.errors import ConfigError
+
+ROOT = Path(__file__).resolve().parents[1]
+EXPERIMENTS = ROOT / "experiments"
+SINGLE_JOINT = EXPERIMENTS / "single_joint.yaml"
+HEXAPOD = EXPERIMENTS / "hexapod_tripod.yaml"
+UNSTABLE = ["muscle.F_max_N=1.0e+15", "muscle.gamma_N_s_per_m=0"]  # with K_s_N = 1e13
+
+
+def write_study(
+    tmp_path: Path, sweep: dict[str, Any], base: Path = SINGLE_JOINT, **top: Any
+) -> Path:
+    """A study file in tmp_path: ``base`` with an absolute model path, short runs, a sweep."""
+    data = yaml.safe_load(base.read_text())
+    data["model"] = str((base.parent / data["model"]).resolve())
+    data["duration_s"] = 1.5
+    data.update(top)
+    data["sweep"] = sweep
+    path = tmp_path / "study.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    return path
+
+
+def ids(study: sw.Study) -> list[str]:
+    return [r.run_id for r in study.runs]
+
+
+# ------------------------------------------------------------------------------ expansion
+
+
+def test_grid_product_ids_and_ranges(tmp_path) -> None:
+    path = write_study(
+        tmp_path,
+        {"grid": {"neuron.w_s": [0.5, 1], "neuron.w_y": {"start": 0.0, "stop": 0.2, "num": 3}}},
+    )
+    study = sw.expand_study(path)
+    assert study.keys == ("neuron.w_s", "neuron.w_y")
+    assert ids(study) == [
+        f"neuron.w_s={ws},neuron.w_y={wy}" for ws in ("0.5", "1") for wy in ("0", "0.1", "0.2")
+    ]
+    run = study.runs[4]  # w_s = 1, w_y = 0.1: the range value is exactly 0.1, not 0.1000...2
+    assert run.overrides == {"neuron.w_s": 1.0, "neuron.w_y": 0.1}
+    assert run.experiment.neuron.w_s == 1.0 and run.experiment.neuron.w_y == 0.1
+    assert run.experiment.sweep is None and run.experiment.model.is_absolute()
+    assert study.base.neuron.w_s == 1.0  # the base keeps the file's value
+
+
+def test_zip_rows_and_seeds(tmp_path) -> None:
+    path = write_study(
+        tmp_path, {"zip": {"neuron.w_s": [0.5, 1.0], "neuron.w_y": [0.1, 0.2]}, "seeds": 3}
+    )
+    study = sw.expand_study(path)
+    assert len(study) == 6
+    assert ids(study)[:3] == [f"neuron.w_s=0.5,neuron.w_y=0.1,seed={s}" for s in range(3)]
+    assert [r.experiment.seed for r in study.runs] == [0, 1, 2, 0, 1, 2]
+    path = write_study(tmp_path, {"seeds": [4, 9]})
+    assert ids(sw.expand_study(path)) == ["seed=4", "seed=9"]
+
+
+def test_random_points_are_seeded(tmp_path) -> None:
+    spec = {"random": {"n": 5, "seed": 3, "ranges": {"neuron.w_s": [0.2, 0.8]}}}
+    study = sw.expand_study(write_study(tmp_path, spec))
+    again = sw.expand_study(write_study(tmp_path, spec))
+    assert len(study) == 5 and ids(study) == ids(again)
+    values = [r.experiment.neuron.w_s for r in study.runs]
+    assert all(0.2 <= v <= 0.8 for v in values) and len(set(values)) == 5
+    spec["random"]["seed"] = 4  # type: ignore[index]
+    assert ids(sw.expand_study(write_study(tmp_path, spec))) != ids(study)
+
+
+def test_product_of_all_sections_and_sets(tmp_path) -> None:
+    path = write_study(
+        tmp_path,
+        {
+            "grid": {"neuron.w_s": [0.5, 1.0]},
+            "zip": {"neuron.w_y": [0.1, 0.2, 0.3]},
+            "random": {"n": 2, "seed": 0, "ranges": {"neuron.a": [8, 12]}},
+            "seeds": 2,
+        },
+    )
+    study = sw.expand_study(path, ["duration_s=0.5"])
+    assert len(study) == 2 * 3 * 2 * 2
+    assert study.keys == ("neuron.w_s", "neuron.w_y", "neuron.a", "seed")
+    assert all(r.experiment.duration_s == 0.5 for r in study.runs)
+
+
+def test_list_index_keys(tmp_path) -> None:
+    path = write_study(tmp_path, {"grid": {"coupling.groups.0.beta": [0.1, 0.2]}}, HEXAPOD)
+    study = sw.expand_study(path)
+    assert [r.experiment.coupling.groups[0].beta for r in study.runs] == [0.1, 0.2]
+    assert study.runs[0].experiment.coupling.groups[1].beta == study.base.coupling.groups[1].beta
+
+
+def test_run_ids_are_compact_and_filesystem_safe() -> None:
+    assert sw.format_run_id({"coupling.alpha": 0.1 + 0.2, "seed": 3}) == (
+        "coupling.alpha=0.3,seed=3"
+    )
+    assert sw.format_run_id({"muscle.K_s_N": 1e13}) == "muscle.K_s_N=1e+13"
+    assert sw.format_run_id({"name": "a b/c"}) == "name=a_b_c"
+    assert sw.format_run_id({}) == "base"
+    long = sw.format_run_id({f"k{i}": i for i in range(100)})
+    assert len(long) <= sw.MAX_RUN_ID_CHARS and long != sw.format_run_id({"k0": 1})
+
+
+def test_unknown_sweep_key(tmp_path) -> None:
+    path = write_study(tmp_path, {"grid": {"neuron.w_q": [0.1, 0.2]}})
+    with pytest.raises(ConfigError) as info:
+        sw.expand_study(path)
+    assert str(path) in str(info.value) and "neuron.w_q" in str(info.value)
+    assert "w_y" in str(info.value)  # lists the valid keys
+
+
+def test_unequal_zip(tmp_path) -> None:
+    path = write_study(tmp_path, {"zip": {"neuron.w_s": [0.5, 1.0], "neuron.w_y": [0.1]}})
+    with pytest.raises(ConfigError) as info:
+        sw.expand_study(path)
+    msg = str(info.value)
+    assert str(path) in msg and "sweep.zip" in msg and "neuron.w_y: 1" in msg
+
+
+def test_invalid_point_names_file_run_and_field(tmp_path) -> None:
+    path = write_study(tmp_path, {"grid": {"neuron.tau_x_s": [0.05, -0.1]}})
+    with pytest.raises(ConfigError) as info:
+        sw.expand_study(path)
+    msg = str(info.value)
+    assert str(path) in msg and "[run neuron.tau_x_s=-0.1]" in msg and "neuron.tau_x_s" in msg
+
+
+def test_non_convex_point_found_before_any_run(tmp_path) -> None:
+    """beta = 0.45 makes the middle legs' fwd weights sum to alpha + 2 x 0.45 > 1."""
+    path = write_study(tmp_path, {"grid": {"coupling.groups.0.beta": [0.3, 0.45]}}, HEXAPOD)
+    with pytest.raises(ConfigError) as info:
+        sw.expand_study(path)
+    msg = str(info.value)
+    assert "[run coupling.groups.0.beta=0.45]" in msg and "coupling" in msg and "> 1" in msg
+
+
+def test_duplicate_ids_and_repeated_keys(tmp_path) -> None:
+    with pytest.raises(ConfigError, match="same run id"):
+        sw.expand_study(write_study(tmp_path, {"grid": {"neuron.w_s": [0.5, 0.5]}}))
+    with pytest.raises(ConfigError, match="more than one place"):
+        sw.expand_study(write_study(tmp_path, {"grid": {"seed": [1, 2]}, "seeds": 2}))
+
+
+@pytest.mark.parametrize("path", sorted(EXPERIMENTS.glob("*.yaml")), ids=lambda p: p.name)
+def test_every_experiment_expands(path) -> None:
+    study = sw.expand_study(path)
+    assert len(study) >= 1 and len(set(ids(study))) == len(study)
+    if study.base.sweep is None:
+        assert ids(study) == ["base"]
+
+
+# ------------------------------------------------------------------------------ runs
+
+
+def read_rows(path: Path) -> list[dict[str, str]]:
+    with path.open(newline="") as f:
+        return list(csv.DictReader(f))
+
+
+@pytest.fixture(scope="module")
+def small_sweep(tmp_path_factory) -> tuple[sw.Study, Path, sw.SweepResult]:
+    """4 runs of the single joint (w_s 0 and 1, 2 seeds) on a 2-process pool."""
+    tmp = tmp_path_factory.mktemp("small")
+    path = write_study(tmp, {"grid": {"neuron.w_s": [0.0, 1.0]}, "seeds": 2}, duration_s=2.0)
+    study = sw.expand_study(path)
+    result = sw.run_sweep(study, tmp / "out", workers=2)
+    return study, tmp / "out", result
+
+
+def test_sweep_writes_runs_and_summary(small_sweep) -> None:
+    study, out, result = small_sweep
+    assert result.counts == {"completed": 4} and result.skipped == 0 and result.ok
+    rows = read_rows(out / "summary.csv")
+    assert [r["run_id"] for r in rows] == ids(study)
+    assert list(rows[0])[:5] == ["run_id", "neuron.w_s", "seed", "status", "error"]
+    assert "wall_time_s" not in rows[0]  # wall times live in run.json (summary stays stable)
+    for spec, row in zip(study.runs, rows, strict=True):
+        run_dir = out / spec.run_id
+        record = json.loads((run_dir / "run.json").read_text())
+        assert record["status"] == "completed" and record["wall_time_s"] > 0
+        assert record["overrides"] == spec.overrides
+        assert (run_dir / "log.mcap").is_file()
+        assert load_experiment(run_dir / "config.yaml") == spec.experiment  # repeatable
+        assert float(row["joint_amplitude_deg.hinge"]) == pytest.approx(
+            record["metrics"]["joint_amplitude_deg"]["hinge"]
+        )
+    amp = {r["run_id"]: float(r["joint_amplitude_deg.hinge"]) for r in rows}
+    assert amp["neuron.w_s=0,seed=0"] < 2.0 < 20.0 < amp["neuron.w_s=1,seed=0"]  # embodied
+    assert ids(sw.expand_study(out / "sweep.yaml")) == ids(study)  # the study as run
+
+
+def test_same_sweep_twice_same_summary_serial(small_sweep, tmp_path) -> None:
+    study, out, _ = small_sweep
+    again = sw.run_sweep(study, tmp_path / "again", workers=1)
+    assert again.executor == "serial"
+    assert (tmp_path / "again" / "summary.csv").read_text() == (out / "summary.csv").read_text()
+
+
+def test_resume_skips_finished_runs(small_sweep, tmp_path) -> None:
+    study, out, _ = small_sweep
+    copy = tmp_path / "copy"
+    shutil.copytree(out, copy)
+    seen: list[tuple[str, bool]] = []
+    result = sw.run_sweep(
+        study, copy, workers=2, progress=lambda o, d, n: seen.append((o.run_id, o.skipped))
+    )
+    assert result.skipped == 4 and all(skipped for _, skipped in seen) and len(seen) == 4
+    victim = study.runs[2].run_id
+    (copy / victim / "run.json").unlink()
+    result = sw.run_sweep(study, copy, workers=2)
+    assert result.skipped == 3
+    assert [r.run_id for r in result.runs if not r.skipped] == [victim]
+    assert (copy / "summary.csv").read_text() == (out / "summary.csv").read_text()
+    result = sw.run_sweep(study, copy, workers=2, resume=False)
+    assert result.skipped == 0
+
+
+def test_resume_reruns_incomplete_or_changed_runs(small_sweep, tmp_path) -> None:
+    study, out, _ = small_sweep
+    copy = tmp_path / "copy"
+    shutil.copytree(out, copy)
+    first, second = study.runs[0].run_id, study.runs[1].run_id
+    (copy / first / "log.mcap").write_bytes(b"not an mcap file")
+    longer = sw.expand_study(study.path, ["duration_s=1.0"])  # same ids, other experiment
+    assert ids(longer) == ids(study)
+    result = sw.run_sweep(study, copy, workers=1)
+    assert [r.run_id for r in result.runs if not r.skipped] == [first]
+    result = sw.run_sweep(longer, copy, workers=2)
+    assert result.skipped == 0 and second in [r.run_id for r in result.runs]
+
+
+def test_failing_run_does_not_stop_the_others(tmp_path) -> None:
+    path = write_study(tmp_path, {"grid": {"muscle.K_s_N": [100.0, 1.0e13], "neuron.w_s": [1.0]}})
+    study = sw.expand_study(path, UNSTABLE)
+    result = sw.run_sweep(study, tmp_path / "out", workers=2)
+    assert result.counts == {"completed": 1, "unstable": 1} and not result.ok
+    rows = {r["run_id"]: r for r in read_rows(tmp_path / "out" / "summary.csv")}
+    bad = rows["muscle.K_s_N=1e+13,neuron.w_s=1"]
+    assert bad["status"] == "unstable" and "unstable" in bad["error"]
+    assert "[run muscle.K_s_N=1e+13,neuron.w_s=1]" in bad["error"] and bad["error"].count("\n") == 0
+    assert bad["joint_amplitude_deg.hinge"] == ""
+    assert rows["muscle.K_s_N=100,neuron.w_s=1"]["status"] == "completed"
+    record = json.loads((tmp_path / "out" / bad["run_id"] / "run.json").read_text())
+    assert record["status"] == "unstable" and record["error"] == bad["error"]
+    again = sw.run_sweep(study, tmp_path / "out", workers=1)
+    assert again.skipped == 1  # the unstable run is tried again, the completed one is not
+
+
+def test_run_task_records_errors_instead_of_raising(tmp_path) -> None:
+    study = sw.expand_study(write_study(tmp_path, {"grid": {"neuron.w_s": [1.0]}}))
+    task = sw._task(study, study.runs[0], tmp_path / "out", analyze=True)
+    task["experiment"]["model"] = str(tmp_path / "missing.xml")
+    record = sw.run_task(task)
+    assert record["status"] == "failed" and "missing.xml" in record["error"]
+    saved = json.loads((tmp_path / "out" / study.runs[0].run_id / "run.json").read_text())
+    assert saved == record
+
+
+def test_pool_works_for_a_program_read_from_stdin(tmp_path) -> None:
+    """Spawned or fork-server workers re-import the main file; '<stdin>' has none."""
+    path = write_study(tmp_path, {"grid": {"neuron.w_s": [0.5, 1.0]}}, duration_s=0.5)
+    script = (
+        "from musclerun.sweep import expand_study, run_sweep\n"
+        f"r = run_sweep(expand_study({str(path)!r}), {str(tmp_path / 'out')!r}, workers=2)\n"
+        "print(r.counts, r.executor)\n"
+    )
+    proc = subprocess.run(
+        [sys.executable, "-"], input=script, capture_output=True, text=True, timeout=120
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert "{'completed': 2} process pool (2 workers)" in proc.stdout
+
+
+# ------------------------------------------------------------------------------ regime maps
+
+
+def test_regime_table(small_sweep) -> None:
+    _, out, _ = small_sweep
+    rows = read_rows(out / "summary.csv")
+    xs, ys, grid = sw.regime_table(out, "neuron.w_s", "seed", "joint_amplitude_deg.hinge")
+    np.testing.assert_array_equal(xs, [0.0, 1.0])
+    np.testing.assert_array_equal(ys, [0.0, 1.0])
+    for r in rows:
+        i, j = int(r["seed"]), int(float(r["neuron.w_s"]))
+        assert grid[i, j] == float(r["joint_amplitude_deg.hinge"])
+    with pytest.raises(ConfigError, match="no column 'nope'"):
+        sw.regime_table(out, "neuron.w_s", "seed", "nope")
+    with pytest.raises(ConfigError, match="not numeric"):
+        sw.regime_table(out, "neuron.w_s", "seed", "kind")
+
+
+def test_regime_table_mean_and_missing_cells(tmp_path) -> None:
+    csv_path = tmp_path / "summary.csv"
+    csv_path.write_text(
+        "run_id,x,y,seed,status,error,m,flag\n"
+        "a,0,0,0,completed,,1.0,true\n"
+        "b,0,0,1,completed,,3.0,false\n"
+        "c,1,0,0,unstable,boom,,\n"
+        "d,1,0,1,completed,,,\n"
+    )
+    xs, ys, grid = sw.regime_table(csv_path, "x", "y", "m")
+    assert grid.shape == (1, 2) and grid[0, 0] == 2.0 and math.isnan(grid[0, 1])
+    assert sw.regime_table(csv_path, "x", "y", "flag")[2][0, 0] == 0.5
+
+
+def test_hopf_line() -> None:
+    base = load_experiment(SINGLE_JOINT)
+    line = sw.hopf_line(base, "neuron.w_s", "neuron.w_y")
+    assert line is not None
+    np.testing.assert_allclose(line(np.array([0.0, 2.0])), [0.5, 0.5])
+    by_a = sw.hopf_line(base, "neuron.a", "neuron.w_y")
+    assert by_a is not None and by_a(np.array([5.0]))[0] == pytest.approx(4 / 5 + 0.1)
+    assert sw.hopf_line(base, "neuron.w_s", "neuron.a") is None
+
+
+def test_plot_sweep(small_sweep, tmp_path) -> None:
+    plots = pytest.importorskip("musclerun.plots")
+    if not hasattr(plots, "plot_regime_map"):
+        pytest.skip("musclerun.plots.plot_regime_map not merged yet")
+    _, out, _ = small_sweep
+    files = sw.plot_sweep(
+        out, "neuron.w_s", "seed", "joint_amplitude_deg.hinge", path=tmp_path / "map"
+    )
+    assert files == [tmp_path / "map.png"] and files[0].stat().st_size > 0
+
+
+def test_fallback_metrics_match_the_analysis(small_sweep) -> None:
+    study, out, _ = small_sweep
+    run_dir = out / study.runs[2].run_id
+    fallback = sw._fallback_metrics(run_dir / "log.mcap")
+    analysed = json.loads((run_dir / "run.json").read_text())["metrics"]
+    assert fallback["kind"] == "joint"
+    assert fallback["joint_amplitude_deg"]["hinge"] == pytest.approx(
+        analysed["joint_amplitude_deg"]["hinge"], rel=0.05
+    )
+
+
+# ------------------------------------------------------------------------------ dask
+
+
+@pytest.fixture
+def alarm() -> Iterator[None]:
+    """Fail instead of hanging if a cluster does not come up (no pytest-timeout here)."""
+
+    def fail(signum: int, frame: Any) -> None:
+        raise TimeoutError("Dask LocalCluster sweep took more than 120 s")
+
+    old = signal.signal(signal.SIGALRM, fail)
+    signal.alarm(120)
+    try:
+        yield
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, old)
+
+
+def test_dask_local_cluster_gives_the_same_summary(small_sweep, tmp_path, alarm) -> None:
+    pytest.importorskip("dask.distributed")
+    study, out, _ = small_sweep
+    result = sw.run_sweep(study, tmp_path / "dask", workers=2, dask="local")
+    assert result.executor == "dask local" and result.counts == {"completed": 4}
+    assert (tmp_path / "dask" / "summary.csv").read_text() == (out / "summary.csv").read_text()
