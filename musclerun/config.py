@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import types
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, Literal, Union, get_args, get_origin
 
@@ -403,6 +404,16 @@ def build_experiment(data: dict[str, Any], source: str, base_dir: Path) -> Exper
     return exp
 
 
+def read_with_sets(path: Path, sets: Sequence[str] | None) -> dict[str, Any]:
+    """The experiment file as a dict with ``--set dotted.key=value`` overrides applied."""
+    data = read_yaml(path)
+    for assignment in sets or []:
+        parts, value = parse_set(assignment)
+        check_key_path(Experiment, parts, f"{path}: --set {'.'.join(parts)}")
+        apply_set(data, parts, value)
+    return data
+
+
 def load_experiment(
     path: Path | str,
     sets: list[str] | None = None,
@@ -415,11 +426,7 @@ def load_experiment(
     Raises ConfigError with one line naming the file, the field and what is valid.
     """
     path = Path(path)
-    data = read_yaml(path)
-    for assignment in sets or []:
-        parts, value = parse_set(assignment)
-        check_key_path(Experiment, parts, f"{path}: --set {'.'.join(parts)}")
-        apply_set(data, parts, value)
+    data = read_with_sets(path, sets)
     if seed is not None:
         data["seed"] = seed
     if duration_s is not None:

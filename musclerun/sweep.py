@@ -89,7 +89,7 @@ from musclerun.config import (
     apply_set,
     build_experiment,
     check_key_path,
-    parse_set,
+    read_with_sets,
     read_yaml,
 )
 from musclerun.errors import ConfigError, ModelError, MusclerunError, SimulationUnstable
@@ -334,11 +334,7 @@ def expand_study(path: Path | str, sets: Sequence[str] | None = None) -> Study:
     """
     path = Path(path)
     source = str(path)
-    data = read_yaml(path)
-    for assignment in sets or []:
-        parts, value = parse_set(assignment)
-        check_key_path(Experiment, parts, f"{path}: --set {'.'.join(parts)}")
-        apply_set(data, parts, value)
+    data = read_with_sets(path, sets)
     base_dir = path.resolve().parent
     base = build_experiment(data, source, base_dir)
     sweep = base.sweep if base.sweep is not None else SweepConfig()
