@@ -32,7 +32,6 @@ from musclerun.neuron import NeuronController
 from musclerun.record import LogWriter, StreamSpec
 from musclerun.scene import open_scene
 
-
 CHECK_INTERVAL_S = 0.05  # how often the state is checked for NaN and MuJoCo warnings [s]
 
 
