@@ -22,6 +22,7 @@ machine: compare numbers from one invocation only.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import multiprocessing
 import os
 import tempfile
@@ -198,12 +199,33 @@ def batched_pipeline(study: Study, nthread: int) -> tuple[float, float]:
     return wall, diff
 
 
+def sixteen_runs(duration_s: float) -> Study:
+    """The first 16 runs of the hexapod coupling study, each ``duration_s`` long."""
+    study = expand_study(STUDY, [f"duration_s={duration_s:g}"])
+    return dataclasses.replace(study, runs=study.runs[:16])
+
+
+def sweep_throughput(duration_s: float = 10.0, repeat: int = 2) -> dict[str, float]:
+    """Runs per minute of a 16-run hexapod sweep (run_sweep) with 1 and 2 workers."""
+    study = sixteen_runs(duration_s)
+    pipeline(study, 2)  # start the fork server once, as any later sweep finds it
+    out: dict[str, float] = {"runs": float(len(study)), "duration_s_per_run": duration_s}
+    for workers in (1, 2):
+        t, _ = best_of(repeat, lambda: pipeline(study, workers))  # noqa: B023
+        out[f"runs_per_min_{workers}_worker{'s' if workers > 1 else ''}"] = 60 * len(study) / t
+        print(
+            f"sweep of {len(study)} hexapod runs x {duration_s:g} s, {workers} worker(s): "
+            f"{t:.2f} s, {60 * len(study) / t:.0f} runs/min"
+        )
+    return out
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--duration", type=float, default=10.0, help="simulated s per run")
     parser.add_argument("--repeat", type=int, default=3, help="best of this many")
     args = parser.parse_args()
-    study = expand_study(STUDY, [f"duration_s={args.duration:g}"])
+    study = sixteen_runs(args.duration)
     n = len(study)
     print(f"{n}-run hexapod sweep ({STUDY.name}), {args.duration:g} s per run, dt 2 ms")
     print(f"{os.cpu_count()} CPUs; load average before: {os.getloadavg()[0]:.2f}")
