@@ -140,8 +140,11 @@ def validate(
 
             study = expand_study(experiment, set_)
             ids = [r.run_id for r in study.runs]
-            shown = ", ".join(ids[:5]) + (", ..." if len(ids) > 5 else "")
-            typer.echo(f"sweep: {len(ids)} runs, all valid; first: {shown}")
+            typer.echo(f"sweep: {len(ids)} runs, all valid; run ids:")
+            for run_id in ids[:5]:
+                typer.echo(f"  {run_id}")
+            if len(ids) > 5:
+                typer.echo(f"  ... and {len(ids) - 5} more")
             typer.echo("the base experiment (without the sweep's overrides):")
         run = resolve(exp, experiment)
         typer.echo(f"experiment {exp.name}: {experiment}")
