@@ -162,6 +162,51 @@ def _open_log(run: ResolvedRun, path: Path) -> LogWriter:
     return writer
 
 
+class _Sampler:
+    """Writes one logged sample of every stream (the topics of :func:`stream_specs`).
+
+    ``capture`` copies the state of the current instant (after ``mj_step1``), ``write``
+    adds the forces MuJoCo applied from it (after ``mj_step2``) and writes the messages.
+    """
+
+    def __init__(self, body: Body, ctrl: NeuronController, writer: LogWriter) -> None:
+        self.body, self.ctrl, self.writer = body, ctrl, writer
+        self.has_joints = bool(body.joint_names)
+        self.has_legs = bool(body.legs)
+        self.has_torso = body.torso_id is not None
+        self.has_feet = bool(body.foot_names)
+        self.t_ns = 0
+
+    def capture(self, time_s: float, length: np.ndarray, target: np.ndarray) -> None:
+        body = self.body
+        self.t_ns = int(round(time_s * 1e9))
+        self.length, self.target = length, target
+        self.s_rel = self.ctrl.s_rel.copy()
+        self.velocity = body.muscle_velocities()
+        self.joints = (body.joint_positions(), body.joint_velocities())
+        if self.has_legs:
+            self.legs = (body.protraction(), body.lift())
+        if self.has_torso:
+            self.pose = (body.torso_position().copy(), body.torso_quat().copy())
+
+    def write(self) -> None:
+        body, ctrl, w, t = self.body, self.ctrl, self.writer, self.t_ns
+        w.write("/neurons", t, (ctrl.x, ctrl.b, ctrl.y))
+        w.write(
+            "/muscles",
+            t,
+            (self.length, self.s_rel, self.target, self.velocity, body.muscle_forces()),
+        )
+        if self.has_joints:
+            w.write("/joints", t, self.joints)
+        if self.has_legs:
+            w.write("/legs", t, self.legs)
+        if self.has_torso:
+            w.write("/body", t, self.pose)
+        if self.has_feet:
+            w.write("/contacts", t, (body.foot_forces(),))
+
+
 @contextmanager
 def _stop_on_signals() -> Iterator[threading.Event]:
     """An event set by SIGINT/SIGTERM while the block runs (main thread only)."""
@@ -209,14 +254,10 @@ def simulate(
     log_every = exp.log_every
     report_every = max(1, n_control // 100)
     check_every = max(1, int(round(CHECK_INTERVAL_S / exp.control_dt_s)))
-    has_legs, has_torso, has_feet = (
-        bool(body.legs),
-        body.torso_id is not None,
-        bool(body.foot_names),
-    )
+    sampler = _Sampler(body, ctrl, writer) if writer is not None else None
     status, message, steps, sim_t = "completed", "", 0, 0.0
     # Foxglove 3D scene (musclerun.scene): /scene once, /tf at log.scene_rate_hz
-    scene_rate = exp.log.scene_rate_hz if has_torso else 0.0  # robots with a free body
+    scene_rate = exp.log.scene_rate_hz if body.torso_id is not None else 0.0  # free body only
     scene = open_scene(m, writer, scene_rate, exp.control_dt_s)
     t0 = time.perf_counter()
     error: SimulationUnstable | None = None
@@ -229,36 +270,17 @@ def simulate(
                 length = body.muscle_lengths()
                 target = ctrl.step(length)
                 body.set_targets(target)
-                log_now = writer is not None and k % log_every == 0
-                if log_now:
-                    t_ns = int(round(d.time * 1e9))
-                    velocity = body.muscle_velocities()
-                    joints_q, joints_v = body.joint_positions(), body.joint_velocities()
-                    if has_legs:
-                        legs = (body.protraction(), body.lift())
-                    if has_torso:
-                        pose = (body.torso_position().copy(), body.torso_quat().copy())
+                log_now = k % log_every == 0
+                if sampler is not None and log_now:
+                    sampler.capture(d.time, length, target)  # the state before the step
                 mujoco.mj_step2(m, d)
                 steps += 1
+                if sampler is not None and log_now:
+                    sampler.write()  # with the forces MuJoCo applied from that state
                 for _ in range(substeps - 1):
                     mujoco.mj_step(m, d)
                     steps += 1
                 sim_t = (k + 1) * exp.control_dt_s  # MuJoCo resets d.time on a bad state
-                if writer is not None and log_now:
-                    writer.write("/neurons", t_ns, (ctrl.x, ctrl.b, ctrl.y))
-                    writer.write(
-                        "/muscles",
-                        t_ns,
-                        (length, ctrl.s_rel, target, velocity, body.muscle_forces()),
-                    )
-                    if len(body.joint_names):
-                        writer.write("/joints", t_ns, (joints_q, joints_v))
-                    if has_legs:
-                        writer.write("/legs", t_ns, legs)
-                    if has_torso:
-                        writer.write("/body", t_ns, pose)
-                    if has_feet:
-                        writer.write("/contacts", t_ns, (body.foot_forces(),))
                 if k % check_every == 0 or k == n_control - 1:
                     problem = _instability(body, ctrl)
                     if problem:

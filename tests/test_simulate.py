@@ -209,3 +209,26 @@ def test_killed_run_leaves_a_recoverable_log(tmp_path, single_joint_yaml) -> Non
     assert not log.complete
     t = log.stream("/neurons").time_s
     assert len(t) > 100 and np.all(np.diff(t) > 0)
+
+
+@pytest.mark.parametrize("control_period", ["0.002", "0.01"])
+def test_logged_force_follows_the_law_from_the_logged_state(tmp_path, hexapod_yaml, control_period):
+    """Each sample's force is the paper's law evaluated on that sample's length, velocity and
+    target, also when a control period spans several physics steps."""
+    from musclerun.neuron import muscle_force
+
+    exp = load_experiment(hexapod_yaml, ["duration_s=2", f"control_period_s={control_period}"])
+    run = resolve(exp, hexapod_yaml)
+    simulate(run, tmp_path / "h.mcap")
+    mus = read_log(tmp_path / "h.mcap").stream("/muscles").fields
+    expected = muscle_force(
+        mus["length"],
+        mus["velocity"],
+        mus["target"],
+        run.muscle.K_s_N,
+        run.muscle.gamma_N_s_per_m,
+        run.s_max_m - run.s_min_m,
+        run.muscle.F_max_N,
+    )
+    np.testing.assert_allclose(mus["force"], expected, rtol=1e-9, atol=1e-9)
+    assert (mus["force"] < 0).mean() > 0.2  # muscles do pull
