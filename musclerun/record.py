@@ -18,13 +18,16 @@ This module is the only place that knows the format. A log is an MCAP file in wh
   run's configuration, model, etc.
 
 Foxglove Studio plots these channels natively, and any ROS 2 CDR decoder
-(``mcap-ros2-support``) decodes them. The reader below decodes whole topics at once with
-numpy from the chunk and message indexes, and recovers unfinished files (writer killed
-before :meth:`LogWriter.close`) from the chunks that reached the disk.
+(``mcap-ros2-support``) decodes them. The writer keeps each stream's messages as complete
+MCAP message records in a numpy buffer and writes chunks, indexes and summary itself
+(~1 us a message instead of ~6 us through ``mcap.writer.Writer``). The reader below decodes
+whole topics at once with numpy from the chunk and message indexes, and recovers unfinished
+files (writer killed before :meth:`LogWriter.close`) from the chunks that reached the disk.
 """
 
 from __future__ import annotations
 
+import functools
 import io
 import json
 import math
@@ -32,30 +35,35 @@ import operator
 import os
 import re
 import struct
+import sys
 import warnings
 import zlib
+from array import array
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from types import TracebackType
-from typing import IO, Any, Literal, NoReturn
+from typing import IO, Any, Literal
 
 import numpy as np
 import numpy.typing as npt
-from mcap.data_stream import ReadDataStream
+from mcap.data_stream import ReadDataStream, RecordBuilder
 from mcap.exceptions import McapError
 from mcap.records import (
     Attachment,
     AttachmentIndex,
     Channel,
     ChunkIndex,
+    DataEnd,
+    Header,
     Metadata,
     MetadataIndex,
     Schema,
     Statistics,
+    SummaryOffset,
 )
-from mcap.writer import LIBRARY_IDENTIFIER, CompressionType, Writer
+from mcap.writer import LIBRARY_IDENTIFIER
 
 from musclerun.errors import LogFormatError
 
@@ -172,54 +180,224 @@ class StreamSpec:
         return 4 + sum(8 + 8 * n for _, n in self.fields)
 
 
+def _make_put(
+    capacity: int, rows: list[tuple[memoryview, ...]], times: array[int], spill: Any
+) -> Any:
+    """The function ``put(time_ns, values)`` that buffers one message of a stream (fast path).
+
+    ``rows[k]`` holds one float64 ``memoryview`` per field of row ``k`` of the stream's
+    record buffer. ``put`` copies each field array into the next free row by memoryview
+    slice assignment, which only accepts a buffer of exactly that structure: a 1-D native
+    float64 array of the field's length (what the caller passes almost always). Anything
+    else (another dtype or length, a list, a scalar, a 2-D array, a wrong number of fields)
+    raises ``ValueError`` or ``TypeError``, and the caller retries with
+    :meth:`_OutStream.put_checked` (numpy conversion, or an error that says what is wrong).
+    Then ``time_ns`` is appended to ``times`` (an ``array("Q")``: it refuses floats with
+    ``TypeError`` and values outside ``[0, 2**64)`` with ``OverflowError``); a row counts
+    once its time is appended. When the buffer is full, ``spill()`` turns it into bytes
+    first.
+
+    The function is generated for the stream's number of fields (as ``dataclasses`` and
+    ``namedtuple`` generate code): unrolled, a message costs ~30-40% less than with a loop
+    over the fields, and this is the per-message cost of the log. The source is built from
+    integers only.
+    """
+    k = len(rows[0])
+    names = ", ".join(f"v{i}" for i in range(k))
+    row = ", ".join(f"r{i}" for i in range(k))
+    copies = "".join(f"        r{i}[:] = v{i}\n" for i in range(k))
+    src = (
+        "def make(rows, times, spill, capacity):\n"
+        "    append = times.append\n"
+        "    def put(time_ns, values):\n"
+        f"        {names}, = values\n"
+        "        n = len(times)\n"
+        "        if n == capacity:\n"
+        "            spill()\n"
+        "            n = 0\n"
+        f"        {row}, = rows[n]\n"
+        f"{copies}"
+        "        append(time_ns)\n"
+        "    return put\n"
+    )
+    namespace: dict[str, Any] = {}
+    exec(compile(src, f"<musclerun.record put of {k} fields>", "exec"), namespace)
+    return namespace["make"](rows, times, spill, capacity)
+
+
 class _OutStream:
-    """Preallocated CDR buffer of one stream; counts and header are written once."""
+    """The message records of one stream waiting for the next chunk.
 
-    __slots__ = ("channel_id", "topic", "field_names", "lengths", "buf", "views", "seq")
+    ``buf`` is a preallocated structured array of complete MCAP message records (opcode,
+    length, channel id, sequence, log and publish time, then the CDR message: header, per
+    field count + padding + float64 data; the layout of :func:`_record_dtype`). Everything
+    but the field values, the sequence numbers and the times is filled in once. ``put``
+    (see :func:`_make_put`) copies a message's values into the next row and appends its
+    time to ``times``; the sequence numbers and times are filled in with numpy when the
+    chunk ends (:meth:`take`), or when the buffer is full (:meth:`spill`: the rows become
+    bytes that wait in ``segments``).
+    """
 
-    def __init__(self, channel_id: int, spec: StreamSpec) -> None:
+    __slots__ = (
+        "channel_id",
+        "topic",
+        "field_names",
+        "lengths",
+        "record_size",
+        "buf",
+        "rows",
+        "capacity",
+        "times",
+        "taken",
+        "segments",
+        "put",
+        "_bytes",
+        "_seq",
+        "_seq_col",
+        "_log_col",
+        "_pub_col",
+        "_index",
+        "_offsets",
+    )
+
+    def __init__(self, channel_id: int, spec: StreamSpec, capacity: int) -> None:
         self.channel_id = channel_id
         self.topic = spec.topic
         self.field_names = tuple(name for name, _ in spec.fields)
         self.lengths = tuple(n for _, n in spec.fields)
-        self.buf = bytearray(spec.message_size)
-        self.buf[0:4] = _CDR_LE
-        f8 = np.frombuffer(self.buf, dtype="<f8", offset=4)
-        u4 = np.frombuffer(self.buf, dtype="<u4", offset=4)
-        views: list[FloatArray] = []
-        col = 0  # in float64 slots after the header; each field: [count, pad] slot + data
-        for n in self.lengths:
-            u4[2 * col] = n
-            views.append(f8[col + 1 : col + 1 + n])
-            col += 1 + n
-        self.views = tuple(views)
-        self.seq = 0
+        dtype = _record_dtype(self.lengths)
+        self.record_size = size = dtype.itemsize
+        assert size == _MESSAGE_HEAD_LEN + spec.message_size
+        buf = np.zeros(capacity, dtype=dtype)
+        buf["op"] = _MESSAGE
+        buf["len"] = size - 9
+        buf["chan"] = channel_id
+        buf["cdr"] = _CDR_LE_U32
+        for i, n in enumerate(self.lengths):
+            buf[f"n{i}"] = n  # the CDR element count; the padding after it stays zero
+        self.buf = buf
+        self.capacity = capacity
+        self.times = array("Q")  # log time of each buffered row
+        self.taken = 0  # messages that left the buffer so far (sequence numbers 1, 2, ...)
+        self.segments: list[tuple[bytes, npt.NDArray[np.uint64]]] = []  # spilled records
+        self._bytes = buf.view(np.uint8).data
+        self._seq = np.arange(1, capacity + 1, dtype=np.uint32)
+        self._seq_col, self._log_col, self._pub_col = buf["seq"], buf["log"], buf["pub"]
+        # message index entries (log time, offset in the chunk) of the buffered rows
+        self._index = np.zeros((capacity, 2), dtype="<u8")
+        self._offsets = np.arange(capacity, dtype=np.uint64) * np.uint64(size)
+        self.put: Any = self.put_checked
+        self.rows: list[tuple[Any, ...]] = []
+        if sys.byteorder == "little":  # memoryview "d" is native; the records little-endian
+            fields = dtype.fields
+            assert fields is not None
+            spans = [(fields[f"f{i}"][1], 8 * n) for i, n in enumerate(self.lengths)]
+            self.rows = [
+                tuple(self._bytes[r0 + a : r0 + a + b].cast("d") for a, b in spans)
+                for r0 in range(0, capacity * size, size)
+            ]
+            self.put = _make_put(capacity, self.rows, self.times, self.spill)
 
-    def encode(self, values: Sequence[Any]) -> bytes:
-        """CDR bytes of one message; ``values[i]`` has ``lengths[i]`` elements."""
-        views = self.views
-        if len(values) != len(views):
-            raise ValueError(
-                f"{self.topic}: expected {len(views)} field arrays {self.field_names}, "
-                f"got {len(values)}"
-            )
+    def __len__(self) -> int:
+        """Messages waiting for the chunk."""
+        n = len(self.times)
+        for _, t in self.segments:
+            n += len(t)
+        return n
+
+    def _fill(self, n: int, times: npt.NDArray[np.uint64]) -> None:
+        """Fills in the sequence numbers and ``times`` of the first ``n`` rows."""
+        np.add(self._seq[:n], np.uint32(self.taken & 0xFFFFFFFF), out=self._seq_col[:n])
+        self._log_col[:n] = times
+        self._pub_col[:n] = times
+        self.taken += n
+
+    def spill(self) -> None:
+        """Turns the buffered rows into bytes (kept in ``segments``) and empties the buffer."""
+        n = len(self.times)
+        if n:
+            times = np.frombuffer(self.times, dtype=np.uint64).copy()
+            self._fill(n, times)
+            self.segments.append((self._bytes[: n * self.record_size].tobytes(), times))
+            del self.times[:]
+
+    def take(self, pos: int) -> tuple[list[bytes | memoryview], bytes, int, int, int]:
+        """The stream's part of a chunk whose records start at offset ``pos``.
+
+        Returns the records (a view of the buffer, valid until the next :attr:`put`, or
+        spilled bytes), the message index entries (log time, offset) as bytes, the number of
+        messages and their minimum and maximum log time. Empties the stream.
+        """
+        if not self.segments:
+            n = len(self.times)
+            times = np.frombuffer(self.times, dtype=np.uint64)
+            self._fill(n, times)
+            index = self._index[:n]
+            index[:, 0] = times
+            np.add(self._offsets[:n], np.uint64(pos), out=index[:, 1])
+            t_min, t_max = int(times.min()), int(times.max())
+            del times  # releases self.times, which can then shrink
+            del self.times[:]
+            parts: list[bytes | memoryview] = [self._bytes[: n * self.record_size]]
+            return parts, index.tobytes(), n, t_min, t_max
+        self.spill()
+        segments, self.segments = self.segments, []
+        all_times = np.concatenate([t for _, t in segments])
+        n = len(all_times)
+        entries = np.empty((n, 2), dtype="<u8")
+        entries[:, 0] = all_times
+        entries[:, 1] = np.arange(n, dtype=np.uint64) * np.uint64(self.record_size)
+        entries[:, 1] += np.uint64(pos)
+        records: list[bytes | memoryview] = [b for b, _ in segments]
+        return records, entries.tobytes(), n, int(all_times.min()), int(all_times.max())
+
+    def put_checked(self, time_ns: Any, values: Any) -> None:
+        """``put`` for any input: converts the values with numpy, or says what is wrong."""
         try:
-            for view, n, v in zip(views, self.lengths, values, strict=True):
-                if len(v) != n:
-                    raise ValueError
-                view[...] = v
-        except (ValueError, TypeError):
-            self._raise_bad_values(values)
-        return bytes(self.buf)
-
-    def _raise_bad_values(self, values: Sequence[Any]) -> NoReturn:
+            count = len(values)
+        except TypeError:
+            raise ValueError(
+                f"{self.topic}: values must be a sequence of {len(self.lengths)} field arrays "
+                f"{self.field_names}, got {type(values).__name__}"
+            ) from None
+        if count != len(self.lengths):
+            raise ValueError(
+                f"{self.topic}: expected {len(self.lengths)} field arrays {self.field_names}, "
+                f"got {count}"
+            )
+        arrays = []
         for name, n, v in zip(self.field_names, self.lengths, values, strict=True):
-            shape = np.shape(v)
+            try:
+                shape = np.shape(v)
+            except ValueError:
+                shape = None  # a ragged nested sequence
             if shape != (n,):
                 raise ValueError(
                     f"{self.topic}: field {name!r} needs shape ({n},), got shape {shape}"
+                )
+            try:
+                arrays.append(np.asarray(v, dtype=np.float64))
+            except (ValueError, TypeError):
+                raise ValueError(
+                    f"{self.topic}: field {name!r}: values are not convertible to float64"
                 ) from None
-        raise ValueError(f"{self.topic}: field values are not convertible to float64") from None
+        try:
+            t = operator.index(time_ns)
+        except TypeError:
+            raise TypeError(
+                f"{self.topic}: time_ns must be an integer (nanoseconds), got "
+                f"{type(time_ns).__name__}"
+            ) from None
+        if not 0 <= t < 1 << 64:
+            raise ValueError(f"{self.topic}: time_ns must be in [0, 2**64), got {t}")
+        k = len(self.times)
+        if k == self.capacity:
+            self.spill()
+            k = 0
+        row = self.buf[k]
+        for i, a in enumerate(arrays):
+            row[f"f{i}"] = a
+        self.times.append(t)
 
 
 def _library_identifier() -> str:
@@ -228,19 +406,6 @@ def _library_identifier() -> str:
     except PackageNotFoundError:
         own = "unknown"
     return f"musclerun/{own}; {LIBRARY_IDENTIFIER}"
-
-
-def _end_chunk(writer: Writer) -> None:
-    """Writes the chunk in progress (if it holds messages) and flushes the output stream.
-
-    mcap >= 1.6 has ``Writer.flush()`` for this; older versions only close a chunk when it
-    exceeds ``chunk_size``, so their private chunk finalizer is called instead.
-    """
-    if hasattr(writer, "flush"):
-        writer.flush()
-    else:  # pragma: no cover - mcap < 1.6
-        writer._Writer__finalize_chunk()  # type: ignore[attr-defined]
-        writer._Writer__stream.flush()  # type: ignore[attr-defined]
 
 
 def _compression_available(name: str) -> bool:
@@ -252,6 +417,39 @@ def _compression_available(name: str) -> bool:
     except ImportError:
         return False
     return True
+
+
+def _compressor(name: str) -> tuple[str, Any]:
+    """The chunk compression name written to the file and its compress function."""
+    if name == "lz4":
+        import lz4.frame
+
+        # LZ4 frames of independent 64 KiB blocks in fast mode (acceleration 2): measured on
+        # hexapod logs ~25% faster than the library defaults at the same ratio (~0.81)
+        return "lz4", functools.partial(
+            lz4.frame.compress, compression_level=-1, block_linked=False
+        )
+    if name == "zstd":
+        import zstandard
+
+        return "zstd", zstandard.ZstdCompressor(level=3).compress
+    return "", None
+
+
+def _serialize(*records: Any) -> bytes:
+    """MCAP bytes of records (``mcap.records`` classes)."""
+    builder = RecordBuilder()
+    for record in records:
+        record.write(builder)
+    return bytes(builder.end())
+
+
+_RAW_MESSAGE_HEAD = struct.Struct("<BQHIQQ")  # opcode, length, channel, sequence, log, publish
+_CHUNK_HEAD = struct.Struct("<BQQQQII")  # opcode, length, start, end, size, crc, name length
+_MESSAGE_INDEX_HEAD = struct.Struct("<BQHI")  # opcode, length, channel id, entries length
+_FOOTER_HEAD = struct.Struct("<BQQQ")  # opcode, length, summary start, summary offset start
+_NO_FLUSH = 1 << 62  # "messages until the next periodic flush" when there is none
+_MAX_ROWS = 256  # rows buffered per stream before they are turned into bytes
 
 
 class LogWriter:
@@ -269,11 +467,28 @@ class LogWriter:
         compression: chunk compression. ``None`` (default) picks ``"lz4"`` when the lz4
             package is installed, else ``"none"``. float64 simulation data barely
             compresses: measured on smooth 24-element signals with 1e-3 noise, lz4 saves
-            ~6% (0.6 KB messages) for ~0.5-2 us per message; zstd (mcap's fixed level 3)
-            ~12% for ~2-7 us per message and reads ~1.7x slower, so it is opt-in.
+            ~5% (0.6 KB messages) for ~0.3 us per message; on hexapod logs (record headers,
+            zero forces, protobuf /tf) ~19% for ~0.5 us per message, about a quarter of the
+            log's cost in the step loop; zstd (level 3) ~12% for ~2.5 us per message and
+            reads ~1.7x slower, so it is opt-in.
 
     Use as a context manager (``with LogWriter(...) as log:``); the file is finished (summary
     and indexes written) on exit, also when an exception escapes.
+
+    How it is fast: :meth:`write` only copies the values into a preallocated numpy buffer that
+    holds complete MCAP message records of that stream (~1 us a message). When a chunk ends,
+    the sequence numbers and times of each stream's records are filled in with numpy, the
+    buffers are the chunk's bytes as they are, and the chunk record, its message indexes
+    (entries computed with numpy) and at :meth:`close` the summary (schemas, channels,
+    statistics, chunk, attachment and metadata indexes, summary offsets, footer with the
+    summary CRC) are written here, following the MCAP specification (``mcap.records``
+    serialises everything but messages, chunks and message indexes). Inside a chunk the
+    messages are grouped by channel (channel order; raw channels last), not interleaved by
+    time: MCAP allows any order there, the chunk's time range and indexes are exact, and
+    indexed readers merge by log time. Chunks carry the CRC32 of their uncompressed records;
+    the data section CRC (DataEnd) is 0, "not computed", as mcap's own writer leaves it.
+    Memory: per stream a buffer of up to 256 records (more messages of a stream in one chunk
+    are kept as bytes), plus the chunk's raw messages.
     """
 
     def __init__(
@@ -297,79 +512,154 @@ class LogWriter:
                 raise ValueError(
                     f"{spec.topic}: schema {spec.schema_name!r} is used with different fields"
                 )
+        flush_interval_messages = math.ceil(flush_interval_messages)  # a flush at >= this
+        chunk_size = math.floor(chunk_size)  # the chunk ends at > this
         if flush_interval_messages < 0:
             raise ValueError(f"flush_interval_messages must be >= 0, got {flush_interval_messages}")
         if chunk_size < 1:
             raise ValueError(f"chunk_size must be >= 1, got {chunk_size}")
         if compression is None:
             compression = "lz4" if _compression_available("lz4") else "none"
-        kinds = {"lz4": CompressionType.LZ4, "zstd": CompressionType.ZSTD}
-        if compression not in (*kinds, "none"):
+        if compression not in ("lz4", "zstd", "none"):
             raise ValueError(f"compression must be 'lz4', 'zstd' or 'none', got {compression!r}")
         if compression != "none" and not _compression_available(compression):
             raise ValueError(f"compression {compression!r} needs a package that is not installed")
         self.compression: str = compression
+        self._compression_name, self._compress = _compressor(compression)
+        self._flush_interval = flush_interval_messages
+        self._chunk_size = chunk_size
+
+        # everything the summary needs
+        self._schemas: list[Schema] = []
+        self._schema_ids: dict[tuple[str, str, bytes], int] = {}
+        self._channels: list[Channel] = []
+        self._chunk_indexes: list[ChunkIndex] = []
+        self._metadata_indexes: list[MetadataIndex] = []
+        self._attachment_indexes: list[AttachmentIndex] = []
+        self._counts: dict[int, int] = {}  # messages per channel id, in finished chunks
+        self._start_ns: int | None = None
+        self._end_ns: int | None = None
+        self._pos = 0  # bytes written to the file
+
+        # the chunk being built: schema/channel records not in the file yet (they go into the
+        # next chunk, before its messages), the streams' buffered records; the raw channels
+        # (add_raw_channel) and their sequence counters
+        self._defs: list[bytes] = []
+        self._streams: dict[str, _OutStream] = {}
+        self._raw_topics: dict[str, int] = {}
+        self._raw_seq: dict[int, int] = {}
+        # raw messages waiting for the chunk: their records, their bytes, and per channel the
+        # message index entries (log time, offset among these records)
+        self._raw_records: list[bytes] = []
+        self._raw_bytes = 0
+        self._raw_index: dict[int, array[int]] = {}
+        for spec in streams:
+            schema_id = self._register_schema(
+                spec.schema_name, SCHEMA_ENCODING, spec.schema_text.encode()
+            )
+            metadata = {
+                "names": json.dumps(list(spec.names)),
+                "units": json.dumps(spec.units),
+                "lengths": json.dumps(dict(spec.fields)),
+            }
+            channel_id = self._register_channel(spec.topic, MESSAGE_ENCODING, schema_id, metadata)
+            limit = min(flush_interval_messages or _MAX_ROWS, chunk_size // spec.message_size + 1)
+            self._streams[spec.topic] = _OutStream(channel_id, spec, max(1, min(_MAX_ROWS, limit)))
+        self._stream_list = list(self._streams.values())
+        self._max_record = max((s.record_size for s in self._stream_list), default=1)
+        # the put function of each topic that accepts writes (emptied by close())
+        self._puts: dict[str, Any] = {s.topic: s.put for s in self._stream_list}
+        # write() counts this down and calls _check_chunk() at 0: the messages until the next
+        # periodic flush, or fewer, so that the chunk cannot outgrow chunk_size unnoticed
+        self._left = 0
+        self._schedule(*self._chunk_fill())
 
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._file: IO[bytes] | None = open(self.path, "wb")  # noqa: SIM115 (closed in close())
         self._size_at_close = 0
         try:
-            self._writer: Writer | None = Writer(
-                self._file,
-                chunk_size=chunk_size,
-                compression=kinds.get(compression, CompressionType.NONE),
-            )
-            self._writer.start(profile="", library=_library_identifier())
-            schema_ids: dict[str, int] = {}
-            self._streams: dict[str, _OutStream] = {}
-            for spec in streams:
-                if spec.schema_name not in schema_ids:
-                    schema_ids[spec.schema_name] = self._writer.register_schema(
-                        spec.schema_name, SCHEMA_ENCODING, spec.schema_text.encode()
-                    )
-                metadata = {
-                    "names": json.dumps(list(spec.names)),
-                    "units": json.dumps(spec.units),
-                    "lengths": json.dumps(dict(spec.fields)),
-                }
-                channel_id = self._writer.register_channel(
-                    spec.topic, MESSAGE_ENCODING, schema_ids[spec.schema_name], metadata
-                )
-                self._streams[spec.topic] = _OutStream(channel_id, spec)
+            self._emit(_MAGIC, _serialize(Header(profile="", library=_library_identifier())))
             self._file.flush()  # an unfinished file is at least recognisable as MCAP
         except BaseException:
             self._file.close()
+            self._file = None
             raise
-        self._flush_interval = flush_interval_messages
-        self._since_flush = 0
-        # raw channels (add_raw_channel): topic -> channel id, sequence counters, schema ids
-        self._raw_topics: dict[str, int] = {}
-        self._raw_seq: dict[int, int] = {}
-        self._raw_schemas: dict[tuple[str, str, bytes], int] = {}
 
-    def _require_open(self) -> Writer:
-        if self._writer is None:
+    # ---- records ---------------------------------------------------------------------
+
+    def _emit(self, *parts: bytes | memoryview) -> None:
+        """Appends bytes to the file."""
+        f = self._file
+        assert f is not None
+        for part in parts:
+            f.write(part)
+            self._pos += len(part)
+
+    def _register_schema(self, name: str, encoding: str, data: bytes) -> int:
+        key = (name, encoding, bytes(data))
+        schema_id = self._schema_ids.get(key)
+        if schema_id is None:
+            schema_id = self._schema_ids[key] = len(self._schemas) + 1
+            schema = Schema(id=schema_id, data=key[2], encoding=encoding, name=name)
+            self._schemas.append(schema)
+            self._defs.append(_serialize(schema))
+        return schema_id
+
+    def _register_channel(
+        self, topic: str, encoding: str, schema_id: int, metadata: dict[str, str]
+    ) -> int:
+        channel_id = len(self._channels) + 1
+        if channel_id > 0xFFFF:
+            raise ValueError(f"{self.path}: too many channels (MCAP channel ids are 16-bit)")
+        channel = Channel(
+            id=channel_id,
+            topic=topic,
+            message_encoding=encoding,
+            metadata=metadata,
+            schema_id=schema_id,
+        )
+        self._channels.append(channel)
+        self._defs.append(_serialize(channel))
+        return channel_id
+
+    def _require_open(self) -> IO[bytes]:
+        if self._file is None:
             raise ValueError(f"{self.path}: log is closed")
-        return self._writer
+        return self._file
 
     def add_metadata(self, name: str, data: dict[str, str]) -> None:
         """Adds a metadata record ``name`` with string keys and values (e.g. the config)."""
-        writer = self._require_open()
+        f = self._require_open()
         bad = [k for k, v in data.items() if not isinstance(k, str) or not isinstance(v, str)]
         if bad:
             raise ValueError(f"metadata {name!r}: keys and values must be str, bad keys {bad}")
-        writer.add_metadata(name, dict(data))
-        assert self._file is not None
-        self._file.flush()
+        record = _serialize(Metadata(name=name, metadata=dict(data)))
+        self._metadata_indexes.append(
+            MetadataIndex(offset=self._pos, length=len(record), name=name)
+        )
+        self._emit(record)
+        f.flush()
 
     def add_attachment(self, name: str, data: bytes, media_type: str) -> None:
         """Adds a file attachment (e.g. the model XML, ``media_type="application/xml"``)."""
-        writer = self._require_open()
-        writer.add_attachment(
-            create_time=0, log_time=0, name=name, media_type=media_type, data=bytes(data)
+        f = self._require_open()
+        data = bytes(data)
+        record = _serialize(
+            Attachment(create_time=0, log_time=0, name=name, media_type=media_type, data=data)
         )
-        assert self._file is not None
-        self._file.flush()
+        self._attachment_indexes.append(
+            AttachmentIndex(
+                offset=self._pos,
+                length=len(record),
+                log_time=0,
+                create_time=0,
+                data_size=len(data),
+                name=name,
+                media_type=media_type,
+            )
+        )
+        self._emit(record)
+        f.flush()
 
     def write(self, topic: str, time_ns: int, values: Sequence[npt.ArrayLike]) -> None:
         """Logs one message of ``topic`` at simulation time ``time_ns`` (integer nanoseconds).
@@ -378,26 +668,23 @@ class LogWriter:
         ``StreamSpec.fields``, each with exactly that field's length (else ``ValueError``).
         Values are copied; the arrays may be reused by the caller. ``time_ns`` must be an
         integer >= 0 (a float raises ``TypeError``); times may repeat or go back (the reader
-        sorts). Costs ~6 us per message (1-2 us encoding, the rest mcap's writer).
+        sorts). Costs ~1 us per message: the copy into the chunk buffer; the chunk is
+        serialised with numpy when it ends.
         """
-        stream = self._streams.get(topic)
-        writer = self._writer
-        if stream is None or writer is None:
+        try:
+            put = self._puts[topic]
+        except KeyError:
             self._require_open()
             raise ValueError(
                 f"{self.path}: unknown topic {topic!r}; streams: {sorted(self._streams)}"
-            )
-        t = operator.index(time_ns)
-        if t < 0:
-            raise ValueError(f"{topic}: time_ns must be >= 0, got {t}")
-        data = stream.encode(values)
-        stream.seq = (stream.seq + 1) & 0xFFFFFFFF
-        writer.add_message(stream.channel_id, t, data, t, stream.seq)
-        if self._flush_interval:
-            self._since_flush += 1
-            if self._since_flush >= self._flush_interval:
-                self._since_flush = 0
-                _end_chunk(writer)
+            ) from None
+        try:
+            put(time_ns, values)
+        except (ValueError, TypeError, OverflowError):  # not a float64 array of that length
+            self._streams[topic].put_checked(time_ns, values)
+        self._left -= 1
+        if self._left <= 0:
+            self._check_chunk()
 
     # ---- raw channels: messages the caller encodes (e.g. protobuf for Foxglove) ----------
 
@@ -418,19 +705,18 @@ class LogWriter:
         them (unless asked for their topic, which it cannot decode), :func:`log_summary`
         lists them with empty ``fields``; standard MCAP readers decode them.
         """
-        writer = self._require_open()
+        self._require_open()
         if not isinstance(topic, str) or not topic or topic != topic.strip():
             raise ValueError(f"channel topic must be a non-empty string, got {topic!r}")
         if topic in self._streams or topic in self._raw_topics:
             raise ValueError(f"{self.path}: topic {topic!r} is already registered")
-        key = (schema_name, schema_encoding, bytes(schema_data))
-        if key not in self._raw_schemas:
-            self._raw_schemas[key] = writer.register_schema(*key)
-        channel_id = writer.register_channel(
-            topic, message_encoding, self._raw_schemas[key], dict(metadata or {})
+        schema_id = self._register_schema(schema_name, schema_encoding, schema_data)
+        channel_id = self._register_channel(
+            topic, message_encoding, schema_id, dict(metadata or {})
         )
         self._raw_topics[topic] = channel_id
         self._raw_seq[channel_id] = 0
+        self._check_chunk()  # the new records count towards chunk_size
         return channel_id
 
     def write_raw(self, channel_id: int, time_ns: int, data: bytes) -> None:
@@ -438,22 +724,136 @@ class LogWriter:
 
         ``time_ns``: simulation time, integer nanoseconds >= 0 (log and publish time).
         """
-        writer = self._require_open()
+        self._require_open()
         seq = self._raw_seq.get(channel_id)
         if seq is None:
             raise ValueError(f"{self.path}: {channel_id} is not a raw channel of this log")
         t = operator.index(time_ns)
-        if t < 0:
-            raise ValueError(f"channel {channel_id}: time_ns must be >= 0, got {t}")
+        if not 0 <= t < 1 << 64:
+            raise ValueError(f"channel {channel_id}: time_ns must be in [0, 2**64), got {t}")
+        data = bytes(data)
         seq = self._raw_seq[channel_id] = (seq + 1) & 0xFFFFFFFF
-        writer.add_message(channel_id, t, data, t, seq)
-        if self._flush_interval:
-            self._since_flush += 1
-            if self._since_flush >= self._flush_interval:
-                self._since_flush = 0
-                _end_chunk(writer)
+        record = _RAW_MESSAGE_HEAD.pack(_MESSAGE, 22 + len(data), channel_id, seq, t, t) + data
+        pairs = self._raw_index.get(channel_id)
+        if pairs is None:
+            pairs = self._raw_index[channel_id] = array("Q")
+        pairs.append(t)
+        pairs.append(self._raw_bytes)  # offset among the raw records of the chunk
+        self._raw_records.append(record)
+        self._raw_bytes += len(record)
+        if len(record) > self._max_record:  # more than the countdown allows for
+            self._check_chunk()
+        else:
+            self._left -= 1
+            if self._left <= 0:
+                self._check_chunk()
 
     # ---- end of raw channels --------------------------------------------------------------
+
+    def _chunk_fill(self) -> tuple[int, int]:
+        """Messages and uncompressed bytes of the chunk being built."""
+        messages = len(self._raw_records)
+        size = self._raw_bytes + sum(len(d) for d in self._defs)
+        for stream in self._stream_list:
+            n = len(stream)
+            messages += n
+            size += n * stream.record_size
+        return messages, size
+
+    def _schedule(self, messages: int = 0, size: int = 0) -> None:
+        """Sets the countdown to the next message that may have to end the chunk."""
+        left = self._flush_interval - messages if self._flush_interval else _NO_FLUSH
+        # each message adds at most _max_record bytes: this many more cannot exceed chunk_size
+        fits = max(0, self._chunk_size - size) // self._max_record + 1
+        self._left = max(1, min(left, fits))
+
+    def _check_chunk(self) -> None:
+        """Ends the chunk if it reached flush_interval_messages or chunk_size, else schedules."""
+        messages, size = self._chunk_fill()
+        if (self._flush_interval and messages >= self._flush_interval) or (
+            size > self._chunk_size and messages
+        ):
+            self._end_chunk()
+        else:
+            self._schedule(messages, size)
+
+    def _end_chunk(self) -> None:
+        """Writes the buffered messages as one chunk (+ message indexes), hands it to the OS.
+
+        Does nothing when no message is buffered (schema and channel records then wait).
+        """
+        f = self._require_open()
+        parts: list[bytes | memoryview] = list(self._defs)
+        pos = sum(len(p) for p in parts)  # offset in the uncompressed chunk
+        indexes: list[tuple[int, bytes, int]] = []  # channel id, index entries, messages
+        t_min, t_max = 1 << 64, -1
+        for stream in self._stream_list:
+            if len(stream.times) or stream.segments:
+                blobs, entries, n, t0, t1 = stream.take(pos)
+                parts += blobs
+                pos += n * stream.record_size
+                indexes.append((stream.channel_id, entries, n))
+                t_min, t_max = min(t_min, t0), max(t_max, t1)
+        if self._raw_records:
+            for channel_id, pairs in self._raw_index.items():
+                raw = np.frombuffer(pairs, dtype=np.uint64).reshape(-1, 2).astype("<u8")
+                raw[:, 1] += np.uint64(pos)
+                indexes.append((channel_id, raw.tobytes(), len(raw)))
+                t_min, t_max = min(t_min, int(raw[:, 0].min())), max(t_max, int(raw[:, 0].max()))
+            parts += self._raw_records
+            pos += self._raw_bytes
+            self._raw_records, self._raw_index, self._raw_bytes = [], {}, 0
+        if not indexes:
+            self._schedule(0, pos)
+            return
+        self._defs = []
+
+        if self._compress is None:
+            crc = 0
+            for part in parts:
+                crc = zlib.crc32(part, crc)
+            records: list[bytes | memoryview] = parts
+            compressed_size = pos
+        else:
+            data = b"".join(parts)
+            crc = zlib.crc32(data)
+            records = [self._compress(data)]
+            compressed_size = len(records[0])
+        name = self._compression_name.encode()
+        chunk_start = self._pos
+        chunk_length = 9 + 8 + 8 + 8 + 4 + 4 + len(name) + 8 + compressed_size
+        head = _CHUNK_HEAD.pack(_CHUNK, chunk_length - 9, t_min, t_max, pos, crc, len(name))
+        self._emit(head + name + struct.pack("<Q", compressed_size), *records)
+        del parts, records  # the stream buffers may be reused now
+
+        index_start = self._pos
+        index_offsets: dict[int, int] = {}
+        index_records: list[bytes] = []
+        for channel_id, entries, n in indexes:
+            index_offsets[channel_id] = index_start + sum(map(len, index_records))
+            index_records.append(
+                _MESSAGE_INDEX_HEAD.pack(_MESSAGE_INDEX, 6 + len(entries), channel_id, len(entries))
+                + entries
+            )
+            self._counts[channel_id] = self._counts.get(channel_id, 0) + n
+        self._emit(b"".join(index_records))
+        self._chunk_indexes.append(
+            ChunkIndex(
+                message_start_time=t_min,
+                message_end_time=t_max,
+                chunk_start_offset=chunk_start,
+                chunk_length=chunk_length,
+                message_index_offsets=index_offsets,
+                message_index_length=self._pos - index_start,
+                compression=self._compression_name,
+                compressed_size=compressed_size,
+                uncompressed_size=pos,
+            )
+        )
+        self._start_ns = t_min if self._start_ns is None else min(self._start_ns, t_min)
+        self._end_ns = t_max if self._end_ns is None else max(self._end_ns, t_max)
+        self._schedule()
+        f.flush()
 
     def flush(self) -> None:
         """Closes the current chunk and forces everything written so far to disk (fsync).
@@ -463,27 +863,75 @@ class LogWriter:
         :func:`read_log` (``complete=False``). Costs an fsync (~ms on real disks): call it at
         checkpoints, not per step; ``flush_interval_messages`` covers process crashes.
         """
-        writer = self._require_open()
-        _end_chunk(writer)
-        self._since_flush = 0
-        assert self._file is not None
-        self._file.flush()
-        os.fsync(self._file.fileno())
+        f = self._require_open()
+        self._end_chunk()
+        f.flush()
+        os.fsync(f.fileno())
+
+    def _summary_and_footer(self) -> bytes:
+        """The summary section (starting at the current position), footer and magic."""
+        summary_start = self._pos
+        builder = RecordBuilder()
+        groups: list[SummaryOffset] = []
+
+        def group(opcode: int, records: Sequence[Any]) -> None:
+            if not records:
+                return
+            start = builder.count
+            for record in records:
+                record.write(builder)
+            groups.append(
+                SummaryOffset(
+                    group_opcode=opcode,
+                    group_start=summary_start + start,
+                    group_length=builder.count - start,
+                )
+            )
+
+        statistics = Statistics(
+            message_count=sum(self._counts.values()),
+            schema_count=len(self._schemas),
+            channel_count=len(self._channels),
+            attachment_count=len(self._attachment_indexes),
+            metadata_count=len(self._metadata_indexes),
+            chunk_count=len(self._chunk_indexes),
+            message_start_time=self._start_ns or 0,
+            message_end_time=self._end_ns or 0,
+            channel_message_counts=dict(sorted(self._counts.items())),
+        )
+        group(_SCHEMA, self._schemas)
+        group(_CHANNEL, self._channels)
+        group(_STATISTICS, [statistics])
+        group(_CHUNK_INDEX, self._chunk_indexes)
+        group(_ATTACHMENT_INDEX, self._attachment_indexes)
+        group(_METADATA_INDEX, self._metadata_indexes)
+        summary_offset_start = summary_start + builder.count
+        for offset in groups:
+            offset.write(builder)
+        summary = bytes(builder.end())
+        footer = _FOOTER_HEAD.pack(_FOOTER, 20, summary_start, summary_offset_start)
+        crc = zlib.crc32(footer, zlib.crc32(summary))
+        return summary + footer + struct.pack("<I", crc) + _MAGIC
 
     def close(self) -> None:
         """Finishes the file (last chunk, summary, indexes, footer), syncs and closes it.
 
         Calling it again does nothing.
         """
-        if self._writer is None or self._file is None:
+        f = self._file
+        if f is None:
             return
-        writer, f = self._writer, self._file
-        self._writer = None
+        self._puts = {}
         try:
-            writer.finish()
+            self._end_chunk()
+            if self._defs:  # channels without messages: their records go outside chunks
+                self._emit(*self._defs)
+                self._defs = []
+            self._emit(_serialize(DataEnd(data_section_crc=0)))  # 0: not computed
+            self._emit(self._summary_and_footer())
             f.flush()
             os.fsync(f.fileno())
-            self._size_at_close = f.tell()
+            self._size_at_close = self._pos
         finally:
             self._file = None
             f.close()
@@ -491,14 +939,14 @@ class LogWriter:
     @property
     def closed(self) -> bool:
         """Whether :meth:`close` was called."""
-        return self._writer is None
+        return self._file is None
 
     @property
     def bytes_written(self) -> int:
         """Bytes handed to the file so far (the chunk being built is not counted)."""
         if self._file is None:
             return self._size_at_close
-        return self._file.tell()
+        return self._pos
 
     def __enter__(self) -> LogWriter:
         return self

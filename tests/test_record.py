@@ -2,21 +2,32 @@
 
 from __future__ import annotations
 
+import io
 import json
 import shutil
 import signal
+import struct
 import subprocess
 import sys
 import textwrap
 import warnings
+import zlib
 from pathlib import Path
+from typing import Any, NoReturn
 
+import lz4.frame
 import numpy as np
 import pytest
+from mcap.data_stream import ReadDataStream
 from mcap.reader import make_reader
+from mcap.records import Channel as McapChannel
+from mcap.records import Chunk, ChunkIndex, Footer, Message, MessageIndex
+from mcap.stream_reader import StreamReader, breakup_chunk
 from mcap.writer import Writer
+from mcap_ros2._dynamic import serialize_dynamic
 from mcap_ros2.decoder import DecoderFactory
 
+from musclerun import record
 from musclerun.errors import LogFormatError
 from musclerun.record import (
     Log,
@@ -493,3 +504,342 @@ def test_context_manager_finishes_on_exception(tmp_path: Path, rng: np.random.Ge
     log = read_log(path)
     assert log.complete
     _assert_stream_equals(log, written)
+
+
+# ---- the writer builds chunks, indexes and the summary itself: standard readers agree ----
+
+TF_SCHEMA = b"opaque test schema"
+
+
+def _ros2_encoders() -> dict[str, Any]:
+    """Independent CDR encoders (mcap-ros2-support) per stream topic."""
+    return {s.topic: serialize_dynamic(s.schema_name, s.schema_text)[s.schema_name] for s in SPECS}
+
+
+Expected = dict[str, list[tuple[int, bytes]]]  # topic -> [(log time, message bytes)] in order
+
+
+def _mixed_log(
+    path: Path,
+    rng: np.random.Generator,
+    compression: str,
+    *,
+    flush_interval_messages: int = 97,
+    chunk_size: int = 30_000,
+    steps: int = 700,
+) -> Expected:
+    """A log that exercises every path of the writer; returns what standard readers must see.
+
+    Streams and raw channels (one registered up front, one after some chunks), raw messages
+    written late in batches with earlier times (like the /tf recorder), chunks ended by the
+    flush interval, by chunk_size and by flush(), a stream with more messages in one chunk
+    than its buffer holds, values that are not float64 arrays, times that go back.
+    """
+    encoders = _ros2_encoders()
+    expected: Expected = {}
+    with LogWriter(
+        path,
+        SPECS,
+        flush_interval_messages=flush_interval_messages,
+        chunk_size=chunk_size,
+        compression=compression,  # type: ignore[arg-type]
+    ) as w:
+        scene = w.add_raw_channel("/scene", "test.Scene", "protobuf", TF_SCHEMA, "protobuf")
+        w.write_raw(scene, 0, b"\x08\x01" * 40)
+        expected["/scene"] = [(0, b"\x08\x01" * 40)]
+        tf = None
+        batch: list[int] = []
+        for k in range(steps):
+            t = k * 2_000_000 if k != 300 else 5  # one time far back
+            for spec in SPECS:
+                values: list[Any] = [rng.standard_normal(n) for _, n in spec.fields]
+                if spec.topic == "/body" and k % 7 == 0:
+                    values = [values[0].tolist(), values[1].astype(np.float32)]  # converted
+                if spec.topic == "/neurons" and k % 11 == 0:
+                    values[1] = np.repeat(values[1], 2)[::2]  # strided view
+                w.write(spec.topic, t, values)
+                as_f8 = {
+                    name: np.asarray(v, dtype=np.float64).tolist()
+                    for (name, _), v in zip(spec.fields, values, strict=True)
+                }
+                expected.setdefault(spec.topic, []).append((t, bytes(encoders[spec.topic](as_f8))))
+            if k == 150:
+                tf = w.add_raw_channel("/tf", "test.Tf", "protobuf", TF_SCHEMA, "protobuf")
+            if tf is not None:
+                batch.append(t)
+                if len(batch) == 25:
+                    for tb in batch:
+                        data = rng.bytes(int(rng.integers(0, 300)))
+                        w.write_raw(tf, tb, data)
+                        expected.setdefault("/tf", []).append((tb, data))
+                    batch = []
+            if k == 400:
+                w.flush()
+        for spec in SPECS[2:]:  # one stream alone, far more messages than its buffer holds
+            for j in range(600):
+                v = [np.full(1, float(j))]
+                w.write(spec.topic, 10**10 + j, v)
+                expected[spec.topic].append(
+                    (10**10 + j, bytes(encoders[spec.topic]({"value": v[0].tolist()})))
+                )
+    return expected
+
+
+def _by_sequence(messages: list[tuple[str, Any]]) -> dict[str, list[tuple[int, int, int, bytes]]]:
+    out: dict[str, list[tuple[int, int, int, bytes]]] = {}
+    for topic, m in messages:
+        out.setdefault(topic, []).append((m.sequence, m.log_time, m.publish_time, bytes(m.data)))
+    return {t: sorted(v) for t, v in out.items()}
+
+
+def _assert_messages(messages: list[tuple[str, Any]], expected: Expected) -> None:
+    got = _by_sequence(messages)
+    assert set(got) == set(expected)
+    for topic, rows in expected.items():
+        assert [(s, t, p, d) for s, t, p, d in got[topic]] == [
+            (i + 1, t, t, d) for i, (t, d) in enumerate(rows)
+        ], topic
+
+
+@pytest.mark.parametrize("compression", ["none", "lz4", "zstd"])
+def test_standard_readers_read_every_message_exactly(
+    tmp_path: Path, rng: np.random.Generator, compression: str
+) -> None:
+    path = tmp_path / "mixed.mcap"
+    expected = _mixed_log(path, rng, compression)
+
+    with open(path, "rb") as f:  # the seeking reader: summary and chunk indexes
+        reader = make_reader(f, validate_crcs=True)
+        seeking = [(c.topic, m) for _, c, m in reader.iter_messages()]
+        summary = reader.get_summary()
+    _assert_messages(seeking, expected)
+    times = [m.log_time for _, m in seeking]
+    assert times == sorted(times)  # merged in log-time order across chunks
+
+    with open(path, "rb") as f:  # the streaming reader, every CRC checked
+        records = list(StreamReader(f, validate_crcs=True).records)
+    channels = {r.id: r.topic for r in records if isinstance(r, McapChannel)}
+    streamed = [(channels[r.channel_id], r) for r in records if isinstance(r, Message)]
+    _assert_messages(streamed, expected)
+    assert isinstance(records[-1], Footer)
+
+    assert summary is not None
+    stats = summary.statistics
+    assert stats is not None
+    topic_of = {c.id: c.topic for c in summary.channels.values()}
+    assert {topic_of[c]: n for c, n in stats.channel_message_counts.items()} == {
+        t: len(v) for t, v in expected.items()
+    }
+    assert stats.message_count == sum(len(v) for v in expected.values())
+    all_times = [t for v in expected.values() for t, _ in v]
+    assert (stats.message_start_time, stats.message_end_time) == (min(all_times), max(all_times))
+    assert stats.chunk_count == len(summary.chunk_indexes) > 10
+    assert stats.schema_count == 5 and stats.channel_count == 5
+    assert {c.topic for c in summary.channels.values()} == set(expected)
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        log = read_log(path)
+    assert log.complete
+    for spec in SPECS:
+        rows = sorted(expected[spec.topic], key=lambda r: r[0])
+        np.testing.assert_array_equal(log.stream(spec.topic).time_s, [t / 1e9 for t, _ in rows])
+
+
+@pytest.mark.parametrize("compression", ["none", "lz4"])
+def test_chunks_and_message_indexes_are_exact(
+    tmp_path: Path, rng: np.random.Generator, compression: str
+) -> None:
+    """Every chunk index and message index entry describes its chunk exactly."""
+    path = tmp_path / "mixed.mcap"
+    _mixed_log(path, rng, compression)
+    data = path.read_bytes()
+    with open(path, "rb") as f:
+        summary = make_reader(f).get_summary()
+    assert summary is not None
+    records_per_chunk: list[int] = []
+    for ci in summary.chunk_indexes:
+        body = io.BytesIO(data[ci.chunk_start_offset + 9 : ci.chunk_start_offset + ci.chunk_length])
+        chunk = Chunk.read(ReadDataStream(body))
+        assert data[ci.chunk_start_offset] == 0x06
+        assert chunk.compression == ci.compression == ("" if compression == "none" else compression)
+        assert ci.compressed_size == len(chunk.data)
+        assert ci.uncompressed_size == chunk.uncompressed_size
+        payload = lz4.frame.decompress(chunk.data) if compression == "lz4" else chunk.data
+        assert (
+            len(payload) == chunk.uncompressed_size
+            and zlib.crc32(payload) == chunk.uncompressed_crc
+        )
+        messages = {}  # offset in the chunk -> message
+        pos = 0
+        while pos < len(payload):
+            op, length = struct.unpack_from("<BQ", payload, pos)
+            if op == 0x05:
+                messages[pos] = Message.read(
+                    ReadDataStream(io.BytesIO(payload[pos + 9 : pos + 9 + length])), length
+                )
+            pos += 9 + length
+        assert pos == len(payload)
+        records_per_chunk.append(len(messages))
+        times = [m.log_time for m in messages.values()]
+        assert (ci.message_start_time, ci.message_end_time) == (min(times), max(times))
+        # the message indexes follow the chunk, one per channel with messages in it
+        assert ci.message_index_offsets and min(ci.message_index_offsets.values()) == (
+            ci.chunk_start_offset + ci.chunk_length
+        )
+        seen = 0
+        for cid, offset in ci.message_index_offsets.items():
+            op, length = struct.unpack_from("<BQ", data, offset)
+            assert op == 0x07
+            index = MessageIndex.read(
+                ReadDataStream(io.BytesIO(data[offset + 9 : offset + 9 + length]))
+            )
+            assert index.channel_id == cid
+            for t, off in index.records:
+                assert messages[off].channel_id == cid and messages[off].log_time == t
+            seen += len(index.records)
+        assert seen == len(messages)
+        end = max(ci.message_index_offsets.values())
+        assert ci.message_index_length == end + 9 + struct.unpack_from("<Q", data, end + 1)[0] - (
+            ci.chunk_start_offset + ci.chunk_length
+        )
+    assert sum(records_per_chunk) == summary.statistics.message_count  # type: ignore[union-attr]
+
+
+def test_chunks_end_at_the_flush_interval_and_chunk_size(tmp_path: Path) -> None:
+    spec = SPECS[0]  # 611-byte records
+    path = tmp_path / "a.mcap"
+    values = [np.zeros(24)] * 3
+    with LogWriter(path, [spec], flush_interval_messages=10, chunk_size=10**9) as w:
+        tf = w.add_raw_channel("/tf", "test.Tf", "protobuf", TF_SCHEMA, "protobuf")
+        for k in range(95):
+            w.write(spec.topic, k, values)
+            if k % 3 == 0:
+                w.write_raw(tf, k, b"x" * 5000)  # raw messages count, large ones too
+    with open(path, "rb") as f:
+        summary = make_reader(f).get_summary()
+    assert summary is not None
+    counts = [sum(1 for _ in _chunk_messages(path, ci)) for ci in summary.chunk_indexes]
+    assert counts == [10] * 12 + [7]
+
+    path = tmp_path / "b.mcap"
+    with LogWriter(path, [spec], flush_interval_messages=0, chunk_size=20_000) as w:
+        for k in range(500):
+            w.write(spec.topic, k, values)
+    with open(path, "rb") as f:
+        summary = make_reader(f).get_summary()
+    assert summary is not None
+    sizes = [ci.uncompressed_size for ci in summary.chunk_indexes]
+    record = 31 + spec.message_size
+    # a chunk ends with the message that takes it past chunk_size (the first one also holds
+    # the schema and channel records)
+    assert all(20_000 < s <= 20_000 + record for s in sizes[:-1])
+    assert sum(len(list(_chunk_messages(path, ci))) for ci in summary.chunk_indexes) == 500
+
+
+def _chunk_messages(path: Path, ci: ChunkIndex) -> list[Message]:
+    with open(path, "rb") as f:
+        f.seek(ci.chunk_start_offset + 9)
+        chunk = Chunk.read(ReadDataStream(f))
+    return [r for r in breakup_chunk(chunk, validate_crc=True) if isinstance(r, Message)]
+
+
+def test_read_log_uses_the_indexes(
+    tmp_path: Path, rng: np.random.Generator, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Finished files are read through summary and message indexes, never by a scan."""
+    paths = []
+    for compression in ("none", "lz4", "zstd"):
+        paths.append(tmp_path / f"{compression}.mcap")
+        _mixed_log(paths[-1], rng, compression, steps=300)
+    scanned = {p: read_log(p) for p in paths}  # before the scan is disabled
+
+    def no_scan(*args: object, **kwargs: object) -> NoReturn:
+        raise AssertionError("read_log fell back to the sequential scan")
+
+    monkeypatch.setattr(record, "_scan", no_scan)
+    monkeypatch.setattr(record, "_split_chunk", no_scan)
+    for path in paths:
+        log = read_log(path)
+        assert log.complete
+        assert set(log.streams) == {s.topic for s in SPECS}
+        for topic, stream in log.streams.items():
+            np.testing.assert_array_equal(stream.time_s, scanned[path].streams[topic].time_s)
+            for name, values in stream.fields.items():
+                np.testing.assert_array_equal(values, scanned[path].streams[topic].fields[name])
+        assert len(read_log(path, ["/body"], start_s=0.2, end_s=0.3).stream("/body")) == 51
+        assert log_summary(path)["complete"] is True
+
+
+def test_same_writes_give_identical_files(tmp_path: Path) -> None:
+    for compression in ("none", "lz4", "zstd"):
+        a, b = tmp_path / f"a_{compression}.mcap", tmp_path / f"b_{compression}.mcap"
+        for path in (a, b):
+            _mixed_log(path, np.random.default_rng(7), compression, steps=200)
+        assert a.read_bytes() == b.read_bytes()
+
+
+def test_values_are_converted_exactly_or_refused(tmp_path: Path) -> None:
+    path = tmp_path / "log.mcap"
+    spec = StreamSpec("/v", "musclerun/msg/V", (("a", 3), ("b", 2)))
+    base = np.arange(6.0)
+    inputs: list[list[Any]] = [
+        [np.array([1.5, 2.5, 3.5]), np.array([4.0, 5.0])],  # float64 arrays (fast path)
+        [[1.0, 2.0, 3.0], (4, 5)],  # sequences
+        [np.arange(3), np.array([7, 8], dtype=np.int8)],  # integers
+        [np.array([0.1, 0.2, 0.3], dtype=np.float32), np.array([1, 2], dtype=">f8")],
+        [base[::2], base[4:2:-1]],  # strided and reversed views
+        [base.reshape(2, 3)[1], np.array([9.0, 10.0]).data],  # a row, a memoryview
+        [np.ma.masked_array([1.0, 2.0, 3.0]), np.array([np.inf, np.nan])],
+    ]
+    with LogWriter(path, [spec], flush_interval_messages=4) as w:
+        for k, values in enumerate(inputs):
+            w.write("/v", k, values)
+        bad: list[tuple[Any, Any, type[Exception], str]] = [
+            (0, [np.zeros(3)], ValueError, "expected 2 field arrays"),
+            (0, [np.zeros(3), np.zeros(3)], ValueError, r"'b' needs shape \(2,\)"),
+            (0, [np.zeros((3, 1)), np.zeros(2)], ValueError, r"'a' needs shape \(3,\)"),
+            (0, [np.zeros(1), np.zeros(2)], ValueError, "needs shape"),  # no broadcasting
+            (0, [np.float64(1.0), np.zeros(2)], ValueError, "needs shape"),
+            (0, [["a", "b", "c"], np.zeros(2)], ValueError, "not convertible to float64"),
+            (0, 5, ValueError, "must be a sequence"),
+            (1.0, [np.zeros(3), np.zeros(2)], TypeError, "time_ns must be an integer"),
+            (np.float64(1), [np.zeros(3), np.zeros(2)], TypeError, "time_ns"),
+            (-1, [np.zeros(3), np.zeros(2)], ValueError, "time_ns"),
+            (2**64, [np.zeros(3), np.zeros(2)], ValueError, "time_ns"),
+        ]
+        for t, values, error, match in bad:
+            with pytest.raises(error, match=match):
+                w.write("/v", t, values)
+        w.write("/v", np.int64(100), [np.full(3, 2.0), np.full(2, 3.0)])  # type: ignore[arg-type]
+    stream = read_log(path).stream("/v")
+    expected_a = [np.asarray(v[0], dtype=np.float64) for v in inputs] + [np.full(3, 2.0)]
+    expected_b = [np.asarray(v[1], dtype=np.float64) for v in inputs] + [np.full(2, 3.0)]
+    np.testing.assert_array_equal(stream.fields["a"], np.array(expected_a))
+    np.testing.assert_array_equal(stream.fields["b"], np.array(expected_b))
+    np.testing.assert_array_equal(stream.time_s, np.array([*range(len(inputs)), 100]) / 1e9)
+
+
+def test_log_without_messages_is_valid(tmp_path: Path) -> None:
+    path = tmp_path / "empty.mcap"
+    with LogWriter(path, SPECS) as w:
+        w.add_metadata("config", {"a": "b"})
+        w.add_raw_channel("/tf", "test.Tf", "protobuf", TF_SCHEMA, "protobuf")
+        w.flush()  # nothing to flush
+    with open(path, "rb") as f:
+        records = list(StreamReader(f, validate_crcs=True).records)
+    assert {r.topic for r in records if isinstance(r, McapChannel)} == {
+        *(s.topic for s in SPECS),
+        "/tf",
+    }
+    assert not any(isinstance(r, (Message, Chunk)) for r in records)
+    with open(path, "rb") as f:
+        reader = make_reader(f)
+        assert list(reader.iter_messages()) == []
+        summary = reader.get_summary()
+    assert summary is not None and summary.statistics is not None
+    assert summary.statistics.message_count == 0 and len(summary.channels) == 4
+    log = read_log(path)
+    assert log.complete and log.metadata == {"config": {"a": "b"}}
+    assert log.stream("/neurons").fields["x"].shape == (0, 24)
+    assert log_summary(path)["message_count"] == 0
