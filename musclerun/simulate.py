@@ -165,8 +165,9 @@ def _open_log(run: ResolvedRun, path: Path) -> LogWriter:
 class _Sampler:
     """Writes one logged sample of every stream (the topics of :func:`stream_specs`).
 
-    ``capture`` copies the state of the current instant (after ``mj_step1``), ``write``
-    adds the forces MuJoCo applied from it (after ``mj_step2``) and writes the messages.
+    ``capture`` runs after ``mj_step1`` and writes the streams of the current state
+    (the writer copies the values at once); ``write`` runs after ``mj_step2`` and adds the
+    streams that hold the forces MuJoCo applied from that state.
     """
 
     def __init__(self, body: Body, ctrl: NeuronController, writer: LogWriter) -> None:
@@ -178,31 +179,25 @@ class _Sampler:
         self.t_ns = 0
 
     def capture(self, time_s: float, length: np.ndarray, target: np.ndarray) -> None:
-        body = self.body
-        self.t_ns = int(round(time_s * 1e9))
+        body, ctrl, w = self.body, self.ctrl, self.writer
+        t = self.t_ns = int(round(time_s * 1e9))
         self.length, self.target = length, target
-        self.s_rel = self.ctrl.s_rel.copy()
-        self.velocity = body.muscle_velocities()
-        self.joints = (body.joint_positions(), body.joint_velocities())
+        self.velocity = body.muscle_velocities()  # a copy: mj_step2 integrates
+        w.write("/neurons", t, (ctrl.x, ctrl.b, ctrl.y))
+        if self.has_joints:
+            w.write("/joints", t, (body.joint_positions(), body.joint_velocities()))
         if self.has_legs:
-            self.legs = (body.protraction(), body.lift())
+            w.write("/legs", t, (body.protraction(), body.lift()))
         if self.has_torso:
-            self.pose = (body.torso_position().copy(), body.torso_quat().copy())
+            w.write("/body", t, (body.torso_position(), body.torso_quat()))
 
     def write(self) -> None:
         body, ctrl, w, t = self.body, self.ctrl, self.writer, self.t_ns
-        w.write("/neurons", t, (ctrl.x, ctrl.b, ctrl.y))
         w.write(
             "/muscles",
             t,
-            (self.length, self.s_rel, self.target, self.velocity, body.muscle_forces()),
+            (self.length, ctrl.s_rel, self.target, self.velocity, body.muscle_forces()),
         )
-        if self.has_joints:
-            w.write("/joints", t, self.joints)
-        if self.has_legs:
-            w.write("/legs", t, self.legs)
-        if self.has_torso:
-            w.write("/body", t, self.pose)
         if self.has_feet:
             w.write("/contacts", t, (body.foot_forces(),))
 
