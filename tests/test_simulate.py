@@ -145,30 +145,26 @@ def test_unstable_run_raises_and_keeps_log(tmp_path, single_joint_yaml) -> None:
     assert len(log.stream("/joints").time_s) >= 1
 
 
-@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
-def test_signal_finishes_the_log(tmp_path, single_joint_yaml, sig) -> None:
-    out = tmp_path / "sig.mcap"
+def _long_run_writing(out: Path, experiment: Path, min_bytes: int) -> subprocess.Popen[str]:
+    """A `musclerun simulate` subprocess that has written at least min_bytes of its log."""
     proc = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "musclerun.cli",
-            "simulate",
-            str(single_joint_yaml),
-            "-o",
-            str(out),
-            "--duration",
-            "2000",
-            "-q",
-        ],
+        [sys.executable, "-m", "musclerun.cli", "simulate", str(experiment), "-o", str(out)]
+        + ["--duration", "2000", "-q"],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
     )
     deadline = time.time() + 60
-    while not out.exists() or out.stat().st_size < 50_000:
+    while not out.exists() or out.stat().st_size < min_bytes:
         assert time.time() < deadline and proc.poll() is None
         time.sleep(0.2)
+    return proc
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_signal_finishes_the_log(tmp_path, single_joint_yaml, sig) -> None:
+    out = tmp_path / "sig.mcap"
+    proc = _long_run_writing(out, single_joint_yaml, 50_000)
     os.kill(proc.pid, sig)
     stdout, stderr = proc.communicate(timeout=60)
     assert "interrupted" in stdout and "Traceback" not in stderr
@@ -182,26 +178,7 @@ def test_killed_run_leaves_a_recoverable_log(tmp_path, single_joint_yaml) -> Non
     from musclerun.record import LogRecoveryWarning
 
     out = tmp_path / "killed.mcap"
-    proc = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "musclerun.cli",
-            "simulate",
-            str(single_joint_yaml),
-            "-o",
-            str(out),
-            "--duration",
-            "2000",
-            "-q",
-        ],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-    )
-    deadline = time.time() + 60
-    while not out.exists() or out.stat().st_size < 100_000:
-        assert time.time() < deadline and proc.poll() is None
-        time.sleep(0.2)
+    proc = _long_run_writing(out, single_joint_yaml, 100_000)
     proc.kill()
     proc.communicate(timeout=60)
     with pytest.warns(LogRecoveryWarning):
