@@ -572,6 +572,7 @@ def plot_regime_map(
     metric: str,
     path: Path | str,
     hopf_line: Callable[[FloatArray], Any] | None = None,
+    extra_line: tuple[str, Callable[[FloatArray], Any]] | None = None,
     formats: Sequence[str] = ("png",),
 ) -> list[Path]:
     """Regime map of a two-parameter sweep: one cell per (x, y) point, coloured by a metric.
@@ -585,6 +586,8 @@ def plot_regime_map(
         path: output path stem; writes ``<stem>.<fmt>`` for each format.
         hopf_line: optional y(x) drawn on top as a dashed line, e.g. the Hopf line
             ``w_y = 4/a + tau_x/tau_b`` of the isolated neuron; takes an array of x values.
+        extra_line: optional (legend label, y(x)) drawn dotted, e.g. an estimate of the
+            boundary with the body in the loop.
         formats: any of ``"png"``, ``"svg"``, ``"pdf"``.
 
     Returns:
@@ -607,10 +610,15 @@ def plot_regime_map(
         xe, ye, np.ma.masked_invalid(z), cmap="viridis", shading="flat", vmin=vmin, vmax=vmax
     )
     fig.colorbar(mesh, ax=ax, label=metric)
+    xx = np.linspace(xe[0], xe[-1], 200)
     if hopf_line is not None:
-        xx = np.linspace(xe[0], xe[-1], 200)
         yy = np.broadcast_to(np.asarray(hopf_line(xx), dtype=float), xx.shape)
         ax.plot(xx, yy, color="#d62728", lw=2.0, ls="--", label="Hopf line (isolated neuron)")
+    if extra_line is not None:
+        label, fn = extra_line
+        yy = np.broadcast_to(np.asarray(fn(xx), dtype=float), xx.shape)
+        ax.plot(xx, yy, color="white", lw=1.5, ls=":", label=label)
+    if hopf_line is not None or extra_line is not None:
         ax.legend(loc="upper right", fontsize=8, framealpha=0.8)
     if x.size <= 12:
         ax.set_xticks(x, [f"{v:g}" for v in x])

@@ -1045,8 +1045,22 @@ def plot_sweep(
     # matplotlib lives in musclerun.plots only; imported here, when a figure is asked for
     from musclerun.plots import plot_regime_map
 
+    extra = None
+    if line is not None and x_key == "neuron.w_s":
+        isolated = line
+        # the muscle follows its target, so s_rel ~ y and w_s acts like extra self-coupling
+        extra = ("embodied estimate: w_y + w_s = Hopf line", lambda x: isolated(x) - x)
     return plot_regime_map(
-        xs, ys, grid, x_key, y_key, metric, target, hopf_line=line, formats=tuple(formats)
+        xs,
+        ys,
+        grid,
+        x_key,
+        y_key,
+        metric,
+        target,
+        hopf_line=line,
+        extra_line=extra,
+        formats=tuple(formats),
     )
 
 
