@@ -185,10 +185,8 @@ def main() -> None:
 
 def _analysis_bench(tmp: Path, reps: int) -> dict[str, object]:
     """Wall time of analysing a 60 s hexapod log (metrics only, and with figures)."""
-    try:
-        from musclerun.analysis import analyze_log
-    except ImportError:
-        return {}
+    from musclerun.analysis import analyze_log
+
     log = tmp / "analyze60.mcap"
     pipeline(60.0, [], log)
     out: dict[str, object] = {}
@@ -209,15 +207,11 @@ def _analysis_bench(tmp: Path, reps: int) -> dict[str, object]:
 
 
 def _sweep_bench() -> dict[str, object]:
-    """Runs per minute of a 16-run hexapod sweep with 1 and 2 workers (when sweeps exist)."""
-    bench = ROOT / "benchmarks" / "bench_sweep.py"
-    if not bench.exists():
-        return {}
+    """Runs per minute of a 16-run hexapod sweep with 1 and 2 workers."""
     import runpy
 
-    module = runpy.run_path(str(bench))
-    fn = module.get("sweep_throughput")
-    return {"sweep": fn()} if callable(fn) else {}
+    module = runpy.run_path(str(ROOT / "benchmarks" / "bench_sweep.py"))
+    return {"sweep": module["sweep_throughput"]()}
 
 
 if __name__ == "__main__":

@@ -397,51 +397,10 @@ def config_yaml(exp: Experiment, header: str = "") -> str:
     return header + body
 
 
-def _fallback_metrics(log_path: Path) -> dict[str, Any]:
-    """Headline metrics when musclerun.analysis is not available (same key names)."""
-    from musclerun import gait
-    from musclerun.record import read_log
-
-    log = read_log(log_path)
-    out: dict[str, Any] = {}
-    if "/legs" in log.streams and "/body" in log.streams:
-        legs, body = log.stream("/legs"), log.stream("/body")
-        contacts = log.streams.get("/contacts")
-        meta = log.metadata.get("musclerun.body", {})
-        out["kind"] = "hexapod"
-        out.update(
-            gait.hexapod_metrics(
-                legs.time_s,
-                legs.fields["protraction"],
-                legs.fields["lift"],
-                None if contacts is None else contacts.fields["normal_force"],
-                body.fields["position"],
-                body.fields["orientation"],
-                None,
-                None,
-                float(meta.get("mass_kg", "nan")),
-                float(meta.get("body_length_m", "nan")),
-            )
-        )
-    elif "/joints" in log.streams:
-        joints = log.stream("/joints")
-        t = joints.time_s
-        keep = t >= t[0] + (t[-1] - t[0]) / 3.0  # the last two thirds, as the analysis does
-        out["kind"] = "joint"
-        amp, freq = {}, {}
-        for j, name in enumerate(joints.names):
-            osc = gait.oscillation(np.degrees(joints.fields["position"][keep, j]), t[keep])
-            amp[name], freq[name] = osc.amplitude, osc.frequency_hz
-        out["joint_amplitude_deg"] = amp
-        out["joint_frequency_hz"] = freq
-    return dict(gait.to_jsonable(out))
-
-
 def _analyze(log_path: Path, run_dir: Path) -> dict[str, Any]:
-    try:
-        from musclerun.analysis import analyze_log
-    except ImportError:
-        return _fallback_metrics(log_path)
+    """The run's metrics (musclerun.analysis, no figures); also writes its metrics.json."""
+    from musclerun.analysis import analyze_log
+
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         return dict(analyze_log(log_path, run_dir, figures=False).metrics)

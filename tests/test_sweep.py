@@ -336,25 +336,11 @@ def test_hopf_line() -> None:
 
 
 def test_plot_sweep(small_sweep, tmp_path) -> None:
-    plots = pytest.importorskip("musclerun.plots")
-    if not hasattr(plots, "plot_regime_map"):
-        pytest.skip("musclerun.plots.plot_regime_map not merged yet")
     _, out, _ = small_sweep
     files = sw.plot_sweep(
         out, "neuron.w_s", "seed", "joint_amplitude_deg.hinge", path=tmp_path / "map"
     )
     assert files == [tmp_path / "map.png"] and files[0].stat().st_size > 0
-
-
-def test_fallback_metrics_match_the_analysis(small_sweep) -> None:
-    study, out, _ = small_sweep
-    run_dir = out / study.runs[2].run_id
-    fallback = sw._fallback_metrics(run_dir / "log.mcap")
-    analysed = json.loads((run_dir / "run.json").read_text())["metrics"]
-    assert fallback["kind"] == "joint"
-    assert fallback["joint_amplitude_deg"]["hinge"] == pytest.approx(
-        analysed["joint_amplitude_deg"]["hinge"], rel=0.05
-    )
 
 
 # ------------------------------------------------------------------------------ dask
