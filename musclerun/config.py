@@ -404,14 +404,21 @@ def build_experiment(data: dict[str, Any], source: str, base_dir: Path) -> Exper
     return exp
 
 
-def read_with_sets(path: Path, sets: Sequence[str] | None) -> dict[str, Any]:
-    """The experiment file as a dict with ``--set dotted.key=value`` overrides applied."""
-    data = read_yaml(path)
+def apply_sets(data: dict[str, Any], sets: Sequence[str] | None, label: str) -> dict[str, Any]:
+    """Apply ``--set dotted.key=value`` overrides to an experiment dict in place.
+
+    ``label`` (the file name) starts every error line. Returns ``data``.
+    """
     for assignment in sets or []:
         parts, value = parse_set(assignment)
-        check_key_path(Experiment, parts, f"{path}: --set {'.'.join(parts)}")
+        check_key_path(Experiment, parts, f"{label}: --set {'.'.join(parts)}")
         apply_set(data, parts, value)
     return data
+
+
+def read_with_sets(path: Path, sets: Sequence[str] | None) -> dict[str, Any]:
+    """The experiment file as a dict with ``--set dotted.key=value`` overrides applied."""
+    return apply_sets(read_yaml(path), sets, str(path))
 
 
 def load_experiment(
