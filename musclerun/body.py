@@ -46,15 +46,42 @@ class MuscleSetup:
     F_max_N: FloatArray
 
 
-def load_model(path: Path) -> mujoco.MjModel:
-    """Compile an MJCF file; a missing or invalid file raises ModelError naming it."""
+def model_xml(path: Path) -> str:
+    """The MJCF text a run simulates and logs: the file itself, or flattened when it includes.
+
+    A model that compiles from its own text is used as written (no float is rounded).
+    A model that ``<include>``s other files is flattened by ``mujoco.MjSpec`` into one
+    document, so the log carries everything needed to rebuild it. Raises ModelError naming
+    the file when it is missing, unreadable or does not compile.
+    """
     if not path.is_file():
-        raise ModelError(f"{path}: model file not found")
+        what = "is a directory, not a model file" if path.is_dir() else "model file not found"
+        raise ModelError(f"{path}: {what}")
     try:
-        return mujoco.MjModel.from_xml_path(str(path))
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as err:
+        raise ModelError(f"{path}: cannot read the model as UTF-8 text ({err})") from None
+    try:
+        mujoco.MjModel.from_xml_string(text)
+        return text
+    except ValueError as err:
+        first = err
+    try:
+        flat = mujoco.MjSpec.from_file(str(path)).to_xml()
+        mujoco.MjModel.from_xml_string(flat)
+    except ValueError:
+        msg = " ".join(str(first).split())
+        raise ModelError(f"{path}: MuJoCo could not compile the model: {msg}") from None
+    return str(flat)
+
+
+def compile_model(xml: str, label: Path | str) -> mujoco.MjModel:
+    """Compile MJCF text; ModelError names ``label`` (the file or log it came from)."""
+    try:
+        return mujoco.MjModel.from_xml_string(xml)
     except ValueError as err:
         msg = " ".join(str(err).split())
-        raise ModelError(f"{path}: MuJoCo could not compile the model: {msg}") from None
+        raise ModelError(f"{label}: MuJoCo could not compile the model: {msg}") from None
 
 
 def _name(model: mujoco.MjModel, obj: mujoco.mjtObj, i: int) -> str:
@@ -64,9 +91,16 @@ def _name(model: mujoco.MjModel, obj: mujoco.mjtObj, i: int) -> str:
 class Body:
     """A compiled MuJoCo model with its muscles, joints, legs and named readouts."""
 
-    def __init__(self, path: Path) -> None:
+    def __init__(self, path: Path, xml: str | None = None) -> None:
+        """Compile the model from ``xml`` (MJCF text) or, without it, from the file ``path``.
+
+        ``xml`` is the model a run simulates and logs (``model.xml`` of its log): a rerun
+        compiles exactly the text the original run compiled. ``path`` names the model in
+        error messages.
+        """
         self.path = path
-        self.model = load_model(path)
+        self.xml = xml if xml is not None else model_xml(path)
+        self.model = compile_model(self.xml, path)
         self.data = mujoco.MjData(self.model)
         m = self.model
         act_ids = [

@@ -46,6 +46,11 @@ class ResolvedRun:
     def muscle_names(self) -> list[str]:
         return self.body.muscle_names
 
+    @property
+    def model_xml(self) -> str:
+        """The MJCF text this run compiles, simulates and logs as ``model.xml``."""
+        return self.body.xml
+
     def summary(self) -> dict[str, Any]:
         """JSON-serialisable resolved values (logged and shown by ``validate``)."""
         return {
@@ -157,11 +162,17 @@ def _draw(spec: RangeOrValue, n: int, rng: np.random.Generator) -> FloatArray:
     return np.full(n, float(spec))
 
 
-def resolve(exp: Experiment, source: str | Path = "experiment") -> ResolvedRun:
-    """Compile the model and resolve every per-muscle quantity of an experiment."""
+def resolve(
+    exp: Experiment, source: str | Path = "experiment", *, model_xml: str | None = None
+) -> ResolvedRun:
+    """Compile the model and resolve every per-muscle quantity of an experiment.
+
+    ``model_xml`` is the MJCF text to compile instead of the file ``exp.model`` (a rerun
+    passes the ``model.xml`` its log carries); ``run.model_xml`` is what the run compiled.
+    """
     source = str(source)
     try:
-        body = Body(exp.model)
+        body = Body(exp.model, model_xml)
     except ModelError as err:
         raise ConfigError(f"{source}: model: {err}") from None
     names = body.muscle_names

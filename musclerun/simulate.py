@@ -29,6 +29,7 @@ from musclerun.body import Body
 from musclerun.errors import SimulationUnstable
 from musclerun.expand import ResolvedRun
 from musclerun.neuron import NeuronController
+from musclerun.provenance import EXPERIMENT_RECORD, attachments, experiment_record
 from musclerun.record import LogWriter, StreamSpec
 from musclerun.scene import open_scene
 
@@ -133,15 +134,7 @@ def _open_log(run: ResolvedRun, path: Path) -> LogWriter:
     # the writer hands a finished chunk to the OS every flush_interval_s of simulated time
     per_flush = exp.log.flush_interval_s * exp.log.rate_hz * len(specs)
     writer = LogWriter(path, specs, flush_interval_messages=max(1, round(per_flush)))
-    writer.add_metadata(
-        "musclerun.experiment",
-        {
-            "json": exp.model_dump_json(),
-            "source": run.source,
-            "run_id": run.run_id,
-            "overrides": json.dumps(run.overrides),
-        },
-    )
+    writer.add_metadata(EXPERIMENT_RECORD, experiment_record(run))
     writer.add_metadata("musclerun.resolved", {"json": json.dumps(run.summary())})
     writer.add_metadata("musclerun.versions", versions())
     body = run.body
@@ -155,10 +148,8 @@ def _open_log(run: ResolvedRun, path: Path) -> LogWriter:
             "torso": body.torso_name or "",
         },
     )
-    src = Path(run.source)
-    if src.is_file():
-        writer.add_attachment("experiment.yaml", src.read_bytes(), "application/yaml")
-    writer.add_attachment("model.xml", exp.model.read_bytes(), "application/xml")
+    for name, data, media_type in attachments(run):
+        writer.add_attachment(name, data, media_type)
     return writer
 
 
