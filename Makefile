@@ -5,7 +5,7 @@ PY := $(VENV)/bin/python
 MR := $(VENV)/bin/musclerun
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: venv test test-fast lint format reproduce-figure bench study-single-joint study-hexapod clean
+.PHONY: venv test test-fast lint format reproduce-figure figures results bench study-single-joint study-hexapod clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -24,13 +24,13 @@ test-fast: $(STAMP)
 	$(PY) -m pytest -q -m "not slow"
 
 lint: $(STAMP)
-	$(VENV)/bin/ruff check musclerun tests models benchmarks
-	$(VENV)/bin/ruff format --check musclerun tests models benchmarks
+	$(VENV)/bin/ruff check musclerun tests models benchmarks studies
+	$(VENV)/bin/ruff format --check musclerun tests models benchmarks studies
 	$(VENV)/bin/mypy musclerun
 
 format: $(STAMP)
-	$(VENV)/bin/ruff format musclerun tests models benchmarks
-	$(VENV)/bin/ruff check --fix musclerun tests models benchmarks
+	$(VENV)/bin/ruff format musclerun tests models benchmarks studies
+	$(VENV)/bin/ruff check --fix musclerun tests models benchmarks studies
 
 ## reproduce-figure: the paper's Fig. 2 from experiments/hexapod_tripod.yaml into figures/
 reproduce-figure: $(STAMP)
@@ -49,6 +49,13 @@ study-hexapod: $(STAMP)
 	$(MR) sweep experiments/study_hexapod_coupling.yaml -o out/study_hexapod_coupling
 	$(MR) plot-sweep out/study_hexapod_coupling --x coupling.groups.0.beta \
 		--y coupling.groups.1.beta --metric r_tri -o figures/regime_hexapod
+
+## figures: every committed figure from fresh runs (the paper's figure, video, regime maps)
+figures: reproduce-figure study-single-joint study-hexapod
+
+## results: the README's results tables and headline numbers from fresh runs
+results: $(STAMP)
+	$(PY) studies/results.py --readme README.md --json figures/results.json
 
 ## bench: pipeline vs raw MuJoCo speed, log cost, analysis time, sweep throughput
 bench: $(STAMP)

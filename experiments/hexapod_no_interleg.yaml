@@ -1,6 +1,6 @@
 # Robustness study: experiments/hexapod_tripod.yaml with the inter-leg couplings switched
-# off (both betas 0; intra-leg alpha kept). Measured: the legs still oscillate, the body
-# alone locks them, but not into a tripod (see the README's robustness table).
+# off (both betas 0; intra-leg alpha kept): do the legs still step, and does the body
+# alone lock them into a tripod? The README's results table (make results) answers.
 name: hexapod_no_interleg
 description: Robustness study - the tripod experiment without inter-leg couplings (beta = 0).
 model: ../models/hexapod.xml
@@ -12,7 +12,7 @@ neuron:
   tau_x_s: 0.05            # tau_x [s]
   tau_b_s: 0.85            # tau_b [s]
   a: 10.0                  # a
-  w_s: 0.71                # w_s (oscillation needs w_s >~ 0.6; tripod holds for 0.64-0.78)
+  w_s: 0.71                # w_s (sensory weight)
   w_y: 0.03                # w_y (Hopf line 4/a + tau_x/tau_b = 0.459: attractoring)
   y_b: 0.5                 # y_b
 muscle:

@@ -2,9 +2,9 @@
 # each, no neuron-to-neuron coupling. Every isolated neuron is below the Hopf line
 # (attractoring); the rhythm exists only through the body, and force-mediated couplings
 # (mixing of activities into muscle targets) lock the legs into a tripod gait.
-# Parameters from a random search (/tmp/search, ~2,400 runs): seeds 0-9 all give
-# R_tri ~0.997, phases within ~6 deg of the ideal tripod, ~0.45 body lengths/s, |heading
-# change| < 4 deg over 20 s; it still holds with each of alpha, the betas, K_s, w_s at +-10%.
+# The parameters come from a random search of about 2,400 runs. What they give on seeds
+# 0-9, and with each of alpha, the betas, K_s, w_s and tau_b at +-10%, is measured by
+# 'make results' and tabled in the README (tests/test_readme_claims.py keeps it true).
 name: hexapod_tripod
 description: Emergent tripod gait from force-mediated coupling (paper Fig. 2).
 model: ../models/hexapod.xml
@@ -16,7 +16,7 @@ neuron:
   tau_x_s: 0.05            # tau_x [s]
   tau_b_s: 0.85            # tau_b [s]
   a: 10.0                  # a
-  w_s: 0.71                # w_s (oscillation needs w_s >~ 0.6; tripod holds for 0.64-0.78)
+  w_s: 0.71                # w_s (sensory weight; see the README's +-10% table)
   w_y: 0.03                # w_y (Hopf line 4/a + tau_x/tau_b = 0.459: attractoring)
   y_b: 0.5                 # y_b
 muscle:

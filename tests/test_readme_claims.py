@@ -1,0 +1,85 @@
+"""Claims cannot go stale: the README's measured numbers are what the code computes now."""
+
+from __future__ import annotations
+
+import importlib.util
+import re
+import subprocess
+import sys
+from pathlib import Path
+from types import ModuleType
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+README = ROOT / "README.md"
+
+
+def _results() -> ModuleType:
+    spec = importlib.util.spec_from_file_location("results", ROOT / "studies" / "results.py")
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    sys.modules["results"] = module  # dataclasses look their module up here
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_readme_has_every_results_block() -> None:
+    results = _results()
+    text = README.read_text()
+    for name in results.BLOCKS:
+        assert results.read_block(text, name).strip(), f"results block {name!r} is empty"
+
+
+def test_block_replacement_round_trips() -> None:
+    results = _results()
+    text = "a\n<!-- results:x -->\nold\n<!-- /results:x -->\nb\n"
+    new = results.replace_block(text, "x", "new\n")
+    assert results.read_block(new, "x") == "new\n" and new.startswith("a\n") and new.endswith("b\n")
+    with pytest.raises(KeyError):
+        results.replace_block(text, "missing", "")
+
+
+@pytest.mark.slow
+def test_readme_results_are_what_the_code_computes() -> None:
+    """Fresh runs (about 50 runs of 30 s and the two studies) give the README's tables."""
+    results = _results()
+    measured, studies = results.measure_all()
+    text = README.read_text()
+    for name, content in results.blocks(measured, studies).items():
+        readme_block = results.read_block(text, name)
+        if name == "session":  # wall times differ from machine to machine
+            readme_block = results.without_wall_times(readme_block)
+            content = results.without_wall_times(content)
+        assert readme_block == content, (
+            f"README block {name!r} is stale: run 'make results'\n--- README\n"
+            f"{readme_block}--- now\n{content}"
+        )
+    # the science the onset table shows: the embodied estimate w_y + w_s = Hopf line holds
+    # on the grid within one grid step (0.1)
+    keys, rows = studies[results.SINGLE_JOINT_STUDY]
+    for line in results.onset_table(keys, rows).splitlines()[2:]:
+        w_s, onset, estimate, _ = (c.strip() for c in line.strip("|").split("|"))
+        assert onset != "-", f"w_s {w_s}: the joint never oscillates on the grid"
+        assert abs(float(onset) - float(estimate)) <= 0.1 + 1e-9, line
+
+
+OUTSIDE = re.compile(r"(/tmp/|\.\./shared|GAIT_METRICS|FINDINGS\.md|STYLE\.md|/work/)")
+
+
+def test_nothing_points_outside_the_repository() -> None:
+    files = subprocess.run(
+        ["git", "ls-files"], cwd=ROOT, capture_output=True, text=True, check=True
+    ).stdout.split()
+    me = Path(__file__).relative_to(ROOT).as_posix()
+    offenders = []
+    for name in files:
+        path = ROOT / name
+        if name == me or path.suffix not in {".py", ".md", ".yaml", ".yml", ".xml", ".toml", ""}:
+            continue
+        if not path.is_file():
+            continue
+        for n, line in enumerate(path.read_text(errors="replace").splitlines(), 1):
+            if OUTSIDE.search(line):
+                offenders.append(f"{name}:{n}: {line.strip()}")
+    assert not offenders, "\n".join(offenders)
