@@ -46,13 +46,55 @@ class MuscleSetup:
     F_max_N: FloatArray
 
 
-def model_xml(path: Path) -> str:
-    """The MJCF text a run simulates and logs: the file itself, or flattened when it includes.
+@dataclass(frozen=True)
+class ModelSource:
+    """The MJCF text a run compiles and logs, with the asset files it references.
 
-    A model that compiles from its own text is used as written (no float is rounded).
-    A model that ``<include>``s other files is flattened by ``mujoco.MjSpec`` into one
-    document, so the log carries everything needed to rebuild it. Raises ModelError naming
-    the file when it is missing, unreadable or does not compile.
+    ``assets`` maps each file name as the MJCF writes it (``<mesh file="...">``, textures,
+    heightfields, skins) to its bytes; MuJoCo resolves the names from this map, so the
+    model compiles without its folder.
+    """
+
+    xml: str
+    assets: dict[str, bytes]
+
+    def compile(self, label: Path | str) -> mujoco.MjModel:
+        """Compile the model; ModelError names ``label`` (the file or log it came from)."""
+        try:
+            return mujoco.MjModel.from_xml_string(self.xml, self.assets or None)
+        except ValueError as err:
+            msg = " ".join(str(err).split())
+            raise ModelError(f"{label}: MuJoCo could not compile the model: {msg}") from None
+
+
+def _asset_files(spec: mujoco.MjSpec, model_dir: Path) -> dict[str, bytes]:
+    """Bytes of every file a model's meshes, textures, heightfields and skins reference."""
+    found: dict[str, bytes] = {}
+    groups = (
+        (spec.meshes, spec.meshdir),
+        (spec.hfields, spec.meshdir),
+        (spec.skins, spec.meshdir),
+        (spec.textures, spec.texturedir),
+    )
+    for elements, folder in groups:
+        for element in elements:
+            name = str(getattr(element, "file", "") or "")
+            if not name or name in found:
+                continue
+            for candidate in (model_dir / folder / name, model_dir / name, Path(name)):
+                if candidate.is_file():
+                    found[name] = candidate.read_bytes()
+                    break
+    return found
+
+
+def model_source(path: Path) -> ModelSource:
+    """The model a run simulates and logs: the file as written, or flattened when it includes.
+
+    A model that compiles from its own text (with the asset files it names) is used as
+    written: no float is rounded. A model that ``<include>``s other files is flattened by
+    ``mujoco.MjSpec`` into one document, so the log carries everything needed to rebuild
+    it. Raises ModelError naming the file when it is missing, unreadable or does not compile.
     """
     if not path.is_file():
         what = "is a directory, not a model file" if path.is_dir() else "model file not found"
@@ -62,26 +104,23 @@ def model_xml(path: Path) -> str:
     except (OSError, UnicodeDecodeError) as err:
         raise ModelError(f"{path}: cannot read the model as UTF-8 text ({err})") from None
     try:
-        mujoco.MjModel.from_xml_string(text)
-        return text
-    except ValueError as err:
-        first = err
-    try:
-        flat = mujoco.MjSpec.from_file(str(path)).to_xml()
-        mujoco.MjModel.from_xml_string(flat)
-    except ValueError:
-        msg = " ".join(str(first).split())
-        raise ModelError(f"{path}: MuJoCo could not compile the model: {msg}") from None
-    return str(flat)
-
-
-def compile_model(xml: str, label: Path | str) -> mujoco.MjModel:
-    """Compile MJCF text; ModelError names ``label`` (the file or log it came from)."""
-    try:
-        return mujoco.MjModel.from_xml_string(xml)
+        spec = mujoco.MjSpec.from_file(str(path))
     except ValueError as err:
         msg = " ".join(str(err).split())
-        raise ModelError(f"{label}: MuJoCo could not compile the model: {msg}") from None
+        raise ModelError(f"{path}: MuJoCo could not read the model: {msg}") from None
+    assets = _asset_files(spec, path.resolve().parent)
+    as_written = ModelSource(text, assets)
+    try:
+        as_written.compile(path)
+        return as_written
+    except ModelError as err:
+        first = err
+    try:
+        flat = ModelSource(str(spec.to_xml()), assets)
+        flat.compile(path)
+    except (ValueError, ModelError):
+        raise first from None
+    return flat
 
 
 def _name(model: mujoco.MjModel, obj: mujoco.mjtObj, i: int) -> str:
@@ -91,16 +130,16 @@ def _name(model: mujoco.MjModel, obj: mujoco.mjtObj, i: int) -> str:
 class Body:
     """A compiled MuJoCo model with its muscles, joints, legs and named readouts."""
 
-    def __init__(self, path: Path, xml: str | None = None) -> None:
-        """Compile the model from ``xml`` (MJCF text) or, without it, from the file ``path``.
+    def __init__(self, path: Path, source: ModelSource | None = None) -> None:
+        """Compile the model from ``source`` or, without it, from the file ``path``.
 
-        ``xml`` is the model a run simulates and logs (``model.xml`` of its log): a rerun
-        compiles exactly the text the original run compiled. ``path`` names the model in
-        error messages.
+        ``source`` is the model a run simulates and logs (``model.xml`` and the assets of
+        its log): a rerun compiles exactly what the original run compiled. ``path`` names
+        the model in error messages.
         """
         self.path = path
-        self.xml = xml if xml is not None else model_xml(path)
-        self.model = compile_model(self.xml, path)
+        self.source = source if source is not None else model_source(path)
+        self.model = self.source.compile(path)
         self.data = mujoco.MjData(self.model)
         m = self.model
         act_ids = [

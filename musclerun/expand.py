@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from musclerun.body import Body, MuscleSetup
+from musclerun.body import Body, ModelSource, MuscleSetup
 from musclerun.config import Experiment, RangeOrValue
 from musclerun.errors import ConfigError, ModelError
 from musclerun.neuron import NeuronParams
@@ -47,9 +47,9 @@ class ResolvedRun:
         return self.body.muscle_names
 
     @property
-    def model_xml(self) -> str:
-        """The MJCF text this run compiles, simulates and logs as ``model.xml``."""
-        return self.body.xml
+    def model(self) -> ModelSource:
+        """The model this run compiles, simulates and logs (``model.xml`` and its assets)."""
+        return self.body.source
 
     def summary(self) -> dict[str, Any]:
         """JSON-serialisable resolved values (logged and shown by ``validate``)."""
@@ -163,16 +163,16 @@ def _draw(spec: RangeOrValue, n: int, rng: np.random.Generator) -> FloatArray:
 
 
 def resolve(
-    exp: Experiment, source: str | Path = "experiment", *, model_xml: str | None = None
+    exp: Experiment, source: str | Path = "experiment", *, model: ModelSource | None = None
 ) -> ResolvedRun:
     """Compile the model and resolve every per-muscle quantity of an experiment.
 
-    ``model_xml`` is the MJCF text to compile instead of the file ``exp.model`` (a rerun
-    passes the ``model.xml`` its log carries); ``run.model_xml`` is what the run compiled.
+    ``model`` is the model to compile instead of the file ``exp.model`` (a rerun passes the
+    ``model.xml`` and assets its log carries); ``run.model`` is what the run compiled.
     """
     source = str(source)
     try:
-        body = Body(exp.model, model_xml)
+        body = Body(exp.model, model)
     except ModelError as err:
         raise ConfigError(f"{source}: model: {err}") from None
     names = body.muscle_names

@@ -10,6 +10,8 @@ Every log holds:
 - the attachment ``model.xml``: the MJCF text the run compiled, byte for byte (the run
   compiles its model from this text, never from anything else, so a rebuild simulates
   exactly what the original run simulated);
+- an attachment ``assets/<file>`` for every file the model references (meshes, textures,
+  heightfields, skins), under the name ``model.xml`` uses for it;
 - the attachment ``experiment.yaml``: the effective experiment as a YAML file whose
   ``model:`` is ``model.xml``; saved beside the extracted ``model.xml`` it is a runnable
   experiment file;
@@ -30,6 +32,7 @@ from typing import Any
 
 import yaml
 
+from musclerun.body import ModelSource
 from musclerun.config import Experiment, apply_sets, build_experiment, parse_set
 from musclerun.errors import ConfigError, LogFormatError
 from musclerun.expand import ResolvedRun, resolve
@@ -38,6 +41,7 @@ EXPERIMENT_RECORD = "musclerun.experiment"
 MODEL_ATTACHMENT = "model.xml"
 EXPERIMENT_ATTACHMENT = "experiment.yaml"
 SOURCE_ATTACHMENT = "source.yaml"
+ASSET_PREFIX = "assets/"  # + the file name as model.xml writes it (meshes, textures, ...)
 
 
 def overrides_of(
@@ -111,12 +115,16 @@ def attachments(run: ResolvedRun) -> list[tuple[str, bytes, str]]:
         f"{overrides})\n# model: the model.xml attached to the same log\n"
     )
     out = [
-        (MODEL_ATTACHMENT, run.model_xml.encode("utf-8"), "application/xml"),
+        (MODEL_ATTACHMENT, run.model.xml.encode("utf-8"), "application/xml"),
         (
             EXPERIMENT_ATTACHMENT,
             effective_yaml(run.experiment, header).encode(),
             "application/yaml",
         ),
+    ]
+    out += [
+        (f"{ASSET_PREFIX}{name}", data, "application/octet-stream")
+        for name, data in sorted(run.model.assets.items())
     ]
     src = Path(run.source)
     if src.suffix.lower() in (".yaml", ".yml") and src.is_file():
@@ -130,10 +138,30 @@ class Recipe:
 
     log_path: Path
     experiment: dict[str, Any]  # the effective experiment (JSON form)
-    model_xml: str
+    model: ModelSource
     overrides: dict[str, Any]
     run_id: str
     source: str
+
+
+def assets_of(attached: Mapping[str, bytes]) -> dict[str, bytes]:
+    """The model's asset files among a log's attachments (file name -> bytes)."""
+    return {
+        name.removeprefix(ASSET_PREFIX): data
+        for name, data in attached.items()
+        if name.startswith(ASSET_PREFIX)
+    }
+
+
+def model_of(attached: Mapping[str, bytes], label: Path | str) -> ModelSource:
+    """The model a log carries (``model.xml`` and its assets); LogFormatError without it."""
+    xml = attached.get(MODEL_ATTACHMENT)
+    if xml is None:
+        raise LogFormatError(f"{label}: no '{MODEL_ATTACHMENT}' attachment: not a musclerun log")
+    try:
+        return ModelSource(xml.decode("utf-8"), assets_of(attached))
+    except UnicodeDecodeError as err:
+        raise LogFormatError(f"{label}: '{MODEL_ATTACHMENT}' is not UTF-8 text ({err})") from None
 
 
 def read_recipe(log_path: Path | str) -> Recipe:
@@ -149,19 +177,16 @@ def read_recipe(log_path: Path | str) -> Recipe:
     record = log.metadata.get(EXPERIMENT_RECORD)
     if not record or "json" not in record:
         raise LogFormatError(f"{path}: no '{EXPERIMENT_RECORD}' record: not a musclerun log")
-    xml = log.attachments.get(MODEL_ATTACHMENT)
-    if xml is None:
-        raise LogFormatError(f"{path}: no '{MODEL_ATTACHMENT}' attachment: cannot rebuild the run")
+    model = model_of(log.attachments, path)
     try:
         experiment = json.loads(record["json"])
         overrides = json.loads(record.get("overrides", "{}") or "{}")
-        text = xml.decode("utf-8")
-    except (json.JSONDecodeError, UnicodeDecodeError) as err:
+    except json.JSONDecodeError as err:
         raise LogFormatError(f"{path}: damaged '{EXPERIMENT_RECORD}' record ({err})") from None
     return Recipe(
         log_path=path,
         experiment=experiment,
-        model_xml=text,
+        model=model,
         overrides=dict(overrides),
         run_id=record.get("run_id", "base"),
         source=record.get("source", str(path)),
@@ -191,7 +216,7 @@ def rebuild(
     if duration_s is not None:
         data["duration_s"] = duration_s
     exp = build_experiment(data, label, Path.cwd())
-    run = resolve(exp, label, model_xml=recipe.model_xml)
+    run = resolve(exp, label, model=recipe.model)
     run.overrides = {**recipe.overrides, **new}
     run.run_id = _run_id(run.overrides)
     return run

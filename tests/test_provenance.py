@@ -182,3 +182,61 @@ def test_sweep_run_logs_carry_the_effective_experiment(tmp_path: Path) -> None:
         rerun = _cli("rerun", str(log), "-o", str(again), "-q")
         assert rerun.returncode == 0, rerun.stderr
         assert _messages(log) == _messages(again)
+
+
+CUBE_OBJ = """\
+v -0.01 -0.01 -0.01
+v 0.01 -0.01 -0.01
+v 0.01 0.01 -0.01
+v -0.01 0.01 -0.01
+v -0.01 -0.01 0.01
+v 0.01 -0.01 0.01
+v 0.01 0.01 0.01
+v -0.01 0.01 0.01
+f 1 2 3
+f 1 3 4
+f 5 6 7
+f 5 7 8
+f 1 2 6
+f 1 6 5
+f 2 3 7
+f 2 7 6
+f 3 4 8
+f 3 8 7
+f 4 1 5
+f 4 5 8
+"""  # a 2 cm cube
+
+
+def test_model_with_include_and_mesh_is_rebuilt_from_the_log(tmp_path: Path) -> None:
+    """A model split over files (an <include>, a mesh in meshdir) travels inside its log."""
+    folder = tmp_path / "robot"
+    (folder / "meshes").mkdir(parents=True)
+    (folder / "meshes" / "block.obj").write_text(CUBE_OBJ)
+    xml = (ROOT / "models" / "single_joint.xml").read_text()
+    xml = xml.replace(
+        '<compiler angle="degree" autolimits="true"/>',
+        '<compiler angle="degree" autolimits="true" meshdir="meshes"/>',
+    )
+    xml = xml.replace("<asset>", '<asset>\n    <mesh name="block" file="block.obj"/>')
+    floor = next(line for line in xml.splitlines() if 'name="floor"' in line)
+    (folder / "floor.xml").write_text(f"<mujoco>\n{floor}\n</mujoco>\n")
+    xml = xml.replace(floor, '    <include file="floor.xml"/>')
+    xml = xml.replace(
+        '<site name="tip" pos="0.1 0 0"/>',
+        '<site name="tip" pos="0.1 0 0"/>\n        '
+        '<geom name="weight" type="mesh" mesh="block" pos="0.1 0 0" mass="0.02"/>',
+    )
+    (folder / "robot.xml").write_text(xml)
+    exp = yaml.safe_load((ROOT / "experiments" / "single_joint.yaml").read_text())
+    exp.update(model="robot/robot.xml", duration_s=1.0)
+    (tmp_path / "exp.yaml").write_text(yaml.safe_dump(exp))
+    proc = _cli("simulate", "exp.yaml", "-o", "a.mcap", "-q", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    attached = read_log(tmp_path / "a.mcap", topics=[]).attachments
+    assert attached["assets/block.obj"] == CUBE_OBJ.encode()
+    assert b"<include" not in attached["model.xml"] and b'name="floor"' in attached["model.xml"]
+    shutil.rmtree(folder)
+    proc = _cli("rerun", "a.mcap", "-o", "b.mcap", "-q", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert _messages(tmp_path / "a.mcap") == _messages(tmp_path / "b.mcap")
