@@ -1,0 +1,360 @@
+"""Mutation testing of the science core: ``make mutation``.
+
+Each mutation below breaks one piece of the science on purpose (a sign, a factor, a term,
+an ignored setting, a swapped field, a delay). For every mutation the repository is copied
+to a temporary folder, the one change is applied there, and the whole test suite runs
+against the copy (``PYTHONPATH`` points at it, so subprocess tests use it too) until the
+first failure. A mutation that no test catches is a *survivor*: either a gap in the tests or
+an equivalent change, to be explained. Nothing in the working tree is changed.
+
+Run: ``.venv/bin/python studies/mutation.py [--workers N] [--only ID ...] [--json PATH]``.
+A mutation whose text no longer occurs exactly once in its file is reported as ``stale``
+(the code moved on: update the list).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@dataclass(frozen=True)
+class Mutation:
+    """Replace ``find`` (exactly one occurrence in ``path``) by ``replace``."""
+
+    id: str
+    path: str
+    find: str
+    replace: str
+    what: str
+
+
+M = Mutation
+MUTATIONS: tuple[Mutation, ...] = (
+    # ------------------------------------------------------------ neuron (paper eqs. 1-2, 7)
+    M(
+        "hopf-2-over-a",
+        "musclerun/neuron.py",
+        "np.asarray(4.0 / params.a + params.tau_x_s",
+        "np.asarray(2.0 / params.a + params.tau_x_s",
+        "hopf_margin uses 2/a instead of 4/a",
+    ),
+    M(
+        "hopf-line-2-over-a",
+        "musclerun/neuron.py",
+        "return 4.0 / a + tau_x_s / tau_b_s",
+        "return 2.0 / a + tau_x_s / tau_b_s",
+        "hopf_line_w_y uses 2/a instead of 4/a",
+    ),
+    M(
+        "y_b-ignored",
+        "musclerun/neuron.py",
+        "np.subtract(y, p.y_b, out=tmp)",
+        "np.subtract(y, 0.5, out=tmp)",
+        "y_b ignored (fixed at 1/2)",
+    ),
+    M(
+        "w_y-sign",
+        "musclerun/neuron.py",
+        "np.multiply(p.w_y, y, out=tmp)\n        u += tmp",
+        "np.multiply(p.w_y, y, out=tmp)\n        u -= tmp",
+        "the sign of the w_y term flipped",
+    ),
+    M(
+        "explicit-euler-x",
+        "musclerun/neuron.py",
+        "self._decay = np.exp(-self.dt / params.tau_x_s)",
+        "self._decay = 1.0 - self.dt / params.tau_x_s",
+        "x integrated with explicit Euler instead of its exact linear solution",
+    ),
+    M(
+        "sigmoid-sign",
+        "musclerun/neuron.py",
+        "np.subtract(x, self.b, out=tmp)",
+        "np.subtract(self.b, x, out=tmp)",
+        "y = 1/(1 + exp(a (x - b))): activity falls with x",
+    ),
+    M(
+        "no-mixing",
+        "musclerun/neuron.py",
+        "np.matmul(self._mix_span, y, out=self.target)",
+        "np.multiply(self.span, y, out=self.target)",
+        "targets ignore the mixing matrix (no force-mediated coupling)",
+    ),
+    M(
+        "s_rel-not-normalised",
+        "musclerun/neuron.py",
+        "s_rel *= self._inv_span\n",
+        "\n",
+        "s_rel = s - s_min (not divided by the span)",
+    ),
+    M(
+        "tau_b-is-tau_x",
+        "musclerun/neuron.py",
+        "self._db_gain = self.dt / params.tau_b_s",
+        "self._db_gain = self.dt / params.tau_x_s",
+        "the threshold b evolves with tau_x",
+    ),
+    # ------------------------------------------------------------ resolution and coupling
+    M(
+        "neuron-overrides-ignored",
+        "musclerun/expand.py",
+        "                values[k][i] = v",
+        "                pass",
+        "per-muscle neuron.overrides ignored",
+    ),
+    M(
+        "muscle-overrides-ignored",
+        "musclerun/expand.py",
+        "for muscle, o in exp.muscle.overrides.items():",
+        "for muscle, o in {}.items():  # type: ignore[var-annotated]",
+        "per-muscle muscle.overrides ignored",
+    ),
+    M(
+        "critical-damping-factor",
+        "musclerun/expand.py",
+        "critical = 2.0 * np.sqrt(m_eff * K / span_m)",
+        "critical = np.sqrt(m_eff * K / span_m)",
+        "critical damping without the factor 2",
+    ),
+    M(
+        "circles-ignored",
+        "musclerun/expand.py",
+        "circles = [list(circle) for circle in c.circles]",
+        "circles: list[list[str]] = []",
+        "coupling.circles ignored",
+    ),
+    M(
+        "circle-reversed",
+        "musclerun/expand.py",
+        "nxt = circle[(i + 1) % len(circle)]",
+        "nxt = circle[(i - 1) % len(circle)]",
+        "each muscle mixes the previous one of its circle, not the next",
+    ),
+    M(
+        "both-ways-always",
+        "musclerun/expand.py",
+        "([(b, a) for a, b in g.pairs] if g.both_ways else [])",
+        "[(b, a) for a, b in g.pairs]",
+        "both_ways: false ignored",
+    ),
+    M(
+        "extra-ignored",
+        "musclerun/expand.py",
+        "for k, e in enumerate(c.extra):",
+        "for k, e in enumerate([]):  # type: ignore[var-annotated]",
+        "coupling.extra ignored",
+    ),
+    M(
+        "self-weight-one",
+        "musclerun/expand.py",
+        "return off + np.diag(np.clip(self_weight, 0.0, None))",
+        "return off + np.eye(n)",
+        "self weight 1 instead of 1 - (alpha + betas)",
+    ),
+    M(
+        "initial-range-ignored",
+        "musclerun/expand.py",
+        "return rng.uniform(spec[0], spec[1], size=n)",
+        "return np.full(n, float(spec[0]))",
+        "initial-state ranges ignored (the low end is used)",
+    ),
+    # ------------------------------------------------------------ body: force law, readouts
+    M(
+        "muscles-push",
+        "musclerun/body.py",
+        "m.actuator_forcerange[a] = (-setup.F_max_N[i], 0.0)",
+        "m.actuator_forcerange[a] = (-setup.F_max_N[i], setup.F_max_N[i])",
+        "muscles may push (no pull-only cut)",
+    ),
+    M(
+        "no-damping",
+        "musclerun/body.py",
+        "m.actuator_biasprm[a, 2] = -setup.gamma_N_s_per_m[i]",
+        "m.actuator_biasprm[a, 2] = 0.0",
+        "the damping term -gamma ds/dt dropped from the force law",
+    ),
+    M(
+        "span-too-large",
+        "musclerun/body.py",
+        "s_min[k], s_max[k] = min(lengths), max(lengths)",
+        "s_min[k], s_max[k] = min(lengths), max(lengths) + 0.1 * (max(lengths) - min(lengths))",
+        "the length range overstates s_max by 10% of the span",
+    ),
+    M(
+        "protraction-reads-lift",
+        "musclerun/body.py",
+        "return np.asarray(self.data.qpos[self.swing_qpos])",
+        "return np.asarray(self.data.qpos[self.lift_qpos])",
+        "the protraction readout returns the lift angle",
+    ),
+    # ------------------------------------------------------------ the step loop and the log
+    M(
+        "neurons-x-b-swapped",
+        "musclerun/simulate.py",
+        'w.write("/neurons", t, (ctrl.x, ctrl.b, ctrl.y))',
+        'w.write("/neurons", t, (ctrl.b, ctrl.x, ctrl.y))',
+        "x and b swapped in /neurons",
+    ),
+    M(
+        "legs-swapped",
+        "musclerun/simulate.py",
+        'w.write("/legs", t, (body.protraction(), body.lift()))',
+        'w.write("/legs", t, (body.lift(), body.protraction()))',
+        "protraction and lift swapped in /legs",
+    ),
+    M(
+        "feedback-delayed",
+        "musclerun/simulate.py",
+        "                target = ctrl.step(length)\n",
+        "                target = ctrl.step(previous if k else length)\n"
+        "                previous = length.copy()\n",
+        "the sensory feedback delayed by one control period",
+    ),
+    M(
+        "periodic-flush-off",
+        "musclerun/simulate.py",
+        "flush_interval_messages=max(1, round(per_flush))",
+        "flush_interval_messages=0",
+        "the periodic flush turned off",
+    ),
+    M(
+        "instability-unchecked",
+        "musclerun/simulate.py",
+        "problem = _instability(body, ctrl)",
+        'problem = ""',
+        "NaN and MuJoCo warnings never stop a run",
+    ),
+    M(
+        "no-file-flush-after-chunk",
+        "musclerun/record.py",
+        "        self._schedule()\n        f.flush()\n",
+        "        self._schedule()\n",
+        "a finished chunk is not handed to the OS (no file flush)",
+    ),
+)
+
+
+# --------------------------------------------------------------------------- running
+
+
+def _copy_tree(dest: Path) -> None:
+    """The files git tracks plus the untracked ones it does not ignore, into ``dest``."""
+    names = subprocess.run(
+        ["git", "ls-files", "-co", "--exclude-standard"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout.splitlines()
+    for name in names:
+        src = ROOT / name
+        if src.is_file():
+            target = dest / name
+            target.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(src, target)
+
+
+def check(mutation: Mutation) -> str | None:
+    """Why the mutation cannot be applied to the current code, or None."""
+    path = ROOT / mutation.path
+    if not path.is_file():
+        return f"{mutation.path}: no such file"
+    n = path.read_text().count(mutation.find)
+    return None if n == 1 else f"{mutation.path}: the text occurs {n} times (expected once)"
+
+
+FAILED = re.compile(r"^(FAILED|ERROR) (\S+)", re.MULTILINE)
+
+
+def run_one(
+    mutation: Mutation | None, timeout_s: float, tests: Sequence[str] = ("tests",)
+) -> dict[str, object]:
+    """Apply one mutation (None: none, the baseline) in a private copy and run the tests
+    until the first failure."""
+    if mutation is None:
+        mutation = Mutation("baseline", "README.md", "", "", "the code as it is")
+    problem = check(mutation) if mutation.find else None
+    if problem:
+        return {"id": mutation.id, "status": "stale", "detail": problem}
+    t0 = time.perf_counter()
+    with tempfile.TemporaryDirectory(prefix=f"mutant-{mutation.id}-") as tmp:
+        copy = Path(tmp)
+        _copy_tree(copy)
+        if mutation.find:
+            target = copy / mutation.path
+            target.write_text(target.read_text().replace(mutation.find, mutation.replace, 1))
+        env = {**os.environ, "PYTHONPATH": str(copy), "MUSCLERUN_MUTANT": mutation.id}
+        try:
+            proc = subprocess.run(
+                [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", *tests],
+                cwd=copy,
+                env=env,
+                capture_output=True,
+                text=True,
+                timeout=timeout_s,
+            )
+        except subprocess.TimeoutExpired:
+            return {"id": mutation.id, "status": "timeout", "detail": f"> {timeout_s:.0f} s"}
+    wall = time.perf_counter() - t0
+    if proc.returncode == 0:
+        return {"id": mutation.id, "status": "survived", "detail": "", "wall_s": wall}
+    match = FAILED.search(proc.stdout)
+    by = match.group(2) if match else proc.stdout.strip().splitlines()[-1:]
+    return {"id": mutation.id, "status": "killed", "detail": str(by), "wall_s": wall}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--workers", type=int, default=max(1, (os.cpu_count() or 2) // 2))
+    parser.add_argument("--only", nargs="*", default=None, help="mutation ids to run")
+    parser.add_argument("--timeout", type=float, default=900.0, help="per mutant [s]")
+    parser.add_argument("--json", type=Path, default=None, help="write the results here")
+    parser.add_argument("--list", action="store_true", help="list the mutations and exit")
+    parser.add_argument("--tests", nargs="*", default=["tests"], help="pytest paths")
+    args = parser.parse_args(argv)
+    chosen = [m for m in MUTATIONS if args.only is None or m.id in args.only]
+    if args.list:
+        for m in chosen:
+            print(f"{m.id:28s} {m.path:24s} {m.what}")
+        return 0
+    unknown = set(args.only or []) - {m.id for m in MUTATIONS}
+    if unknown:
+        print(f"error: unknown mutation id(s): {', '.join(sorted(unknown))}", file=sys.stderr)
+        return 2
+    baseline = run_one(None, args.timeout, args.tests)
+    if baseline["status"] != "survived":
+        print(f"error: the unmutated suite does not pass: {baseline['detail']}", file=sys.stderr)
+        return 2
+    print(f"baseline: the unmutated suite passes in {baseline['wall_s']:.0f} s", flush=True)
+    with ThreadPoolExecutor(args.workers) as pool:
+        results = list(pool.map(lambda m: run_one(m, args.timeout, args.tests), chosen))
+    what = {m.id: m.what for m in MUTATIONS}
+    print(f"{'mutation':28s} {'status':9s} caught by / detail")
+    for r in results:
+        print(f"{r['id']!s:28s} {r['status']!s:9s} {r['detail']}   ({what[str(r['id'])]})")
+    counts = {s: sum(r["status"] == s for r in results) for s in ("killed", "survived", "stale")}
+    print(
+        f"{len(results)} mutants: {counts['killed']} killed, {counts['survived']} survived, "
+        f"{counts['stale']} stale"
+    )
+    if args.json is not None:
+        args.json.write_text(json.dumps(results, indent=1) + "\n")
+    return 0 if counts["survived"] == 0 and counts["stale"] == 0 else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
