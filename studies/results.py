@@ -52,8 +52,8 @@ ROBUSTNESS = (
 # One parameter of hexapod_tripod.yaml at -10% and +10% of its value there.
 SENSITIVITY_KEYS = {
     "alpha": "coupling.alpha",
-    "beta ipsilateral": "coupling.groups.0.beta",
-    "beta contralateral": "coupling.groups.1.beta",
+    "beta ipsilateral": "coupling.groups.ipsilateral.beta",
+    "beta contralateral": "coupling.groups.contralateral.beta",
     "K_s": "muscle.K_s_N",
     "w_s": "neuron.w_s",
     "tau_b": "neuron.tau_b_s",

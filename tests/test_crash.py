@@ -1,0 +1,109 @@
+"""Crash loss is bounded: what a killed run leaves is exact, and misses at most one flush."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from musclerun.provenance import load_run
+from musclerun.record import LogRecoveryWarning, read_log
+from musclerun.simulate import simulate
+
+ROOT = Path(__file__).resolve().parents[1]
+SINGLE_JOINT = ROOT / "experiments" / "single_joint.yaml"
+FLUSH_S = 0.5
+KILL_AT_S = 7.3
+
+
+def test_sigkill_loses_at_most_one_flush_interval(tmp_path: Path) -> None:
+    """SIGKILL at a known simulated time: the recovered log reaches back to within
+    ``flush_interval_s`` of it, and every recovered value equals a clean run's."""
+    killed, clean, stamp = tmp_path / "killed.mcap", tmp_path / "clean.mcap", tmp_path / "t"
+    sets = ["duration_s=30", f"log.flush_interval_s={FLUSH_S}"]
+    script = textwrap.dedent(
+        f"""
+        import os, signal
+        from musclerun.provenance import load_run
+        from musclerun.simulate import simulate
+
+        def progress(t):
+            if t >= {KILL_AT_S}:
+                with open({str(stamp)!r}, "w") as f:
+                    f.write(repr(t))
+                os.kill(os.getpid(), signal.SIGKILL)
+
+        simulate(load_run({str(SINGLE_JOINT)!r}, {sets!r}), {str(killed)!r}, progress=progress)
+        """
+    )
+    proc = subprocess.run([sys.executable, "-c", script], capture_output=True, timeout=120)
+    assert proc.returncode == -signal.SIGKILL, proc.stderr.decode()
+    t_kill = float(stamp.read_text())
+    with pytest.warns(LogRecoveryWarning):
+        recovered = read_log(killed)
+    assert not recovered.complete
+    simulate(load_run(SINGLE_JOINT, sets + [f"duration_s={t_kill + 1.0}"]), clean)
+    reference = read_log(clean)
+    for topic in ("/neurons", "/muscles", "/joints"):
+        got, want = recovered.stream(topic), reference.stream(topic)
+        n = len(got.time_s)
+        assert got.time_s[-1] >= t_kill - FLUSH_S - 0.01, f"{topic}: lost more than one flush"
+        np.testing.assert_array_equal(got.time_s, want.time_s[:n])
+        for name, values in got.fields.items():
+            np.testing.assert_array_equal(values, want.fields[name][:n], err_msg=f"{topic}.{name}")
+
+
+@pytest.mark.parametrize("count", [1, 2, 3])
+def test_a_killed_log_of_a_few_messages_recovers(tmp_path: Path, count: int) -> None:
+    """Each flushed chunk reaches the file at once: even 1-3 messages survive a SIGKILL."""
+    path = tmp_path / "few.mcap"
+    script = textwrap.dedent(
+        f"""
+        import os, signal
+        import numpy as np
+        from musclerun.record import LogWriter, StreamSpec
+        spec = StreamSpec("/s", "musclerun/msg/S", (("a", 3),))
+        w = LogWriter({str(path)!r}, [spec], flush_interval_messages=1)
+        for k in range({count}):
+            w.write("/s", k * 1000, [np.full(3, k + 0.5)])
+        os.kill(os.getpid(), signal.SIGKILL)
+        """
+    )
+    proc = subprocess.run([sys.executable, "-c", script], capture_output=True, timeout=60)
+    assert proc.returncode == -signal.SIGKILL, proc.stderr.decode()
+    with pytest.warns(LogRecoveryWarning):
+        log = read_log(path)
+    stream = log.stream("/s")
+    np.testing.assert_array_equal(stream.time_s, np.arange(count) * 1e-6)
+    np.testing.assert_array_equal(
+        stream.fields["a"], np.repeat(np.arange(count) + 0.5, 3).reshape(-1, 3)
+    )
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_an_interrupted_simulate_exits_130_with_a_finished_log(tmp_path: Path, sig) -> None:
+    out = tmp_path / "run.mcap"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "musclerun.cli", "simulate", str(SINGLE_JOINT), "-o", str(out)]
+        + ["--duration", "2000", "-q"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    deadline = time.time() + 60
+    while not out.exists() or out.stat().st_size < 20_000:
+        assert time.time() < deadline and proc.poll() is None
+        time.sleep(0.1)
+    os.kill(proc.pid, sig)
+    stdout, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == 130, stderr
+    assert "Traceback" not in stderr and "interrupted" in stdout
+    log = read_log(out)
+    assert log.complete and log.metadata["musclerun.run"]["status"] == "interrupted"
