@@ -151,3 +151,26 @@ def test_log_options(tmp_path: Path) -> None:
     assert summary is not None and len(summary.chunk_indexes) == pytest.approx(8, abs=1)
     off = simulate(load_run(HEXAPOD, ["duration_s=0.2", "log.enabled=false"]))
     assert off.log_path is None and off.log_bytes == 0
+
+
+def test_hopf_line_by_hand() -> None:
+    from musclerun.neuron import hopf_line_w_y
+
+    assert hopf_line_w_y(10.0, 0.05, 0.5) == pytest.approx(0.5, abs=1e-15)
+    assert hopf_line_w_y(4.0, 0.1, 0.2) == pytest.approx(1.5, abs=1e-15)
+
+
+@pytest.mark.parametrize(("w_y", "attractoring"), [(0.45, 24), (0.47, 0)])
+def test_validate_reports_the_regime_by_the_hopf_line(w_y: float, attractoring: int) -> None:
+    """The tripod's Hopf line is 4/10 + 0.05/0.85 = 0.4588: w_y 0.45 below, 0.47 above."""
+    import subprocess
+    import sys
+
+    proc = subprocess.run(
+        [sys.executable, "-m", "musclerun.cli", "validate", str(HEXAPOD), "--set",
+         f"neuron.w_y={w_y}", "--no-matrix"],
+        capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    assert f"{attractoring} of 24 neurons attractoring" in proc.stdout
+    assert "Hopf w_y" in proc.stdout and "0.459" in proc.stdout
