@@ -20,71 +20,9 @@ emits a :class:`~musclerun.record.LogRecoveryWarning`, and ``complete`` is ``fal
 Window: metrics use the samples with ``start_s <= t <= end_s``; default the last two thirds
 of the run (the first third is the initial transient), as :mod:`musclerun.gait` does.
 
-``metrics.json`` keys. Angles in degrees unless the name says otherwise; ``{name: ...}``
-dicts are keyed by joint, leg or antagonist-pair name; undefined values are ``null``.
-
-Every kind:
-
-======================================  ===================================================
-key                                     meaning
-======================================  ===================================================
-``kind``                                ``"hexapod"``, ``"leg"`` or ``"joint"``
-``log``                                 path of the analysed log
-``complete``                            false for an unfinished (recovered) log
-``experiment``                          experiment name from the log's metadata (or null)
-``run_status``                          ``musclerun.run`` status ("completed", ...; null
-                                        in an unfinished log)
-``duration_s``                          last minus first sample time of the log [s]
-``sample_rate_hz``                      logging rate (1 / median sample interval) [Hz]
-``window_s``                            [first, last] sample time of the window [s]
-======================================  ===================================================
-
-``hexapod``: every key of :func:`musclerun.gait.hexapod_metrics` (``r_tri``, ``r_a``,
-``r_b``, ``tripod_phase_deg``, ``r_tri_analytic``, ``tcs_mean``, ``tcs_steps``,
-``tcs_qualifying_steps``, ``gait_label``, ``template_distance_rad``,
-``template_distances_rad``, ``gait_class_fraction``, ``stride_frequency_hz``,
-``stride_count``, ``duty_factor``, ``duty_factor_mean``, ``relative_phase_deg`` (lead over
-L1, [0, 360)), ``plv``, ``relative_phase_matrix_deg``, ``plv_matrix``,
-``forward_distance_m``, ``forward_speed_m_per_s``, ``forward_speed_body_lengths_per_s``,
-``heading_drift_deg_per_s``, ``heading_change_deg``, ``lateral_drift_m``,
-``muscle_work_J``, ``cost_of_transport``, ``legs``, ``stance_source``,
-``contact_threshold_N``, ``min_phase_samples``, ``phase_defined_fraction``) plus:
-
-======================================  ===================================================
-``mass_kg``, ``body_length_m``          from the ``musclerun.body`` metadata
-``protraction_frequency_hz``            median over legs of the protraction oscillation
-                                        frequency in the window [Hz]
-``debounce_s``                          stance debouncing used: no stance or swing phase
-                                        shorter than this [s] (see ``DEBOUNCE_STRIDE_FRACTION``)
-======================================  ===================================================
-
-``joint``:
-
-======================================  ===================================================
-``joints``                              joint names
-``joint_amplitude_deg``                 {joint: half the 2nd-98th percentile range}
-``joint_frequency_hz``                  {joint: oscillation frequency [Hz]}
-``joint_amplitude_ratio``               {joint: amplitude 2nd half / 1st half of window}
-``joint_sustained``                     {joint: >= 2 cycles, amplitude > 1 deg, no decay}
-``muscles``                             muscle (= neuron) names
-``antagonist_pairs``                    [[a, b], ...] antagonistic muscle pairs
-``antagonist_lag_deg``                  {"a/b": lag of neuron activity y_b behind y_a,
-                                        (-180, 180], anti-phase = +-180}
-``antagonist_plv``                      {"a/b": phase-locking value of y_a, y_b [0, 1]}
-``antagonist_anti_phase_error_deg``     {"a/b": 180 - abs(lag)}
-``muscle_force_max_N``                  largest muscle force, all muscles and samples of the
-                                        log [N] (pull-only muscles: <= 0)
-``muscle_force_min_N``                  strongest pull (most negative force) in the window
-======================================  ===================================================
-
-``leg``: ``legs``, then per leg ``lift_amplitude_deg``, ``lift_frequency_hz``,
-``lift_sustained``, ``swing_amplitude_deg``, ``swing_frequency_hz``, ``swing_sustained``
-(swing = protraction, positive forward; lift positive up), ``lift_swing_lag_deg`` (lag of
-the swing behind the lift, :func:`musclerun.gait.relative_phase` convention: positive =
-swing lags lift), ``lift_swing_plv``, ``loop_direction`` (``"up-forward-down-back"`` when
-the swing lags the lift by 0..180 deg, else ``"up-back-down-forward"``), and the muscle
-keys of ``joint`` (``muscles``, ``antagonist_*``, ``muscle_force_max_N``,
-``muscle_force_min_N``).
+``metrics.json``: every key, per kind, with its definition, formula, unit and thresholds is
+in ``docs/metrics.md`` (``METRIC_KEYS`` lists the keys written per kind; a test keeps the
+two in step). Undefined values are ``null``.
 """
 
 from __future__ import annotations
@@ -106,7 +44,7 @@ from musclerun.record import Log, Stream, read_log
 __all__ = [
     "AnalysisError",
     "AnalysisResult",
-    "DEBOUNCE_STRIDE_FRACTION",
+    "MIN_SWING_STRIDE_FRACTION",
     "KINDS",
     "METRIC_KEYS",
     "REQUIRED_TOPICS",
@@ -128,12 +66,14 @@ REQUIRED_TOPICS: dict[str, tuple[str, ...]] = {
 }
 FIGURE_FORMATS: tuple[str, ...] = ("png", "svg", "pdf")
 
-# Stance debouncing of the hexapod, as a fraction of the stride period: the feet of the
-# hexapod model bounce at touchdown (contact for ~60 ms, off for ~60 ms, then down), which
-# the gait default of 0.03 s keeps as extra strides; 10 % of the stride period removes the
-# bounces and keeps real swings (~30 % of the period). Never below the gait default.
-DEBOUNCE_STRIDE_FRACTION = 0.1
-# A joint or leg angle oscillation counts as sustained only above this amplitude [deg].
+# Shortest swing of the hexapod, as a fraction of the stride period. The feet of the hexapod
+# model bounce at touchdown and chatter at the end of stance (gaps of 10-60 ms while still
+# loaded); on experiments/hexapod_tripod.yaml every gap in the contact lasts either at most
+# 0.10 or at least 0.40 stride periods. 0.2 (the geometric centre of that empty range)
+# bridges the first as part of the stance and keeps the second as swings.
+MIN_SWING_STRIDE_FRACTION = 0.2
+# A joint or leg angle oscillates (it has a frequency) and the oscillation counts as
+# sustained only above this amplitude [deg] (a still joint moves by ~1e-15 deg).
 MIN_SUSTAINED_AMPLITUDE_DEG = 1.0
 # Antagonist roles: the suffix after the last "_" of a muscle name (or the whole name).
 ANTAGONIST_ROLES: tuple[tuple[str, str], ...] = (
@@ -160,6 +100,13 @@ GAIT_KEYS: tuple[str, ...] = (  # the keys of gait.hexapod_metrics, window_s asi
     "stance_source",
     "contact_threshold_N",
     "min_phase_samples",
+    "min_swing_s",
+    "protraction_frequency_hz",
+    "stride_period_s",
+    "window_strides",
+    "samples_per_stride",
+    "stride_metrics_reliable",
+    "stride_metrics_notes",
     "phase_defined_fraction",
     "r_tri",
     "r_a",
@@ -170,7 +117,9 @@ GAIT_KEYS: tuple[str, ...] = (  # the keys of gait.hexapod_metrics, window_s asi
     "tcs_steps",
     "tcs_qualifying_steps",
     "gait_label",
+    "nearest_template",
     "template_distance_rad",
+    "template_label_max_distance_rad",
     "template_distances_rad",
     "gait_class_fraction",
     "stride_frequency_hz",
@@ -188,6 +137,7 @@ GAIT_KEYS: tuple[str, ...] = (  # the keys of gait.hexapod_metrics, window_s asi
     "heading_change_deg",
     "lateral_drift_m",
     "muscle_work_J",
+    "min_travel_m",
     "cost_of_transport",
 )
 MUSCLE_KEYS: tuple[str, ...] = (
@@ -199,11 +149,9 @@ MUSCLE_KEYS: tuple[str, ...] = (
     "muscle_force_max_N",
     "muscle_force_min_N",
 )
-# The documented keys of metrics.json per kind (the module docstring describes each).
+# The keys of metrics.json per kind (docs/metrics.md defines each).
 METRIC_KEYS: dict[str, tuple[str, ...]] = {
-    "hexapod": COMMON_KEYS
-    + GAIT_KEYS
-    + ("mass_kg", "body_length_m", "protraction_frequency_hz", "debounce_s"),
+    "hexapod": COMMON_KEYS + GAIT_KEYS + ("mass_kg", "body_length_m"),
     "leg": COMMON_KEYS
     + (
         "legs",
@@ -541,14 +489,10 @@ def _hexapod(
             f"{log.path}: musclerun.body metadata needs mass_kg > 0 and body_length_m > 0, "
             f"got {mass} kg and {length} m"
         )
-    window = (t >= start) & (t <= end)
-    freqs = [gait.oscillation(prot[window, j], t[window]).frequency_hz for j in range(6)]
-    finite = [f for f in freqs if math.isfinite(f) and f > 0]
-    f_prot = float(np.median(finite)) if finite else math.nan
-    defaults = gait.GaitSettings()
-    debounce = defaults.min_phase_s
-    if math.isfinite(f_prot):
-        debounce = max(debounce, DEBOUNCE_STRIDE_FRACTION / f_prot)
+    settings = gait.GaitSettings(
+        min_swing_stride_fraction=MIN_SWING_STRIDE_FRACTION,
+        min_oscillation_amplitude_rad=math.radians(MIN_SUSTAINED_AMPLITUDE_DEG),
+    )
     try:
         ga = gait.analyse_hexapod(
             t,
@@ -563,19 +507,12 @@ def _hexapod(
             length,
             start_s=start,
             end_s=end,
-            settings=gait.GaitSettings(min_phase_s=debounce),
+            settings=settings,
         )
     except ValueError as e:
         raise AnalysisError(f"{log.path}: {e}") from None
     metrics = dict(ga.metrics)
-    metrics.update(
-        {
-            "mass_kg": mass,
-            "body_length_m": length,
-            "protraction_frequency_hz": f_prot,
-            "debounce_s": debounce,
-        }
-    )
+    metrics.update({"mass_kg": mass, "body_length_m": length})
     return metrics, _Hexapod(t, prot, lift, force, mass, length, ga)
 
 
@@ -601,6 +538,7 @@ def analyze_log(
     end_s: float | None = None,
     formats: Sequence[str] = ("png",),
     figures: bool = True,
+    write: bool = True,
 ) -> AnalysisResult:
     """Analyse one log: metrics, ``metrics.json`` and (optionally) the figures.
 
@@ -610,6 +548,8 @@ def analyze_log(
         start_s, end_s: analysed window [s] (inclusive); default the last two thirds.
         formats: figure formats, each of ``"png"``, ``"svg"``, ``"pdf"``.
         figures: write the figures (False: only ``metrics.json``; matplotlib is not loaded).
+        write: write ``metrics.json`` (and the figures); False writes no file at all and
+            creates no folder (``metrics_path`` and ``out_dir`` are None).
 
     Returns:
         An :class:`AnalysisResult`.
@@ -620,6 +560,8 @@ def analyze_log(
 
     An unfinished log is analysed up to its last complete message; ``read_log``'s
     :class:`~musclerun.record.LogRecoveryWarning` is passed on and ``complete`` is false.
+    A hexapod window or log rate too short for stride metrics emits a
+    :class:`~musclerun.gait.GaitReliabilityWarning` (and ``stride_metrics_reliable`` is false).
     """
     path = Path(path)
     fmts = tuple(str(f).lower().lstrip(".") for f in formats)
@@ -653,6 +595,8 @@ def analyze_log(
     specific.pop("window_s", None)
     metrics.update(specific)
     metrics = gait.to_jsonable(metrics)
+    if not write:
+        return AnalysisResult(kind, metrics)
 
     out = default_out_dir(path) if out_dir is None else Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -801,13 +745,32 @@ def _antagonist_lines(m: Mapping[str, Any]) -> list[str]:
     return lines
 
 
+def _gait_line(m: Mapping[str, Any]) -> str:
+    label = m.get("gait_label")
+    distance = _f(m.get("template_distance_rad"), ".2f")
+    if label == gait.UNCLASSIFIED:
+        detail = (
+            f"nearest {m.get('nearest_template')} at {distance} rad > "
+            f"{_f(m.get('template_label_max_distance_rad'), '.2f')} rad"
+        )
+    else:
+        detail = f"template distance {distance} rad"
+    unreliable = " [UNRELIABLE]" if m.get("stride_metrics_reliable") is False else ""
+    return (
+        f"gait: {label}{unreliable} ({detail}), forward distance "
+        f"{_f(m.get('forward_distance_m'), '.3f')} m"
+    )
+
+
 def _hexapod_table(m: Mapping[str, Any]) -> list[str]:
-    lines = [
-        f"gait: {m.get('gait_label')} (template distance "
-        f"{_f(m.get('template_distance_rad'), '.2f')} rad)"
-        f", forward distance {_f(m.get('forward_distance_m'), '.3f')} m",
+    unreliable = m.get("stride_metrics_reliable") is False
+    notes = m.get("stride_metrics_notes") or []
+    lines = [f"WARNING: {note}" for note in notes] if unreliable else []
+    lines += [
+        _gait_line(m),
         f"R_tri {_f(m.get('r_tri'))}   R_A {_f(m.get('r_a'))}   R_B {_f(m.get('r_b'))}"
-        f"   tripod phase {_f(m.get('tripod_phase_deg'), '.1f')} deg (ideal 180)",
+        f"   tripod phase {_f(m.get('tripod_phase_deg'), '.1f')} deg (ideal 180)"
+        + (" [UNRELIABLE]" if unreliable else ""),
         f"TCS mean {_f(m.get('tcs_mean'))} over {_f(m.get('tcs_steps'), 'd')} steps, "
         f"{_f(m.get('tcs_qualifying_steps'), 'd')} qualifying (t2 > 0)",
     ]
@@ -827,9 +790,17 @@ def _hexapod_table(m: Mapping[str, Any]) -> list[str]:
         f"heading drift {_f(m.get('heading_drift_deg_per_s'), '+.2f')} deg/s, "
         f"lateral drift {_f(m.get('lateral_drift_m'), '+.4f')} m",
         f"muscle work {_f(m.get('muscle_work_J'), '.2f')} J, "
-        f"cost of transport {_f(m.get('cost_of_transport'), '.2f')}",
+        f"cost of transport {_f(m.get('cost_of_transport'), '.2f')}"
+        + (
+            f" (travel below {_f(m.get('min_travel_m'), '.3f')} m)"
+            if m.get("cost_of_transport") is None
+            else ""
+        ),
         f"stance from {m.get('stance_source')}, threshold "
-        f"{_f(m.get('contact_threshold_N'), '.3f')} N, debounce {_f(m.get('debounce_s'), '.3f')} s",
+        f"{_f(m.get('contact_threshold_N'), '.3f')} N, contact gaps under "
+        f"{_f(m.get('min_swing_s'), '.3f')} s inside a stance; stride period "
+        f"{_f(m.get('stride_period_s'), '.3f')} s, window {_f(m.get('window_strides'), '.1f')} "
+        f"strides, {_f(m.get('samples_per_stride'), '.0f')} samples per stride",
     ]
     return lines
 

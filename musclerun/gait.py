@@ -1,4 +1,4 @@
-"""Gait metrics of the hexapod on plain numpy arrays (definitions: ``shared/GAIT_METRICS.md``).
+"""Gait metrics of the hexapod on plain numpy arrays (definitions: ``docs/metrics.md``).
 
 No file I/O, no plotting, no mujoco import: the analysis layer extracts the arrays from a log
 and passes them in. Conventions used throughout:
@@ -25,7 +25,9 @@ and passes them in. Conventions used throughout:
 from __future__ import annotations
 
 import heapq
+import itertools
 import math
+import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -60,6 +62,7 @@ TEMPLATES: dict[str, tuple[float, ...]] = {
 
 GRAVITY_M_PER_S2 = 9.81
 TWO_PI = 2.0 * math.pi
+UNCLASSIFIED = "unclassified"  # gait label when no template is near enough
 
 _LEG_INDEX = {leg: i for i, leg in enumerate(LEGS)}
 
@@ -91,6 +94,32 @@ class GaitSettings:
         mirror_templates: also match each template's left-right mirror image (same label).
             Only the tetrapod changes under mirroring; without it a mirrored tetrapod
             (pairs (L2,R1), (L3,R2), (L1,R3)) would be labelled "wave".
+        label_separation_fraction: a gait label is given only when the measured phases are
+            closer to the nearest template than this fraction of the distance between the
+            two nearest templates (:func:`template_separation`, 1.24 rad); farther away the
+            label is ``"unclassified"``. 1/2 is the largest radius at which the templates'
+            neighbourhoods do not overlap (the distance is a metric), so a labelled pattern
+            is always nearer to its own template than to any other.
+        min_swing_stride_fraction: contact stance only: a gap in the contact shorter than
+            this fraction of the stride period is part of the stance (landing bounces, the
+            chatter of a foot at the end of stance); a touchdown is a contact onset after a
+            longer gap and the stance lasts until the last contact before the next one.
+            None: symmetric debouncing with ``min_phase_s`` only. Swings shorter than this
+            fraction cannot be resolved (the wave template swings for 1/6 of the stride).
+        min_oscillation_amplitude_rad: a protraction angle oscillates only when its
+            amplitude (half the 2nd-98th percentile range) exceeds this [rad]; below it its
+            frequency is undefined (1 deg).
+        min_travel_body_lengths: the cost of transport is defined only when the torso has
+            travelled at least this many body lengths forward in the window.
+        min_window_strides: stride metrics (R_tri, TCS, phases, duty factors, label) are
+            reliable only over a window of at least this many stride periods (a median or a
+            circular mean over fewer strides rests on one or two events per leg).
+        min_samples_per_stride: and only at a log rate of at least this many samples N per
+            stride period. Touchdown times are quantised to one sample (uniform error, std
+            dt / sqrt 12); with the event phase interpolated between touchdowns and six
+            independent legs this lowers R_tri by about (5/216) (2 pi / N)^2 = 0.91 / N^2,
+            so N >= 15 keeps the bias below 0.005 (half the 0.01 to which R_tri is quoted),
+            and a swing of 0.2 stride periods still spans 3 samples.
         gravity_m_per_s2: gravitational acceleration [m/s^2].
     """
 
@@ -102,7 +131,17 @@ class GaitSettings:
     r_tri_window_s: float = 2.0
     band_rel_halfwidth: float = 0.5
     mirror_templates: bool = True
+    label_separation_fraction: float = 0.5
+    min_swing_stride_fraction: float | None = None
+    min_oscillation_amplitude_rad: float = math.radians(1.0)
+    min_travel_body_lengths: float = 1.0
+    min_window_strides: float = 3.0
+    min_samples_per_stride: float = 15.0
     gravity_m_per_s2: float = GRAVITY_M_PER_S2
+
+
+class GaitReliabilityWarning(UserWarning):
+    """Stride metrics computed from too short a window or too low a sampling rate."""
 
 
 @dataclass(frozen=True)
@@ -163,8 +202,10 @@ class Oscillation:
 
     Attributes:
         amplitude: half the 2nd-to-98th percentile range, in the signal's unit.
-        frequency_hz: from the upward crossings of the centred signal [Hz] (NaN if < 1 cycle).
-        amplitude_ratio: amplitude of the second half of the window / first half.
+        frequency_hz: from the upward crossings of the centred signal [Hz] (NaN if < 1 cycle
+            or the amplitude is not above the minimum: nothing oscillates).
+        amplitude_ratio: amplitude of the second half of the window / first half (NaN when
+            the amplitude is not above the minimum).
         sustained: at least two cycles, amplitude above the minimum and a ratio not below
             the sustain threshold (it does not decay).
     """
@@ -379,15 +420,62 @@ def debounce(state: npt.ArrayLike, min_samples: int) -> BoolArray:
     return np.repeat(values[keep], [length[i] for i in keep])
 
 
-def stance_from_contacts(
-    force_N: npt.ArrayLike, threshold_N: float, min_phase_samples: int
+def _runs(state: BoolArray) -> tuple[IntArray, IntArray]:
+    """Start and stop indices ``[start, stop)`` of the True runs of a 1-D boolean series."""
+    edges = np.flatnonzero(np.diff(np.concatenate(([0], state.astype(np.int8), [0]))))
+    return edges[::2], edges[1::2]
+
+
+def contact_stance(
+    contact: npt.ArrayLike, min_gap_samples: int, min_phase_samples: int
 ) -> BoolArray:
-    """Stance from the foot normal contact force, debounced.
+    """Stance of one foot from its raw contact: gaps inside a stance are bridged.
+
+    A gap (run of no contact between two contacts) shorter than ``min_gap_samples`` is part
+    of the stance, so a touchdown is a contact onset after a gap of at least
+    ``min_gap_samples`` and the stance lasts until the last contact before the next such
+    gap. Then stance runs shorter than ``min_phase_samples`` (isolated touches during a
+    swing) are dropped. Gaps at the ends of the record are kept as they are.
+
+    Args:
+        contact: raw contact (force above threshold) of one foot, shape (n,).
+        min_gap_samples: shortest swing [samples].
+        min_phase_samples: shortest stance [samples].
+
+    Returns:
+        Stance, shape (n,).
+    """
+    s = np.array(contact, dtype=bool)
+    if s.ndim != 1:
+        raise ValueError(f"contact_stance needs a 1-D series, got shape {s.shape}")
+    starts, stops = _runs(s)
+    for gap_start, gap_stop in zip(stops[:-1], starts[1:], strict=True):
+        if gap_stop - gap_start < min_gap_samples:
+            s[gap_start:gap_stop] = True
+    starts, stops = _runs(s)
+    for a, b in zip(starts, stops, strict=True):
+        if b - a < min_phase_samples:
+            s[a:b] = False
+    return s
+
+
+def stance_from_contacts(
+    force_N: npt.ArrayLike,
+    threshold_N: float,
+    min_phase_samples: int,
+    min_gap_samples: int | None = None,
+) -> BoolArray:
+    """Stance from the foot normal contact force.
+
+    Without ``min_gap_samples``: the raw contact is debounced symmetrically (no stance or
+    swing phase shorter than ``min_phase_samples``, :func:`debounce`). With it: gaps shorter
+    than ``min_gap_samples`` are bridged and shorter stances dropped (:func:`contact_stance`).
 
     Args:
         force_N: normal contact force per leg [N], shape (n, legs) (NaN = no contact).
-        threshold_N: stance while the force exceeds this [N].
-        min_phase_samples: no stance or swing phase shorter than this survives [samples].
+        threshold_N: contact while the force exceeds this [N].
+        min_phase_samples: shortest stance (and, without ``min_gap_samples``, swing) [samples].
+        min_gap_samples: shortest swing [samples], or None.
 
     Returns:
         Stance per leg, shape (n, legs).
@@ -396,7 +484,13 @@ def stance_from_contacts(
     if f.ndim != 2:
         raise ValueError(f"force_N must have shape (n, legs), got shape {f.shape}")
     raw = np.nan_to_num(f, nan=-np.inf) > threshold_N
-    return np.stack([debounce(raw[:, j], min_phase_samples) for j in range(f.shape[1])], axis=1)
+    if min_gap_samples is None:
+        cols = [debounce(raw[:, j], min_phase_samples) for j in range(f.shape[1])]
+    else:
+        cols = [
+            contact_stance(raw[:, j], min_gap_samples, min_phase_samples) for j in range(f.shape[1])
+        ]
+    return np.stack(cols, axis=1)
 
 
 def lift_thresholds(
@@ -772,10 +866,13 @@ def mirror_offsets(offsets_cycles: Sequence[float]) -> tuple[float, ...]:
 
 
 def template_distance(rel_phase_rad: npt.ArrayLike, offsets_cycles: Sequence[float]) -> float:
-    """RMS circular difference [rad] between measured phases vs L1 and a template.
+    """RMS circular difference [rad] between measured phases and a template, after the best
+    common phase shift.
 
-    ``d = sqrt(mean_{j != L1} wrap(phi_j - 2 pi o_j)^2)`` over the five legs other than L1
-    (phi_L1 = 0 by definition). 0 = identical; an unrelated pattern is ~1.8 rad (pi/sqrt 3).
+    ``d = min_c sqrt(mean_j wrap(phi_j - 2 pi o_j - c)^2)`` over all six legs: a gait pattern
+    is defined up to a common phase, so no leg (the reference leg L1 included) weighs more
+    than another. The minimising shift is found exactly: it is the arithmetic mean of the
+    residuals unwrapped at one of the six gaps between them. 0 = identical.
 
     Args:
         rel_phase_rad: measured mean phase of each leg relative to L1 [rad], shape (6,).
@@ -788,31 +885,85 @@ def template_distance(rel_phase_rad: npt.ArrayLike, offsets_cycles: Sequence[flo
     o = np.asarray(offsets_cycles, dtype=float)
     if phi.shape != (N_LEGS,) or o.shape != (N_LEGS,):
         raise ValueError(f"template_distance needs two arrays of shape ({N_LEGS},)")
-    d = wrap(phi[1:] - TWO_PI * o[1:])
-    return float(np.sqrt(np.mean(d**2)))
+    if not np.isfinite(phi).all():
+        return math.nan
+    residual = wrap(phi - TWO_PI * o)
+    ordered = np.sort(residual)
+    best = math.inf
+    for k in range(N_LEGS):
+        shift = float(np.mean(np.concatenate([ordered[k:], ordered[:k] + TWO_PI])))
+        best = min(best, float(np.sqrt(np.mean(wrap(residual - shift) ** 2))))
+    return best
+
+
+def _template_variants(name: str, mirror: bool) -> list[tuple[float, ...]]:
+    offsets = TEMPLATES[name]
+    return [offsets, mirror_offsets(offsets)] if mirror else [offsets]
+
+
+def template_separation(mirror: bool = GaitSettings.mirror_templates) -> float:
+    """Distance [rad] between the two nearest different templates (:func:`template_distance`).
+
+    With mirror images (each template stands for itself and its mirror image) this is the
+    distance between the tripod and the tetrapod, and between the tetrapod and the wave:
+    1.003 rad; without mirroring the same.
+    """
+    best = math.inf
+    for a, b in itertools.combinations(TEMPLATES, 2):
+        for va in _template_variants(a, mirror):
+            for vb in _template_variants(b, mirror):
+                best = min(best, template_distance(TWO_PI * np.asarray(va), vb))
+    return best
+
+
+def label_max_distance(settings: GaitSettings | None = None) -> float:
+    """Largest template distance [rad] that still gives a gait label:
+    ``settings.label_separation_fraction * template_separation(settings.mirror_templates)``
+    (0.50 rad with the defaults)."""
+    cfg = GaitSettings() if settings is None else settings
+    return cfg.label_separation_fraction * template_separation(cfg.mirror_templates)
 
 
 def nearest_template(
-    rel_phase_rad: npt.ArrayLike, mirror: bool = GaitSettings.mirror_templates
+    rel_phase_rad: npt.ArrayLike,
+    mirror: bool = GaitSettings.mirror_templates,
+    max_distance_rad: float | None = None,
 ) -> tuple[str, float, dict[str, float]]:
-    """Nearest gait template to the measured phases vs L1.
+    """Gait label from the nearest template to the measured phases vs L1.
 
     Args:
         rel_phase_rad: measured mean phase of each leg relative to L1 [rad], shape (6,).
         mirror: a template's distance is the smaller of the template and its mirror image.
+        max_distance_rad: farther than this from the nearest template, the label is
+            ``"unclassified"``; None: :func:`label_max_distance` of the default settings
+            (half the distance between the two nearest templates, 0.50 rad).
 
     Returns:
-        (label, distance_rad, {template: distance_rad}); label 'none' and NaN distances if
-        any measured phase is undefined.
+        (label, distance_rad, {template: distance_rad}) with the distance to the nearest
+        template (also when unclassified); label 'none' and NaN distances if any measured
+        phase is undefined. Use :func:`nearest_template_name` for the nearest template's name.
     """
     distances: dict[str, float] = {}
-    for name, offsets in TEMPLATES.items():
-        variants = [offsets, mirror_offsets(offsets)] if mirror else [offsets]
+    for name in TEMPLATES:
+        variants = _template_variants(name, mirror)
         distances[name] = min(template_distance(rel_phase_rad, v) for v in variants)
     if not all(math.isfinite(d) for d in distances.values()):
         return "none", math.nan, {name: math.nan for name in TEMPLATES}
-    label = min(distances, key=lambda name: distances[name])
-    return label, distances[label], distances
+    nearest = min(distances, key=lambda name: distances[name])
+    limit = (
+        label_max_distance(GaitSettings(mirror_templates=mirror))
+        if max_distance_rad is None
+        else max_distance_rad
+    )
+    label = nearest if distances[nearest] <= limit else UNCLASSIFIED
+    return label, distances[nearest], distances
+
+
+def nearest_template_name(distances: Mapping[str, float]) -> str | None:
+    """The template with the smallest distance, or None if any distance is undefined."""
+    if not distances or not all(math.isfinite(d) for d in distances.values()):
+        return None
+    return min(distances, key=lambda name: distances[name])
 
 
 def swings(time_s: npt.ArrayLike, stance: npt.ArrayLike) -> FloatArray:
@@ -995,7 +1146,8 @@ def muscle_positive_work(
     muscle length, negative = shortening. The power the muscle delivers to the body is
     ``P = F * ds/dt`` [W] (MuJoCo's actuator power ``actuator_force * actuator_velocity``):
     positive when pulling while shortening, negative when pulling while being stretched.
-    With the tension T = -F >= 0 this is GAIT_METRICS' ``-F * ds/dt`` written for F = T.
+    With the tension T = -F >= 0 this is ``T * (-ds/dt)``, the positive power of a muscle
+    that shortens under tension (``docs/metrics.md``).
     The positive work is ``sum_m integral max(0, F_m ds_m/dt) dt`` (trapezoid rule), each
     muscle clipped separately (no credit for negative work).
 
@@ -1012,11 +1164,21 @@ def muscle_positive_work(
 
 
 def cost_of_transport(
-    work_J: float, mass_kg: float, distance_m: float, gravity_m_per_s2: float = GRAVITY_M_PER_S2
+    work_J: float,
+    mass_kg: float,
+    distance_m: float,
+    gravity_m_per_s2: float = GRAVITY_M_PER_S2,
+    min_distance_m: float = 1e-6,
 ) -> float:
-    """Dimensionless cost of transport ``work / (mass * g * |distance|)``; NaN if the distance
-    is below 1 um or the work is NaN."""
-    if not (math.isfinite(work_J) and math.isfinite(distance_m)) or abs(distance_m) < 1e-6:
+    """Dimensionless cost of transport ``work / (mass * g * |distance|)``.
+
+    NaN if ``|distance|`` is below ``min_distance_m`` [m] (the robot has not travelled; the
+    hexapod analysis uses ``GaitSettings.min_travel_body_lengths`` body lengths) or the work
+    or the distance is NaN.
+    """
+    if not (math.isfinite(work_J) and math.isfinite(distance_m)) or abs(distance_m) < max(
+        min_distance_m, 1e-12
+    ):
         return math.nan
     return work_J / (mass_kg * gravity_m_per_s2 * abs(distance_m))
 
@@ -1044,9 +1206,11 @@ def oscillation(
     Amplitude = half the 2nd-to-98th percentile range (0.998 A for a sinusoid of amplitude
     A). Frequency: the signal is centred on the middle of that range and its upward
     crossings of +amplitude/4 after a visit below -amplitude/4 are timed (linear
-    interpolation); f = (crossings - 1) / (last - first crossing time). Sustained = at
-    least two cycles, amplitude > ``min_amplitude`` and the amplitude of the second half of
-    the samples is at least ``sustain_ratio`` times that of the first half.
+    interpolation); f = (crossings - 1) / (last - first crossing time). A signal whose
+    amplitude is not above ``min_amplitude`` does not oscillate: its frequency and amplitude
+    ratio are NaN (the crossings of a still signal only time its numerical noise).
+    Sustained = at least two cycles, amplitude > ``min_amplitude`` and the amplitude of the
+    second half of the samples is at least ``sustain_ratio`` times that of the first half.
 
     Args:
         signal: shape (n,), any unit.
@@ -1059,10 +1223,11 @@ def oscillation(
     amp = _half_range(x)
     half = x.size // 2
     a1, a2 = _half_range(x[:half]), _half_range(x[half:])
-    ratio = a2 / a1 if a1 > 0 else math.nan
+    oscillates = amp > max(min_amplitude, 0.0)
+    ratio = a2 / a1 if a1 > 0 and oscillates else math.nan
     freq = math.nan
     n_cycles = 0
-    if amp > 0:
+    if oscillates:
         p2, p98 = np.percentile(x, [2.0, 98.0])
         xc = x - 0.5 * (p2 + p98)
         h = 0.25 * amp
@@ -1130,6 +1295,61 @@ def _per_leg(values: Sequence[float] | FloatArray) -> dict[str, float]:
     return {leg: float(v) for leg, v in zip(LEGS, values, strict=True)}
 
 
+def protraction_frequency(
+    time_s: npt.ArrayLike, protraction_rad: npt.ArrayLike, min_amplitude_rad: float
+) -> float:
+    """Median over legs of the protraction oscillation frequency [Hz] (:func:`oscillation`).
+
+    Legs whose amplitude is not above ``min_amplitude_rad`` or that complete less than one
+    cycle are left out; NaN if no leg oscillates.
+
+    Args:
+        time_s: sample times [s], shape (n,).
+        protraction_rad: protraction angle per leg [rad], shape (n, legs).
+    """
+    t = _check_time(time_s)
+    prot = _check_shape("protraction_rad", protraction_rad, t.size, None)
+    freqs = [
+        oscillation(prot[:, j], t, min_amplitude=min_amplitude_rad).frequency_hz
+        for j in range(prot.shape[1])
+    ]
+    finite = [f for f in freqs if math.isfinite(f) and f > 0]
+    return float(np.median(finite)) if finite else math.nan
+
+
+@dataclass(frozen=True)
+class _Reliability:
+    window_strides: float
+    samples_per_stride: float
+    reliable: bool | None
+    notes: list[str]
+
+
+def _stride_reliability(
+    window_s: float, dt_s: float, stride_period_s: float, cfg: GaitSettings
+) -> _Reliability:
+    """Whether the window and the sampling rate support stride metrics (see GaitSettings)."""
+    if not (math.isfinite(stride_period_s) and stride_period_s > 0):
+        return _Reliability(math.nan, math.nan, None, ["no leg oscillates: no stride period"])
+    strides = window_s / stride_period_s
+    per_stride = stride_period_s / dt_s
+    notes = []
+    if strides < cfg.min_window_strides:
+        notes.append(
+            f"the window ({window_s:.2f} s) spans {strides:.1f} stride periods "
+            f"(< {cfg.min_window_strides:g}): stride metrics (R_tri, TCS, phases, duty "
+            "factors, gait label) are unreliable"
+        )
+    if per_stride < cfg.min_samples_per_stride:
+        notes.append(
+            f"the log rate ({1.0 / dt_s:.3g} Hz) gives {per_stride:.1f} samples per stride "
+            f"(< {cfg.min_samples_per_stride:g}; at least "
+            f"{cfg.min_samples_per_stride / stride_period_s:.3g} Hz for this gait): event "
+            "times are quantised to one sample, stride metrics are unreliable"
+        )
+    return _Reliability(strides, per_stride, not notes, notes)
+
+
 def analyse_hexapod(
     time_s: npt.ArrayLike,
     protraction_rad: npt.ArrayLike,
@@ -1163,8 +1383,20 @@ def analyse_hexapod(
     dt = _sample_period(t)
     min_samples = max(1, int(round(cfg.min_phase_s / dt)))
 
+    # stride period: the protraction rhythm in the window, else (legs that move in a window
+    # too short to time them) over the whole record
+    f_prot = protraction_frequency(t[i0:i1], prot[i0:i1], cfg.min_oscillation_amplitude_rad)
+    f_rhythm = f_prot
+    moving = any(
+        _half_range(prot[i0:i1, j]) > cfg.min_oscillation_amplitude_rad for j in range(N_LEGS)
+    )
+    if not math.isfinite(f_rhythm) and moving:
+        f_rhythm = protraction_frequency(t, prot, cfg.min_oscillation_amplitude_rad)
+    stride_period = 1.0 / f_rhythm if math.isfinite(f_rhythm) else math.nan
+
     # stance
     threshold: float | None = None
+    min_swing_s: float | None = None
     if contact_force_N is not None:
         contacts = _check_shape("contact_force_N", contact_force_N, n, N_LEGS)
         threshold = (
@@ -1172,7 +1404,13 @@ def analyse_hexapod(
             if contact_threshold_N is not None
             else cfg.contact_threshold_fraction * mass_kg * cfg.gravity_m_per_s2 / N_LEGS
         )
-        stance = stance_from_contacts(contacts, threshold, min_samples)
+        min_gap: int | None = None
+        if cfg.min_swing_stride_fraction is not None and math.isfinite(stride_period):
+            min_gap = max(
+                min_samples, int(round(cfg.min_swing_stride_fraction * stride_period / dt))
+            )
+            min_swing_s = min_gap * dt
+        stance = stance_from_contacts(contacts, threshold, min_samples, min_gap)
         source = "contacts"
     else:
         low, high = lift_thresholds(
@@ -1194,9 +1432,13 @@ def analyse_hexapod(
     order = tripod_order(w_phase)
     order_analytic = tripod_order(a_phase[i0:i1])
     mean_rel, plv = relative_phase_matrix(w_phase)
-    label, distance, distances = nearest_template(mean_rel[0], cfg.mirror_templates)
+    max_distance = label_max_distance(cfg)
+    label, distance, distances = nearest_template(mean_rel[0], cfg.mirror_templates, max_distance)
     tcs = tripod_coordination_strength(t, stance, float(t[i0]), float(t[i1 - 1]))
     classes = gait_class_fractions(stance[i0:i1])
+    rel = _stride_reliability(float(t[i1 - 1] - t[i0]), dt, stride_period, cfg)
+    for note in rel.notes if rel.reliable is False else []:
+        warnings.warn(note, GaitReliabilityWarning, stacklevel=2)
 
     metrics: dict[str, Any] = {
         "legs": list(LEGS),
@@ -1204,6 +1446,13 @@ def analyse_hexapod(
         "stance_source": source,
         "contact_threshold_N": threshold,
         "min_phase_samples": min_samples,
+        "min_swing_s": min_swing_s,
+        "protraction_frequency_hz": f_prot,
+        "stride_period_s": stride_period,
+        "window_strides": rel.window_strides,
+        "samples_per_stride": rel.samples_per_stride,
+        "stride_metrics_reliable": rel.reliable,
+        "stride_metrics_notes": rel.notes,
         "phase_defined_fraction": order.defined_fraction,
         "r_tri": order.r_tri,
         "r_a": order.r_a,
@@ -1214,7 +1463,9 @@ def analyse_hexapod(
         "tcs_steps": tcs.steps,
         "tcs_qualifying_steps": tcs.qualifying_steps,
         "gait_label": label,
+        "nearest_template": nearest_template_name(distances),
         "template_distance_rad": distance,
+        "template_label_max_distance_rad": max_distance,
         "template_distances_rad": distances,
         "gait_class_fraction": classes,
         "stride_frequency_hz": _per_leg(freqs),
@@ -1249,7 +1500,14 @@ def analyse_hexapod(
             "heading_change_deg": motion.get("heading_change_deg", math.nan),
             "lateral_drift_m": motion.get("lateral_drift_m", math.nan),
             "muscle_work_J": work,
-            "cost_of_transport": cost_of_transport(work, mass_kg, distance_m, cfg.gravity_m_per_s2),
+            "min_travel_m": cfg.min_travel_body_lengths * body_length_m,
+            "cost_of_transport": cost_of_transport(
+                work,
+                mass_kg,
+                distance_m,
+                cfg.gravity_m_per_s2,
+                min_distance_m=cfg.min_travel_body_lengths * body_length_m,
+            ),
         }
     )
     window = np.zeros(n, dtype=bool)
@@ -1306,16 +1564,24 @@ def hexapod_metrics(
 
         - ``legs``: the leg order; ``window_s``: [first, last] sample time of the window [s];
           ``stance_source``: 'contacts' or 'lift'; ``contact_threshold_N`` (None for lift);
-          ``min_phase_samples``: debouncing [samples];
+          ``min_phase_samples``: shortest stance (lift: also swing) [samples];
+          ``min_swing_s``: contact gaps shorter than this are inside a stance [s] (None:
+          symmetric debouncing); ``protraction_frequency_hz``: median protraction
+          frequency in the window [Hz]; ``stride_period_s``: the stride period these use [s];
+          ``window_strides``, ``samples_per_stride``, ``stride_metrics_reliable``,
+          ``stride_metrics_notes``: whether window and log rate support stride metrics
+          (a :class:`GaitReliabilityWarning` is emitted when not);
           ``phase_defined_fraction``: window fraction with all six event phases defined.
         - ``r_tri``, ``r_a``, ``r_b``: order parameters [0, 1] from the event phase (0 if the
           phase is never defined); ``tripod_phase_deg``: mean arg Z_A - arg Z_B in
           [0, 360), ideal 180; ``r_tri_analytic``: R_tri from the Hilbert phase (check).
         - ``tcs_mean`` [0, 1], ``tcs_steps``, ``tcs_qualifying_steps`` (t2 > 0): see
           :func:`tripod_coordination_strength`.
-        - ``gait_label``: 'tripod', 'tetrapod', 'wave' or 'none' (a phase undefined);
-          ``template_distance_rad``: RMS circular distance to it; ``template_distances_rad``:
-          {template: distance} (see :func:`template_distance`).
+        - ``gait_label``: 'tripod', 'tetrapod', 'wave', 'unclassified' (farther than
+          ``template_label_max_distance_rad`` from every template) or 'none' (a phase
+          undefined); ``nearest_template``; ``template_distance_rad``: RMS circular distance
+          to it; ``template_distances_rad``: {template: distance} (see
+          :func:`template_distance`).
         - ``gait_class_fraction``: {tripod, tetrapod, grounded, airborne, other} fractions.
         - ``stride_frequency_hz``, ``stride_count``, ``duty_factor`` (median per stride),
           ``duty_factor_mean``: {leg: ...}.
@@ -1327,7 +1593,8 @@ def hexapod_metrics(
           ``heading_drift_deg_per_s`` (positive = turning left), ``heading_change_deg``: see
           :func:`body_motion`.
         - ``muscle_work_J``: positive muscle work in the window (:func:`muscle_positive_work`);
-          ``cost_of_transport``: work / (mass g |forward distance|).
+          ``min_travel_m``: shortest forward distance with a cost of transport [m];
+          ``cost_of_transport``: work / (mass g |forward distance|), None below it.
     """
     return analyse_hexapod(
         time_s,

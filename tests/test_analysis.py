@@ -131,16 +131,13 @@ def test_hexapod_walks_a_tripod(hexapod) -> None:
     assert _circular_diff_deg(hexapod["tripod_phase_deg"], 180.0) < 30.0
     assert hexapod["forward_speed_m_per_s"] > 0.0
     assert hexapod["cost_of_transport"] > 0.0
-    assert hexapod["debounce_s"] >= gait.GaitSettings().min_phase_s
+    assert hexapod["min_swing_s"] == pytest.approx(
+        analysis.MIN_SWING_STRIDE_FRACTION * hexapod["stride_period_s"], abs=0.006
+    )
+    assert hexapod["stride_metrics_reliable"] is True
 
 
-def _documented_keys() -> set[str]:
-    assert analysis.__doc__ is not None
-    return set(re.findall(r"``([a-z_A-Z]+)``", analysis.__doc__))
-
-
-def test_metrics_json_has_the_documented_keys(hexapod_log, joint_log, leg_log, tmp_path) -> None:
-    documented = _documented_keys()
+def test_metrics_json_has_the_listed_keys(hexapod_log, joint_log, leg_log, tmp_path) -> None:
     for kind, log in (("hexapod", hexapod_log), ("joint", joint_log), ("leg", leg_log)):
         result = analyze_log(log, tmp_path / kind, figures=False)
         assert result.kind == kind
@@ -148,7 +145,6 @@ def test_metrics_json_has_the_documented_keys(hexapod_log, joint_log, leg_log, t
         on_disk = json.loads(result.metrics_path.read_text())
         assert on_disk == result.metrics
         assert set(on_disk) == set(METRIC_KEYS[kind]), kind
-        assert set(METRIC_KEYS[kind]) <= documented, set(METRIC_KEYS[kind]) - documented
         assert on_disk["kind"] == kind and on_disk["complete"] is True
         assert on_disk["log"] == str(log)
         assert on_disk["experiment"] == log.stem
@@ -357,3 +353,114 @@ def test_log_cut_before_any_message_is_a_log_format_error(joint_log, tmp_path) -
     cut.write_bytes(joint_log.read_bytes()[:200])
     with pytest.warns(LogRecoveryWarning), pytest.raises(LogFormatError, match="no topics"):
         analyze_log(cut, tmp_path / "out", figures=False)
+
+
+# ---------------------------------------------------------------------- what is not measured
+
+# A swing: a contact gap of at least this fraction of the stride (docs/metrics.md: the
+# hind feet chatter for ~0.1 s at the end of stance, gaps of 10-30 ms, and bounce on landing).
+REFERENCE_SWING_FRACTION = 0.2
+
+
+def _reference_duty_factor(time_s: np.ndarray, force_N: np.ndarray, threshold_N: float) -> float:
+    """Median over strides of (last contact before the swing - touchdown) / stride period,
+    straight from the raw contact force of one foot."""
+    on = force_N > threshold_N
+    edges = np.flatnonzero(np.diff(np.concatenate(([0], on.astype(np.int8), [0]))))
+    starts, stops = edges[::2], edges[1::2]  # contact runs [start, stop)
+    gaps = time_s[np.minimum(starts[1:], time_s.size - 1)] - time_s[stops[:-1] - 1]
+    onsets_after_gap = time_s[starts[1:]]
+    period = float(np.median(np.diff(onsets_after_gap[gaps > 0.5])))  # clear swings only
+    swing = gaps >= REFERENCE_SWING_FRACTION * period
+    touchdowns = starts[1:][swing]  # contact onset after a swing-long gap
+    last_contact = stops[:-1][swing] - 1  # the last contact sample before that gap
+    duties = []
+    for k in range(touchdowns.size - 1):
+        td, nxt = touchdowns[k], touchdowns[k + 1]
+        end = last_contact[k + 1]  # the last contact before the gap ending at nxt
+        duties.append(
+            (time_s[end] - time_s[td] + (time_s[1] - time_s[0])) / (time_s[nxt] - time_s[td])
+        )
+    return float(np.median(duties))
+
+
+def test_hind_leg_stance_lasts_until_the_foot_leaves_the_ground(hexapod_log, hexapod) -> None:
+    """Duty factor of the hind legs = touchdown to the last contact before the swing."""
+    log = read_log(hexapod_log, ["/contacts"])
+    contacts = log.stream("/contacts")
+    t = contacts.time_s
+    start, end = hexapod["window_s"]
+    w = (t >= start) & (t <= end)
+    for leg in ("L3", "R3"):
+        force = contacts.fields["normal_force"][:, contacts.names.index(leg)]
+        ref = _reference_duty_factor(t[w], force[w], hexapod["contact_threshold_N"])
+        assert 0.45 < ref < 0.55, leg  # about half the stride on the ground
+        assert hexapod["duty_factor"][leg] == pytest.approx(ref, abs=0.05), leg
+
+
+def test_short_window_warns_and_is_flagged(hexapod_log) -> None:
+    with pytest.warns(gait.GaitReliabilityWarning, match="stride periods"):
+        result = analyze_log(hexapod_log, start_s=29.0, figures=False, write=False)
+    m = result.metrics
+    assert m["stride_metrics_reliable"] is False and m["window_strides"] < 3
+    assert result.metrics_path is None
+    table = format_table(m)
+    assert "UNRELIABLE" in table and "WARNING" in table
+    assert m["cost_of_transport"] is None  # 0.1 m of travel: less than a body length
+
+
+def test_still_joint_has_no_frequency(tmp_path_factory) -> None:
+    log = _simulate(tmp_path_factory, "single_joint", ["neuron.w_s=0", "duration_s=6"])
+    m = analyze_log(log, figures=False, write=False).metrics
+    assert m["joint_amplitude_deg"]["hinge"] < 1.0
+    assert m["joint_frequency_hz"]["hinge"] is None
+    assert m["joint_amplitude_ratio"]["hinge"] is None
+    assert m["joint_sustained"]["hinge"] is False
+
+
+def test_no_feedback_has_no_cost_of_transport(tmp_path_factory) -> None:
+    log = _simulate(tmp_path_factory, "hexapod_no_feedback", ["duration_s=6"])
+    m = analyze_log(log, figures=False, write=False).metrics
+    assert m["muscle_work_J"] > 0.0 and abs(m["forward_distance_m"]) < 0.01
+    assert m["cost_of_transport"] is None
+    assert m["protraction_frequency_hz"] is None and m["stride_period_s"] is None
+    assert m["gait_label"] == "none"
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", [1, 2])
+def test_without_interleg_coupling_no_tripod_label(tmp_path_factory, seed) -> None:
+    """Seeds 1 and 2 are nearest the tripod, but as far from it as the tetrapod is."""
+    log = _simulate(tmp_path_factory, "hexapod_no_interleg", [f"seed={seed}"])
+    m = analyze_log(log, figures=False, write=False).metrics
+    assert m["gait_label"] != "tripod"
+    assert m["template_distance_rad"] > m["template_label_max_distance_rad"]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", [5, 6, 7, 8, 9])
+def test_tripod_seeds_keep_the_tripod_label(tmp_path_factory, seed) -> None:
+    log = _simulate(tmp_path_factory, "hexapod_tripod", [f"seed={seed}"])
+    m = analyze_log(log, figures=False, write=False).metrics
+    assert m["gait_label"] == "tripod" and m["r_tri"] > 0.95
+
+
+# Touchdowns are known to one sample: at N samples per stride that lowers R_tri by about
+# 0.91 / N^2 (docs/metrics.md); 20 Hz gives N ~ 20, a bias of ~0.002. Tolerance: 0.01.
+RATE_TOLERANCE_R_TRI = 0.01
+
+
+@pytest.mark.slow
+def test_r_tri_does_not_depend_on_the_log_rate(tmp_path_factory, hexapod) -> None:
+    log20 = _simulate(tmp_path_factory, "hexapod_tripod", ["duration_s=30", "log.rate_hz=20"])
+    m20 = analyze_log(log20, figures=False, write=False).metrics
+    assert m20["sample_rate_hz"] == pytest.approx(20.0)
+    assert m20["stride_metrics_reliable"] is True
+    assert m20["r_tri"] == pytest.approx(hexapod["r_tri"], abs=RATE_TOLERANCE_R_TRI)
+    assert m20["gait_label"] == "tripod"
+    for leg in ("L3", "R3"):
+        assert m20["duty_factor"][leg] == pytest.approx(hexapod["duty_factor"][leg], abs=0.07)
+    log10 = _simulate(tmp_path_factory, "hexapod_tripod", ["duration_s=30", "log.rate_hz=10"])
+    with pytest.warns(gait.GaitReliabilityWarning, match="samples per stride"):
+        m10 = analyze_log(log10, figures=False, write=False).metrics
+    assert m10["stride_metrics_reliable"] is False

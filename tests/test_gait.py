@@ -1,4 +1,4 @@
-"""Gait metrics tested on synthetic legs with known answers (shared/GAIT_METRICS.md)."""
+"""Gait metrics tested on synthetic legs with known answers (definitions: docs/metrics.md)."""
 
 from __future__ import annotations
 
@@ -421,8 +421,13 @@ def test_templates_are_their_own_nearest_template() -> None:
     # the wave and the tripod are mirror-symmetric; the tetrapod is not
     assert gait.mirror_offsets(TEMPLATES["wave"]) == pytest.approx(TEMPLATES["wave"])
     assert gait.mirror_offsets(TEMPLATES["tripod"]) == pytest.approx(TEMPLATES["tripod"])
-    label, _, _ = gait.nearest_template(2 * np.pi * np.array(MIRROR_TETRAPOD), mirror=False)
-    assert label == "wave"  # why mirroring is on by default
+    label, distance, distances = gait.nearest_template(
+        2 * np.pi * np.array(MIRROR_TETRAPOD), mirror=False
+    )
+    # why mirroring is on by default: unmirrored, the mirrored tetrapod is as far from every
+    # template as two templates are from each other, so it gets no label
+    assert label == gait.UNCLASSIFIED
+    assert distance >= gait.template_separation() - 1e-12
     label, _, _ = gait.nearest_template(np.array([0, 1, 2, np.nan, 0, 1]))
     assert label == "none"
 
@@ -519,3 +524,111 @@ def test_relative_phase_of_flat_signal_is_undefined() -> None:
     t = np.arange(0.0, 4.0, 0.01)
     rel = gait.relative_phase(np.sin(t), np.zeros_like(t), t)
     assert math.isnan(rel.lag_deg) and math.isnan(rel.plv)
+
+
+# ---------------------------------------------------------------------- what is not measured
+
+
+def test_template_separation_sets_the_label_radius() -> None:
+    """The nearest two templates are (pi/6) sqrt(11/3) rad apart; a label needs half that.
+
+    Tripod - tetrapod residuals are (0, 1/6, 1/3, -1/6, 0, 1/6) cycles; the best common
+    shift is their mean 1/12, which leaves (-1, 1, 3, -3, -1, 1)/12 with a mean square of
+    22/864 cycles^2: d = 2 pi sqrt(22/864) = (pi/6) sqrt(11/3) = 1.003 rad."""
+    sep = gait.template_separation()
+    assert sep == pytest.approx(math.pi / 6 * math.sqrt(11 / 3), rel=1e-12)
+    assert gait.label_max_distance() == pytest.approx(0.5 * sep)
+    tripod = 2 * np.pi * np.array(TEMPLATES["tripod"])
+    spread = np.array([0, 1, -1, 1, -1, 1])
+    # five legs 40 deg off the tripod: after the best common shift (the mean, 6.7 deg) the
+    # RMS difference is 35.9 deg (0.63 rad): nearest the tripod, but no tripod
+    label, distance, distances = gait.nearest_template(tripod + np.radians(40.0) * spread)
+    assert min(distances, key=distances.get) == "tripod"
+    shifted = np.radians(40.0) * (spread - spread.mean())
+    assert label == gait.UNCLASSIFIED
+    assert distance == pytest.approx(np.sqrt(np.mean(shifted**2)), rel=1e-12)
+    # a common phase shift of every leg is no departure from the pattern
+    same, d_same, _ = gait.nearest_template(gait.wrap(tripod + 0.7))
+    assert same == "tripod" and d_same == pytest.approx(0.0, abs=1e-12)
+    # five legs 25 deg off (0.39 rad after the shift) still are a tripod
+    assert gait.nearest_template(tripod + np.radians(25.0) * spread)[0] == "tripod"
+
+
+def test_unclassified_gait_in_the_metrics() -> None:
+    """Legs stepping at random phases: the nearest template is reported, the label is not."""
+    rng = np.random.default_rng(11)
+    offsets = (0.0, *rng.random(5))
+    m = synthetic_gait(tuple(offsets), 0.5, seed=4).metrics()
+    assert m["template_distance_rad"] > m["template_label_max_distance_rad"]
+    assert m["gait_label"] == gait.UNCLASSIFIED
+    assert m["nearest_template"] in TEMPLATES
+
+
+def test_contact_gaps_shorter_than_a_swing_stay_in_the_stance() -> None:
+    """A landing bounce and end-of-stance chatter are inside one stance."""
+    raw = np.zeros(300, dtype=bool)
+    raw[20:26] = True  # landing: contact, bounce off for 6 samples, then down
+    raw[32:60] = True
+    raw[62:63] = raw[65:66] = raw[69:70] = True  # chatter: short contacts, short gaps
+    raw[150:151] = True  # one isolated touch in the middle of the swing
+    raw[220:280] = True  # next stance
+    stance = gait.contact_stance(raw, min_gap_samples=20, min_phase_samples=3)
+    expected = np.zeros(300, dtype=bool)
+    expected[20:70] = True
+    expected[220:280] = True
+    np.testing.assert_array_equal(stance, expected)
+    # the symmetric debounce ends the stance at the first gap of the chatter
+    debounced = gait.stance_from_contacts(raw[:, None].astype(float), 0.5, 3)[:, 0]
+    assert debounced[40] and not debounced[60:70].any()
+    both = gait.stance_from_contacts(raw[:, None].astype(float), 0.5, 3, min_gap_samples=20)
+    np.testing.assert_array_equal(both[:, 0], expected)
+
+
+def test_still_signal_has_no_frequency() -> None:
+    """Numerical noise of a still joint has crossings, but no oscillation frequency."""
+    rng = np.random.default_rng(12)
+    t = np.arange(0.0, 10.0, 0.01)
+    still = 0.3 + 1e-14 * rng.standard_normal(t.size)
+    assert math.isfinite(gait.oscillation(still, t).frequency_hz)  # noise crossings
+    osc = gait.oscillation(still, t, min_amplitude=math.radians(1.0))
+    assert math.isnan(osc.frequency_hz) and math.isnan(osc.amplitude_ratio)
+    moving = gait.oscillation(0.3 + 0.1 * np.sin(2 * np.pi * t), t, min_amplitude=0.01)
+    assert moving.frequency_hz == pytest.approx(1.0, rel=0.01)
+
+
+def test_cost_of_transport_needs_travel() -> None:
+    assert gait.cost_of_transport(1.0, 1.0, 0.3, min_distance_m=0.24) == pytest.approx(
+        1.0 / (9.81 * 0.3)
+    )
+    assert math.isnan(gait.cost_of_transport(1.0, 1.0, 0.2, min_distance_m=0.24))
+    assert math.isnan(gait.cost_of_transport(1.0, 1.0, -0.2, min_distance_m=0.24))
+
+
+def test_short_window_warns_and_is_flagged(tripod: Synthetic, tripod_metrics: dict) -> None:
+    assert tripod_metrics["stride_metrics_reliable"] is True
+    assert tripod_metrics["stride_metrics_notes"] == []
+    with pytest.warns(gait.GaitReliabilityWarning, match="stride periods"):
+        m = tripod.metrics(start_s=10.0, end_s=11.5)  # 1.5 s at 1.5 Hz: 2.25 strides
+    assert m["stride_metrics_reliable"] is False
+    assert m["window_strides"] == pytest.approx(2.25, rel=0.05)
+    assert len(m["stride_metrics_notes"]) == 1
+
+
+def test_low_sampling_rate_warns(tripod: Synthetic) -> None:
+    """At 10 Hz a 1.5 Hz stride has 6.7 samples (< 15)."""
+    k = slice(None, None, 10)
+    with pytest.warns(gait.GaitReliabilityWarning, match="samples per stride"):
+        m = gait.hexapod_metrics(
+            tripod.time_s[k],
+            tripod.protraction_rad[k],
+            tripod.lift_rad[k],
+            tripod.contact_force_N[k],
+            tripod.body_position_m[k],
+            tripod.body_quat_wxyz[k],
+            tripod.force_N[k],
+            tripod.velocity_m_per_s[k],
+            MASS_KG,
+            BODY_LENGTH_M,
+        )
+    assert m["stride_metrics_reliable"] is False
+    assert m["samples_per_stride"] == pytest.approx(100.0 / 15.0, rel=0.05)
