@@ -38,12 +38,18 @@ def test_tripod_neurons_are_attractoring(hexapod_yaml) -> None:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("seed", [0, 1, 2, 3, 4])
+@pytest.mark.parametrize("seed", range(10))
 def test_tripod_gait_emerges(tmp_path, seed) -> None:
     run, result, m, log = _run("hexapod_tripod.yaml", tmp_path, [f"seed={seed}"])
     assert result.status == "completed"  # no MuJoCo warning (it would stop the run)
     assert m["r_tri"] >= 0.9
     assert m["gait_label"] == "tripod"
+    assert m["stride_metrics_reliable"] is True
+    # the legs of a tripod swing together for most of their swing (TCS, Wosnitza et al.)
+    assert m["tcs_mean"] > 0.5 and m["tcs_qualifying_steps"] == m["tcs_steps"]
+    # stance about half the stride, as a tripod needs for three legs always on the ground
+    for leg in LEGS:
+        assert m["duty_factor"][leg] == pytest.approx(0.5, abs=0.1), leg
     for leg in LEGS:
         err = (m["relative_phase_deg"][leg] - IDEAL_DEG[leg] + 180.0) % 360.0 - 180.0
         assert abs(err) < 30.0, f"{leg}: {m['relative_phase_deg'][leg]:.0f} deg"

@@ -83,3 +83,33 @@ def test_nothing_points_outside_the_repository() -> None:
             if OUTSIDE.search(line):
                 offenders.append(f"{name}:{n}: {line.strip()}")
     assert not offenders, "\n".join(offenders)
+
+
+def test_readme_model_and_parameter_facts() -> None:
+    """The computed facts the README's prose states: Hopf margin, couplings, masses."""
+    from musclerun.body import Body
+    from musclerun.config import load_experiment
+    from musclerun.expand import resolve
+    from musclerun.neuron import hopf_margin
+
+    text = " ".join(README.read_text().split())
+    exp = load_experiment(ROOT / "experiments" / "hexapod_tripod.yaml")
+    margin = float(hopf_margin(resolve(exp).neuron).min())
+    assert f"attractoring, margin {margin:.2f}" in text
+    groups = {g.name: g.beta for g in exp.coupling.groups}
+    assert f"alpha {exp.coupling.alpha:g} within a leg along `[up, back, down, fwd]`" in text
+    assert f"beta {groups['ipsilateral']:g} between ipsilateral neighbours" in text
+    assert f"beta {groups['contralateral']:g} between left and right" in text
+    body = Body(ROOT / "models" / "hexapod.xml")
+    assert f"total mass {body.mass_kg:.1f} kg" in text
+    assert f"body length {body.body_length_m:.2f} m" in text
+
+
+def test_readme_metric_thresholds_are_the_code_s() -> None:
+    from musclerun import gait
+
+    text = " ".join(README.read_text().split())
+    settings = gait.GaitSettings()
+    assert f"two nearest templates ({gait.label_max_distance():.2f} rad)" in text
+    assert f"fewer than {settings.min_window_strides:g} strides" in text.replace("three", "3")
+    assert f"fewer than {settings.min_samples_per_stride:g} samples per stride" in text

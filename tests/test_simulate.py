@@ -54,7 +54,9 @@ def test_single_joint_limit_cycle_and_anti_phase(tmp_path, single_joint_yaml, se
     assert amp_late == pytest.approx(amp_early, rel=0.1)  # sustained, not decaying
     y = _second_half(log, "/neurons", "y")
     lag, plv = _phase_lag_deg(y[:, 0], y[:, 1])
-    assert abs(abs(lag) - 180.0) < 30.0 and plv > 0.9
+    # the pair is mirror-symmetric, so its limit cycle is exactly anti-phase: within the
+    # few degrees the phase estimate and the last of the transient allow
+    assert abs(abs(lag) - 180.0) < 3.0 and plv > 0.99
     assert log.stream("/muscles").fields["force"].max() <= 0.0  # pull-only, whole run
 
 
