@@ -238,6 +238,42 @@ MUTATIONS: tuple[Mutation, ...] = (
         'problem = ""',
         "NaN and MuJoCo warnings never stop a run",
     ),
+    # ------------------------------------------------------------ gait metrics
+    M(
+        "r_tri-sum-not-difference",
+        "musclerun/gait.py",
+        "r_tri = float(np.mean(np.abs(0.5 * (za - zb))))",
+        "r_tri = float(np.mean(np.abs(0.5 * (za + zb))))",
+        "R_tri adds the tripods instead of taking them in anti-phase",
+    ),
+    M(
+        "tcs-stance-overlap",
+        "musclerun/gait.py",
+        "t2 = max(0.0, float(g[:, 1].min() - g[:, 0].max()))",
+        "t2 = max(0.0, float(g[:, 1].max() - g[:, 0].max()))",
+        "TCS: t2 measures the wrong interval (not the time all three swing together)",
+    ),
+    M(
+        "tetrapod-template-wrong",
+        "musclerun/gait.py",
+        '"tetrapod": (0.0, 1 / 3, 2 / 3, 2 / 3, 0.0, 1 / 3),',
+        '"tetrapod": (0.0, 2 / 3, 1 / 3, 1 / 3, 0.0, 2 / 3),',
+        "the tetrapod template runs backwards",
+    ),
+    M(
+        "duty-factor-per-sample-off",
+        "musclerun/gait.py",
+        "duty = (cum[td[1:]] - cum[td[:-1]]) / np.diff(td)",
+        "duty = (cum[td[1:]] - cum[td[:-1]]) / (np.diff(td) + 1)",
+        "the duty factor divides by one sample too many",
+    ),
+    M(
+        "cost-of-transport-no-g",
+        "musclerun/gait.py",
+        "return work_J / (mass_kg * gravity_m_per_s2 * abs(distance_m))",
+        "return work_J / (mass_kg * abs(distance_m))",
+        "cost of transport without g",
+    ),
     M(
         "no-file-flush-after-chunk",
         "musclerun/record.py",
