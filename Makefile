@@ -5,7 +5,7 @@ PY := $(VENV)/bin/python
 MR := $(VENV)/bin/musclerun
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: venv test test-fast lint format reproduce-figure figures results bench study-single-joint study-hexapod clean
+.PHONY: venv test test-fast lint format reproduce-figure figures results mutation bench study-single-joint study-hexapod clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -36,7 +36,7 @@ format: $(STAMP)
 reproduce-figure: $(STAMP)
 	$(MR) simulate experiments/hexapod_tripod.yaml -o out/hexapod_tripod.mcap
 	$(MR) analyze out/hexapod_tripod.mcap -o figures
-	$(MR) render out/hexapod_tripod.mcap -o figures/hexapod_tripod.mp4 --from 24 --to 30 --gif
+	$(MR) render out/hexapod_tripod.mcap -o figures/hexapod_tripod.mp4 --from 24 --to 30 --gif --if-available
 
 ## study-single-joint: regime map of the single joint over (w_s, w_y) with the Hopf line
 study-single-joint: $(STAMP)
@@ -47,8 +47,8 @@ study-single-joint: $(STAMP)
 ## study-hexapod: R_tri of the hexapod over the two inter-leg coupling weights
 study-hexapod: $(STAMP)
 	$(MR) sweep experiments/study_hexapod_coupling.yaml -o out/study_hexapod_coupling
-	$(MR) plot-sweep out/study_hexapod_coupling --x coupling.groups.0.beta \
-		--y coupling.groups.1.beta --metric r_tri -o figures/regime_hexapod
+	$(MR) plot-sweep out/study_hexapod_coupling --x coupling.groups.ipsilateral.beta \
+		--y coupling.groups.contralateral.beta --metric r_tri -o figures/regime_hexapod
 
 ## figures: every committed figure from fresh runs (the paper's figure, video, regime maps)
 figures: reproduce-figure study-single-joint study-hexapod
@@ -56,6 +56,10 @@ figures: reproduce-figure study-single-joint study-hexapod
 ## results: the README's results tables and headline numbers from fresh runs
 results: $(STAMP)
 	$(PY) studies/results.py --readme README.md --json figures/results.json
+
+## mutation: break the science core on purpose (studies/mutation.py) and list what no test catches
+mutation: $(STAMP)
+	$(PY) studies/mutation.py --json out/mutation.json
 
 ## bench: pipeline vs raw MuJoCo speed, log cost, analysis time, sweep throughput
 bench: $(STAMP)

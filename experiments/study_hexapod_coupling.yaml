@@ -1,13 +1,14 @@
 # Coupling map of the hexapod (musclerun sweep): tripod order R_tri over the ipsilateral
-# beta (swing muscles, coupling.groups.0.beta) and the contralateral beta (lift muscles,
-# coupling.groups.1.beta), 5 x 5 = 25 runs of 15 s each. The coupling structure and every
-# other value are those of hexapod_tripod.yaml (as tuned by its random search); the grid
-# contains its point (0.33, 0.25). The middle legs' fwd muscles mix two ipsilateral
+# beta (swing muscles, coupling.groups.ipsilateral.beta) and the contralateral beta (lift
+# muscles, coupling.groups.contralateral.beta), 5 x 5 = 25 runs of 15 s each. Groups are
+# addressed by name, so reordering them cannot change what is swept. The coupling structure
+# and every other value are those of hexapod_tripod.yaml (as tuned by its random search);
+# the grid contains its point (0.33, 0.25). The middle legs' fwd muscles mix two ipsilateral
 # neighbours, so their self weight is 1 - alpha - 2 beta_ipsi: beta_ipsi <= 0.4 keeps
 # every row convex.
 #   musclerun sweep experiments/study_hexapod_coupling.yaml -o out/study_hexapod_coupling
-#   musclerun plot-sweep out/study_hexapod_coupling --x coupling.groups.0.beta \
-#       --y coupling.groups.1.beta --metric r_tri
+#   musclerun plot-sweep out/study_hexapod_coupling --x coupling.groups.ipsilateral.beta \
+#       --y coupling.groups.contralateral.beta --metric r_tri
 name: study_hexapod_coupling
 description: Hexapod, R_tri over the ipsilateral and contralateral coupling weights beta.
 model: ../models/hexapod.xml
@@ -48,5 +49,5 @@ log:
   rate_hz: 100.0
 sweep:
   grid:
-    coupling.groups.0.beta: [0.0, 0.1, 0.2, 0.33, 0.4]   # ipsilateral beta (tuned: 0.33)
-    coupling.groups.1.beta: [0.0, 0.1, 0.25, 0.3, 0.4]   # contralateral beta (tuned: 0.25)
+    coupling.groups.ipsilateral.beta: [0.0, 0.1, 0.2, 0.33, 0.4]    # tuned: 0.33
+    coupling.groups.contralateral.beta: [0.0, 0.1, 0.25, 0.3, 0.4]  # tuned: 0.25

@@ -15,14 +15,34 @@ from typing import Annotated, Any
 
 import typer
 
+from musclerun.cli_errors import OneLineErrors
 from musclerun.errors import MusclerunError
 
 app = typer.Typer(
+    cls=OneLineErrors,
     add_completion=False,
     no_args_is_help=True,
     pretty_exceptions_enable=False,
     help="Self-organized control of muscle-driven robots: simulate, validate, analyse.",
 )
+
+
+def _version(value: bool) -> None:
+    if value:
+        import musclerun
+
+        typer.echo(f"musclerun {musclerun.__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _main(
+    version: Annotated[
+        bool,
+        typer.Option("--version", callback=_version, is_eager=True, help="print the version"),
+    ] = False,
+) -> None:
+    """Self-organized control of muscle-driven robots: simulate, validate, analyse."""
 
 
 @contextmanager
@@ -33,6 +53,16 @@ def user_errors() -> Iterator[None]:
     except MusclerunError as err:
         typer.echo(f"error: {err}", err=True)
         raise typer.Exit(2) from None
+    except BrokenPipeError:  # stdout closed early (| head): not a user error
+        raise
+    except OSError as err:  # a file or folder problem no check caught before
+        from musclerun.paths import os_error_line
+
+        typer.echo(f"error: {os_error_line(err)}", err=True)
+        raise typer.Exit(2) from None
+    except KeyboardInterrupt:
+        typer.echo("interrupted", err=True)
+        raise typer.Exit(130) from None
 
 
 def _fmt_bytes(n: int) -> str:
@@ -76,37 +106,80 @@ def simulate(
 ) -> None:
     """Run one experiment headless and write its MCAP log."""
     with user_errors():
-        from musclerun.config import load_experiment
-        from musclerun.errors import ConfigError
-        from musclerun.expand import resolve
-        from musclerun.simulate import simulate as run_simulation
+        from musclerun.provenance import load_run
 
-        exp = load_experiment(experiment, set_, seed=seed, duration_s=duration)
-        if exp.sweep is not None:
-            raise ConfigError(
-                f"{experiment}: sweep: this file expands into many runs; run it with "
-                f"'musclerun sweep {experiment}', or remove the sweep section"
-            )
-        run = resolve(exp, experiment)
-        _print_gamma(run)
-        update, close = (None, None) if quiet else _progress(exp.duration_s, "simulating")
-        try:
-            result = run_simulation(
-                run, output, progress=update, log_enabled=False if no_log else None
-            )
-        finally:
-            if close is not None:
-                close()
-        where = f"{result.log_path} ({_fmt_bytes(result.log_bytes)})" if result.log_path else "-"
-        typer.echo(
-            f"{result.status}: {result.steps} steps, {result.sim_time_s:.3f} s simulated in "
-            f"{result.wall_time_s:.2f} s wall (real-time factor {result.real_time_factor:.1f}); "
-            f"log: {where}"
+        run = load_run(experiment, set_, seed=seed, duration_s=duration)
+        if not no_log and run.experiment.log.enabled:
+            _check_log_output(run, output, experiment)
+        _run_and_report(run, output, no_log=no_log, quiet=quiet)
+
+
+def _check_log_output(run: Any, output: Path | None, experiment: Path) -> None:
+    """The log path (-o, else log.path, else out/<name>.mcap) can be written as a file."""
+    from musclerun.paths import check_output_file
+    from musclerun.simulate import default_log_path
+
+    if output is not None:
+        check_output_file(output, "-o", suffixes=(".mcap",), what="log")
+    else:
+        where = f"{experiment}: log.path" if run.experiment.log.path is not None else "log"
+        check_output_file(default_log_path(run), where, what="log")
+
+
+def _run_and_report(run: Any, output: Path | None, *, no_log: bool, quiet: bool) -> None:
+    """Simulate a resolved run with a progress bar and print its one-line summary."""
+    from musclerun.simulate import simulate as run_simulation
+
+    _print_gamma(run)
+    total = run.experiment.duration_s
+    update, close = (None, None) if quiet else _progress(total, "simulating")
+    try:
+        result = run_simulation(run, output, progress=update, log_enabled=False if no_log else None)
+    finally:
+        if close is not None:
+            close()
+    where = f"{result.log_path} ({_fmt_bytes(result.log_bytes)})" if result.log_path else "-"
+    typer.echo(
+        f"{result.status}: {result.steps} steps, {result.sim_time_s:.3f} s simulated in "
+        f"{result.wall_time_s:.2f} s wall (real-time factor {result.real_time_factor:.1f}); "
+        f"log: {where}"
+    )
+    if result.message:
+        typer.echo(result.message)
+    if result.status == "interrupted":
+        raise typer.Exit(130)
+
+
+@app.command()
+def rerun(
+    log: Annotated[Path, typer.Argument(help="MCAP log written by simulate or sweep")],
+    output: Annotated[
+        Path | None,
+        typer.Option("-o", "--output", help="new MCAP log (default: LOG.rerun.mcap beside LOG)"),
+    ] = None,
+    set_: Annotated[
+        list[str] | None,
+        typer.Option("--set", help="override a key: dotted.key=value (repeatable)"),
+    ] = None,
+    seed: Annotated[int | None, typer.Option(help="override the seed")] = None,
+    duration: Annotated[float | None, typer.Option(help="override duration_s [s]")] = None,
+    quiet: Annotated[bool, typer.Option("-q", "--quiet", help="no progress bar")] = False,
+) -> None:
+    """Rebuild a run from what its log carries (experiment and model) and simulate it again."""
+    with user_errors():
+        from musclerun.provenance import (
+            check_rerun_output,
+            default_rerun_path,
+            read_recipe,
+            rebuild,
         )
-        if result.message:
-            typer.echo(result.message)
-        if result.status == "interrupted":
-            raise typer.Exit(130)
+
+        recipe = read_recipe(log)
+        run = rebuild(recipe, set_, seed=seed, duration_s=duration)
+        out = output or default_rerun_path(log)
+        check_rerun_output(log, out)
+        typer.echo(f"rerun of {log} (run {recipe.run_id}) -> {out}", err=True)
+        _run_and_report(run, out, no_log=False, quiet=quiet)
 
 
 def _print_gamma(run: Any) -> None:
@@ -201,9 +274,11 @@ def info(
     with user_errors():
         import warnings
 
-        from musclerun.record import log_summary, read_log
+        from musclerun.paths import check_input_file
+        from musclerun.record import check_musclerun_log, log_summary, read_log
 
-        summary = log_summary(log)
+        summary = log_summary(check_input_file(log))
+        check_musclerun_log(summary)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             meta = read_log(log, topics=[]).metadata
@@ -215,10 +290,12 @@ def info(
             return
         state = "complete" if summary["complete"] else f"UNFINISHED ({summary['problem']})"
         typer.echo(f"log: {log} ({state}, {_fmt_bytes(summary['size_bytes'])})")
-        typer.echo(
-            f"time: {summary['start_s']:.3f} .. {summary['end_s']:.3f} s simulated, "
-            f"{summary['message_count']} messages"
+        span = (
+            f"{summary['start_s']:.3f} .. {summary['end_s']:.3f} s simulated"
+            if summary["start_s"] is not None
+            else "no messages"
         )
+        typer.echo(f"time: {span}, {summary['message_count']} messages")
         typer.echo("topics:")
         for topic, t in summary["topics"].items():
             fields = " ".join(f"{k}[{n}]" for k, n in t["fields"].items())
@@ -227,14 +304,33 @@ def info(
         if run:
             typer.echo(f"run: {run.get('status')} {run.get('message', '')}".rstrip())
         if experiment:
+            record = meta.get("musclerun.experiment", {})
             typer.echo(
                 f"experiment: {experiment.get('name')} (model {Path(experiment['model']).name}, "
                 f"duration {experiment.get('duration_s')} s, seed {experiment.get('seed')})"
             )
+            overrides = json.loads(record.get("overrides") or "{}")
+            shown = ", ".join(f"{k}={json.dumps(v)}" for k, v in overrides.items())
+            typer.echo(f"run id: {record.get('run_id', '-')}; overrides: {shown or 'none'}")
+            typer.echo(f"source: {record.get('source', '-')}")
         versions = meta.get("musclerun.versions", {})
         if versions:
             typer.echo("versions: " + ", ".join(f"{k} {v}" for k, v in versions.items()))
         typer.echo("attachments: " + ", ".join(summary["attachments"]))
+
+
+def _check_log_input(log: Path, from_s: float | None, to_s: float | None) -> None:
+    """The log is a readable musclerun log and --from/--to lie within its time span."""
+    import warnings
+
+    from musclerun.paths import check_input_file, check_window
+    from musclerun.record import check_musclerun_log, log_summary
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        summary = log_summary(check_input_file(log))
+    check_musclerun_log(summary)
+    check_window(log, from_s, to_s, (summary["start_s"], summary["end_s"]))
 
 
 @app.command()
@@ -258,13 +354,12 @@ def analyze(
     with user_errors():
         import warnings
 
-        from musclerun.analysis import analyze_log, format_table
-        from musclerun.errors import ConfigError
+        from musclerun.analysis import analyze_log, default_out_dir, format_table
+        from musclerun.paths import check_output_dir, parse_formats
 
-        fmts = tuple(f.strip().lower() for f in formats.split(",") if f.strip())
-        bad = [f for f in fmts if f not in ("png", "svg", "pdf")]
-        if bad:
-            raise ConfigError(f"--format: unknown format {bad[0]!r}; valid: png, svg, pdf")
+        fmts = parse_formats(formats)
+        _check_log_input(log, from_s, to_s)
+        check_output_dir(output if output is not None else default_out_dir(log), "-o")
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             result = analyze_log(
@@ -300,29 +395,44 @@ def render(
     """Replay a log as a video (no re-simulation); muscles coloured by their force."""
     with user_errors():
         # no mujoco import before the GL backend is chosen (MUJOCO_GL is read at import)
+        from musclerun.paths import check_output_file
         from musclerun.render import RenderError, ensure_gl_backend, render_log
 
+        _check_log_input(log, from_s, to_s)
+        check_output_file(
+            output or log.with_suffix(".mp4"),
+            "-o" if output else "video",
+            suffixes=(".mp4",),
+            what="video",
+            require_suffix=True,
+        )
         ensure_gl_backend()
         try:
             w, h = (int(v) for v in size.lower().split("x"))
         except ValueError:
             raise RenderError(f"--size {size!r}: expected WIDTHxHEIGHT, e.g. 640x480") from None
+        import warnings
+
         update, close = (None, None) if quiet else _progress(1.0, "rendering")
-        try:
-            res = render_log(
-                log,
-                output or log.with_suffix(".mp4"),
-                fps=fps,
-                size=(w, h),
-                start_s=from_s,
-                end_s=to_s,
-                camera=camera,
-                gif=gif,
-                progress=update,
-            )
-        finally:
-            if close is not None:
-                close()
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            try:
+                res = render_log(
+                    log,
+                    output or log.with_suffix(".mp4"),
+                    fps=fps,
+                    size=(w, h),
+                    start_s=from_s,
+                    end_s=to_s,
+                    camera=camera,
+                    gif=gif,
+                    progress=update,
+                )
+            finally:
+                if close is not None:
+                    close()
+        for w_ in caught:
+            typer.echo(f"warning: {w_.message}", err=True)
         typer.echo(
             f"{res.path}: {res.frames} frames, {res.seconds:.1f} s at {res.fps:g} fps, "
             f"{w}x{h}, {res.wall_time_s:.1f} s wall ({res.backend})"
@@ -350,14 +460,21 @@ def sweep(
     no_resume: Annotated[
         bool, typer.Option("--no-resume", help="re-run runs that completed before")
     ] = False,
+    force: Annotated[
+        bool,
+        typer.Option("--force", help="run into a folder that holds a sweep with other settings"),
+    ] = False,
     quiet: Annotated[bool, typer.Option("-q", "--quiet", help="no progress bar")] = False,
 ) -> None:
     """Expand an experiment's sweep into runs, run them all, write OUT/summary.csv."""
     with user_errors():
-        from musclerun.sweep import expand_study, run_sweep
+        from musclerun.paths import check_output_dir
+        from musclerun.sweep import check_sweep_folder, expand_study, interruption_line, run_sweep
 
         study = expand_study(experiment, set_)
         out = output or Path("out") / study.name
+        check_output_dir(out, "-o")
+        check_sweep_folder(out, study, force=force)
         typer.echo(f"sweep {study.name}: {len(study)} runs -> {out}", err=True)
         bar = None if quiet else typer.progressbar(length=len(study), label="runs", file=sys.stderr)
         if bar is not None:
@@ -370,6 +487,7 @@ def sweep(
                 dask=dask,
                 resume=not no_resume,
                 progress=(lambda outcome, done, total: bar.update(1)) if bar else None,
+                force=force,
             )
         finally:
             if bar is not None:
@@ -379,11 +497,12 @@ def sweep(
             f"{len(result.runs)} runs ({counts}; {result.skipped} skipped as already complete) "
             f"in {result.wall_time_s:.1f} s ({result.executor}); summary: {result.summary_csv}"
         )
+        if result.interrupted:
+            typer.echo(interruption_line(result, study), err=True)
+            raise typer.Exit(130)
         for r in result.runs:
             if r.status != "completed":
                 typer.echo(f"  {r.status}: {r.run_id}: {r.error}", err=True)
-        if result.counts.get("interrupted"):
-            raise typer.Exit(130)
         if not result.ok:
             raise typer.Exit(1)
 
@@ -401,11 +520,41 @@ def plot_sweep_command(
 ) -> None:
     """Regime map: a metric over two swept keys (mean over seeds), Hopf line where it applies."""
     with user_errors():
+        from musclerun.paths import parse_formats
         from musclerun.sweep import plot_sweep
 
-        fmts = tuple(f.strip() for f in formats.split(",") if f.strip())
+        fmts = parse_formats(formats)
         for path in plot_sweep(out_dir, x, y, metric, path=output, formats=fmts):
             typer.echo(f"figure: {path}")
+
+
+@app.command()
+def compare(
+    logs: Annotated[list[Path], typer.Argument(help="MCAP logs written by simulate")],
+    from_s: Annotated[
+        float | None, typer.Option("--from", help="window start [s] (default: 1/3 of each run)")
+    ] = None,
+    to_s: Annotated[float | None, typer.Option("--to", help="window end [s]")] = None,
+    as_json: Annotated[bool, typer.Option("--json", help="print the table as JSON")] = False,
+    as_csv: Annotated[bool, typer.Option("--csv", help="print the table as CSV")] = False,
+) -> None:
+    """Metrics of several logs side by side (e.g. a run and its control); writes no file."""
+    with user_errors():
+        from musclerun.compare import compare_logs
+        from musclerun.errors import ConfigError
+
+        if as_json and as_csv:
+            raise ConfigError("--json and --csv: choose one output format")
+        result = compare_logs(logs, start_s=from_s, end_s=to_s)
+        for name, notes in zip(result.names, result.warnings, strict=True):
+            for note in notes:
+                typer.echo(f"warning: {name}: {note}", err=True)
+        if as_json:
+            typer.echo(result.to_json())
+        elif as_csv:
+            typer.echo(result.to_csv(), nl=False)
+        else:
+            typer.echo(result.to_table())
 
 
 def main() -> None:  # pragma: no cover - console entry point

@@ -9,15 +9,42 @@ convex mixing weights) are done in :mod:`musclerun.expand` when a run is resolve
 from __future__ import annotations
 
 import math
+import re
 import types
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Literal, Union, get_args, get_origin
+from typing import Annotated, Any, Literal, Union, get_args, get_origin
 
+import pydantic
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import (
+    AllowInfNan,
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Field,
+    ValidationError,
+    model_validator,
+)
 
 from musclerun.errors import ConfigError
+
+
+def _no_bool(value: Any) -> Any:
+    """Refuse YAML booleans where a number is expected (pydantic would read true as 1)."""
+    if isinstance(value, bool):
+        raise ValueError(
+            "expected a number, got a boolean (YAML reads yes/no/on/off/true/false as booleans)"
+        )
+    return value
+
+
+# Numbers of the schema: an int is accepted for a float; a boolean, a string, inf or nan is not.
+Number = Annotated[float, BeforeValidator(_no_bool), pydantic.Strict(), AllowInfNan(False)]
+Integer = Annotated[int, BeforeValidator(_no_bool), pydantic.Strict()]
+Flag = Annotated[bool, pydantic.Strict()]
+# A coupling group's name: it addresses the group in --set and sweep keys.
+GROUP_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_-]*$")
 
 
 class Strict(BaseModel):
@@ -29,23 +56,23 @@ class Strict(BaseModel):
 class NeuronOverride(Strict):
     """Per-muscle overrides of the neuron parameters (any subset)."""
 
-    tau_x_s: float | None = Field(None, gt=0, description="tau_x: membrane time constant [s]")
-    tau_b_s: float | None = Field(None, gt=0, description="tau_b: threshold time constant [s]")
-    a: float | None = Field(None, gt=0, description="a: sigmoid gain [1]")
-    w_s: float | None = Field(None, description="w_s: sensory weight of s_rel [1]")
-    w_y: float | None = Field(None, description="w_y: excitatory self-coupling [1]")
-    y_b: float | None = Field(None, gt=0, lt=1, description="y_b: target mean activity [1]")
+    tau_x_s: Number | None = Field(None, gt=0, description="tau_x: membrane time constant [s]")
+    tau_b_s: Number | None = Field(None, gt=0, description="tau_b: threshold time constant [s]")
+    a: Number | None = Field(None, gt=0, description="a: sigmoid gain [1]")
+    w_s: Number | None = Field(None, description="w_s: sensory weight of s_rel [1]")
+    w_y: Number | None = Field(None, description="w_y: excitatory self-coupling [1]")
+    y_b: Number | None = Field(None, gt=0, lt=1, description="y_b: target mean activity [1]")
 
 
 class NeuronConfig(Strict):
     """Neuron parameters (paper eqs. 1-2), the defaults of every muscle's neuron."""
 
-    tau_x_s: float = Field(0.05, gt=0, description="tau_x: membrane time constant [s]")
-    tau_b_s: float = Field(0.5, gt=0, description="tau_b: threshold time constant [s]")
-    a: float = Field(10.0, gt=0, description="a: sigmoid gain [1]")
-    w_s: float = Field(1.0, description="w_s: sensory weight of s_rel [1]")
-    w_y: float = Field(0.05, description="w_y: excitatory self-coupling [1]")
-    y_b: float = Field(0.5, gt=0, lt=1, description="y_b: target mean activity [1]")
+    tau_x_s: Number = Field(0.05, gt=0, description="tau_x: membrane time constant [s]")
+    tau_b_s: Number = Field(0.5, gt=0, description="tau_b: threshold time constant [s]")
+    a: Number = Field(10.0, gt=0, description="a: sigmoid gain [1]")
+    w_s: Number = Field(1.0, description="w_s: sensory weight of s_rel [1]")
+    w_y: Number = Field(0.05, description="w_y: excitatory self-coupling [1]")
+    y_b: Number = Field(0.5, gt=0, lt=1, description="y_b: target mean activity [1]")
     overrides: dict[str, NeuronOverride] = Field(
         default_factory=dict, description="muscle name -> parameters that differ for it"
     )
@@ -54,22 +81,22 @@ class NeuronConfig(Strict):
 class MuscleOverride(Strict):
     """Per-muscle overrides of the muscle parameters (any subset)."""
 
-    K_s_N: float | None = Field(None, gt=0, description="K_s: proportional gain [N]")
-    gamma_N_s_per_m: float | Literal["critical"] | None = Field(
+    K_s_N: Number | None = Field(None, gt=0, description="K_s: proportional gain [N]")
+    gamma_N_s_per_m: Number | Literal["critical"] | None = Field(
         None, description="gamma: damping [N s/m] or 'critical'"
     )
-    F_max_N: float | None = Field(None, gt=0, description="largest pulling force [N]")
+    F_max_N: Number | None = Field(None, gt=0, description="largest pulling force [N]")
 
 
 class MuscleConfig(Strict):
     """Muscle force law (paper eq. 3): F = -gamma ds/dt + K_s (s_t - s)/(s_max - s_min) <= 0."""
 
-    K_s_N: float = Field(100.0, gt=0, description="K_s: proportional gain [N]")
-    gamma_N_s_per_m: float | Literal["critical"] = Field(
+    K_s_N: Number = Field(100.0, gt=0, description="K_s: proportional gain [N]")
+    gamma_N_s_per_m: Number | Literal["critical"] = Field(
         "critical",
         description="gamma: damping [N s/m], or 'critical' = 2 sqrt(m_eff K_s/(s_max-s_min))",
     )
-    F_max_N: float = Field(50.0, gt=0, description="largest pulling force [N] (forcerange)")
+    F_max_N: Number = Field(50.0, gt=0, description="largest pulling force [N] (forcerange)")
     overrides: dict[str, MuscleOverride] = Field(
         default_factory=dict, description="muscle name -> parameters that differ for it"
     )
@@ -87,11 +114,11 @@ class CouplingGroup(Strict):
     """Inter-leg coupling: target muscle of leg i mixes the source neuron of leg j (weight beta)."""
 
     name: str = Field(..., description="label of the group, e.g. 'contralateral'")
-    beta: float = Field(..., ge=0, le=1, description="beta: inter-leg weight [1]")
+    beta: Number = Field(..., ge=0, le=1, description="beta: inter-leg weight [1]")
     target: str = Field(..., description="muscle of the target leg, e.g. 'up'")
     source: str = Field(..., description="neuron of the source leg, e.g. 'down'")
     pairs: list[tuple[str, str]] = Field(..., description="(target leg, source leg) pairs")
-    both_ways: bool = Field(True, description="also couple each pair in the reverse direction")
+    both_ways: Flag = Field(True, description="also couple each pair in the reverse direction")
 
 
 class ExtraCoupling(Strict):
@@ -99,7 +126,7 @@ class ExtraCoupling(Strict):
 
     target: str = Field(..., description="muscle whose target length is mixed")
     source: str = Field(..., description="neuron whose activity enters it")
-    weight: float = Field(..., ge=0, le=1, description="mixing weight [1]")
+    weight: Number = Field(..., ge=0, le=1, description="mixing weight [1]")
 
 
 class CouplingConfig(Strict):
@@ -109,7 +136,7 @@ class CouplingConfig(Strict):
     the groups (beta) and the extra couplings, and the self weight is 1 minus their sum.
     """
 
-    alpha: float = Field(0.0, ge=0, le=1, description="alpha: intra-joint/intra-leg weight [1]")
+    alpha: Number = Field(0.0, ge=0, le=1, description="alpha: intra-joint/intra-leg weight [1]")
     circles: list[list[str]] = Field(
         default_factory=list,
         description="circular orders of muscle names; each muscle mixes the next one's y",
@@ -121,6 +148,24 @@ class CouplingConfig(Strict):
     )
     groups: list[CouplingGroup] = Field(default_factory=list, description="inter-leg groups")
     extra: list[ExtraCoupling] = Field(default_factory=list, description="explicit couplings")
+
+    @model_validator(mode="after")
+    def _group_names_unique(self) -> CouplingConfig:
+        seen: set[str] = set()
+        for i, g in enumerate(self.groups):
+            if not GROUP_NAME.match(g.name):
+                raise ValueError(
+                    f"groups.{i}.name {g.name!r}: a group name addresses the group in --set and "
+                    "sweep keys (coupling.groups.<name>.beta); valid: a letter or _, then "
+                    "letters, digits, _ or -"
+                )
+            if g.name in seen:
+                raise ValueError(
+                    f"groups: the name {g.name!r} is used twice; every group needs its own "
+                    "name (it addresses the group: coupling.groups.<name>.beta)"
+                )
+            seen.add(g.name)
+        return self
 
     @model_validator(mode="after")
     def _legs_and_circle_together(self) -> CouplingConfig:
@@ -138,7 +183,7 @@ class CouplingConfig(Strict):
         return self
 
 
-RangeOrValue = float | tuple[float, float]
+RangeOrValue = Number | tuple[Number, Number]
 
 
 class InitialStateConfig(Strict):
@@ -159,17 +204,17 @@ class InitialStateConfig(Strict):
 class LogConfig(Strict):
     """Where and how often the MCAP log is written."""
 
-    enabled: bool = Field(True, description="write an MCAP log")
+    enabled: Flag = Field(True, description="write an MCAP log")
     path: Path | None = Field(
         None,
         description="log file; relative paths are relative to the working directory; "
         "default out/<name>.mcap",
     )
-    rate_hz: float = Field(100.0, gt=0, description="log rate [Hz]; divides the control rate")
-    flush_interval_s: float = Field(
+    rate_hz: Number = Field(100.0, gt=0, description="log rate [Hz]; divides the control rate")
+    flush_interval_s: Number = Field(
         1.0, gt=0, description="flush to disk every this much simulated time [s]"
     )
-    scene_rate_hz: float = Field(
+    scene_rate_hz: Number = Field(
         50.0, ge=0, description="Foxglove 3D scene (/tf transforms) rate [Hz]; 0 turns it off"
     )
 
@@ -177,9 +222,9 @@ class LogConfig(Strict):
 class LinearRange(Strict):
     """``num`` evenly spaced values from ``start`` to ``stop`` (both included)."""
 
-    start: float
-    stop: float
-    num: int = Field(..., ge=1, le=100_000)
+    start: Number
+    stop: Number
+    num: Integer = Field(..., ge=1, le=100_000)
 
     def values(self) -> list[float]:
         if self.num == 1:
@@ -194,9 +239,9 @@ SweepValues = list[Any] | LinearRange
 class RandomSweep(Strict):
     """``n`` points drawn uniformly from per-key [low, high] ranges with their own seed."""
 
-    n: int = Field(..., ge=1, le=100_000, description="number of random points")
-    seed: int = Field(0, ge=0, description="seed of the draw (independent of the run seeds)")
-    ranges: dict[str, tuple[float, float]] = Field(..., description="dotted key -> [low, high]")
+    n: Integer = Field(..., ge=1, le=100_000, description="number of random points")
+    seed: Integer = Field(0, ge=0, description="seed of the draw (independent of the run seeds)")
+    ranges: dict[str, tuple[Number, Number]] = Field(..., description="dotted key -> [low, high]")
 
 
 class SweepConfig(Strict):
@@ -213,7 +258,7 @@ class SweepConfig(Strict):
         default_factory=dict, description="dotted keys whose value lists advance together"
     )
     random: RandomSweep | None = Field(None, description="random points from ranges")
-    seeds: int | list[int] | None = Field(
+    seeds: Integer | list[Integer] | None = Field(
         None, description="a count (seeds 0..n-1) or a list of seeds; default: the base seed"
     )
 
@@ -224,15 +269,15 @@ class Experiment(Strict):
     name: str = Field(..., min_length=1, description="experiment name (used for default paths)")
     description: str = Field("", description="free text")
     model: Path = Field(..., description="MJCF model file, relative to the experiment file")
-    duration_s: float = Field(..., gt=0, description="simulated time [s]")
-    timestep_s: float = Field(0.002, gt=0, le=0.02, description="physics timestep [s]")
-    control_period_s: float | None = Field(
+    duration_s: Number = Field(..., gt=0, description="simulated time [s]")
+    timestep_s: Number = Field(0.002, gt=0, le=0.02, description="physics timestep [s]")
+    control_period_s: Number | None = Field(
         None,
         gt=0,
         description="neuron update period [s], an integer multiple of timestep_s; "
         "default: timestep_s",
     )
-    seed: int = Field(0, ge=0, description="seed of the random initial state")
+    seed: Integer = Field(0, ge=0, description="seed of the random initial state")
     neuron: NeuronConfig = Field(default_factory=lambda: NeuronConfig())
     muscle: MuscleConfig = Field(default_factory=lambda: MuscleConfig())
     coupling: CouplingConfig = Field(default_factory=lambda: CouplingConfig())
@@ -277,33 +322,119 @@ class Experiment(Strict):
 # --------------------------------------------------------------------------- loading
 
 
+class _DuplicateKey(yaml.MarkedYAMLError):
+    """A key given twice in one YAML mapping."""
+
+
+class StrictLoader(yaml.SafeLoader):
+    """PyYAML's safe loader, refusing duplicate keys and reading ``1e13`` as a float.
+
+    PyYAML (YAML 1.1) keeps the last of two equal keys and reads a number with an exponent
+    but no dot as a string; YAML 1.2, and every reader of these files, expects otherwise.
+    """
+
+    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
+        first: dict[Any, int] = {}
+        for key_node, _ in node.value:
+            if key_node.tag == "tag:yaml.org,2002:merge":
+                continue
+            key = self.construct_object(key_node, deep=True)
+            try:
+                line = first.setdefault(key, key_node.start_mark.line)
+            except TypeError:  # an unhashable key: the base class says what is wrong
+                continue
+            if line != key_node.start_mark.line:
+                raise _DuplicateKey(
+                    problem=f"duplicate key {key!r} (first given at line {line + 1}); "
+                    "give each key once",
+                    problem_mark=key_node.start_mark,
+                )
+        return super().construct_mapping(node, deep=deep)
+
+
+StrictLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?[0-9][0-9_]*(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
+    list("-+0123456789"),
+)
+
+
+def load_yaml_text(text: str) -> Any:
+    """Parse YAML text with :class:`StrictLoader` (raises ``yaml.YAMLError``)."""
+    return yaml.load(text, Loader=StrictLoader)  # noqa: S506 - a SafeLoader subclass
+
+
 def read_yaml(path: Path) -> dict[str, Any]:
     """Read an experiment file into a dict; errors name the file, line and column."""
+    if path.is_dir():
+        raise ConfigError(f"{path}: is a folder; valid: an experiment YAML file")
     if not path.is_file():
         raise ConfigError(f"{path}: experiment file not found")
     try:
-        data = yaml.safe_load(path.read_text())
+        raw = path.read_bytes()
+    except OSError as err:
+        raise ConfigError(f"{path}: cannot read: {err.strerror or err}") from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as err:
+        raise ConfigError(
+            f"{path}: not a text file (byte {err.start} is not UTF-8); valid: an experiment "
+            "YAML file in UTF-8"
+        ) from None
+    try:
+        data = load_yaml_text(text)
+    except _DuplicateKey as err:
+        line = f"line {err.problem_mark.line + 1}: " if err.problem_mark else ""
+        raise ConfigError(f"{path}: {line}{err.problem}") from None
     except yaml.MarkedYAMLError as err:
         mark = err.problem_mark or err.context_mark
         where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else "?"
         raise ConfigError(f"{path}: YAML syntax error at {where}: {err.problem}") from None
     except yaml.YAMLError as err:
-        raise ConfigError(f"{path}: YAML error: {err}") from None
+        raise ConfigError(f"{path}: YAML error: {' '.join(str(err).split())}") from None
     if not isinstance(data, dict):
-        raise ConfigError(f"{path}: expected a mapping of experiment keys at the top level")
+        kinds = {list: "a list", str: "a string", bool: "a boolean", int: "a number"}
+        got = "an empty file" if data is None else kinds.get(type(data), "a number")
+        raise ConfigError(
+            f"{path}: expected a mapping of experiment keys at the top level, got {got}; "
+            "valid: name: ..., model: ..., duration_s: ..."
+        )
     return data
+
+
+# Sections whose keys are dotted experiment keys themselves: ``--set sweep.grid.neuron.w_s=[..]``
+# sets the grid entry ``neuron.w_s`` (everything after the section is the swept key).
+DOTTED_KEY_SECTIONS = (("sweep", "grid"), ("sweep", "zip"), ("sweep", "random", "ranges"))
+
+
+def split_key(key: str) -> list[str]:
+    """A dotted key as its parts; inside a sweep section the swept key stays one part.
+
+    ``neuron.w_s`` -> ``[neuron, w_s]``; ``sweep.grid.neuron.w_s`` -> ``[sweep, grid,
+    neuron.w_s]``; ``sweep.random.ranges.neuron.a`` -> ``[sweep, random, ranges, neuron.a]``.
+    """
+    parts = key.split(".")
+    for section in DOTTED_KEY_SECTIONS:
+        n = len(section)
+        if tuple(parts[:n]) == section and len(parts) > n:
+            return [*section, ".".join(parts[n:])]
+    return parts
 
 
 def parse_set(assignment: str) -> tuple[list[str], Any]:
     """Split ``dotted.key=value`` into its path and a YAML-parsed value."""
     key, sep, raw = assignment.partition("=")
     if not sep or not key.strip():
-        raise ConfigError(f"--set {assignment!r}: expected dotted.key=value")
+        raise ConfigError(
+            f"--set {assignment!r}: expected dotted.key=value, e.g. --set neuron.w_s=0.7"
+        )
+    if any(not p for p in key.strip().split(".")):
+        raise ConfigError(f"--set {assignment!r}: empty part in the key {key.strip()!r}")
     try:
-        value = yaml.safe_load(raw)
+        value = load_yaml_text(raw)
     except yaml.YAMLError:
         value = raw
-    return key.strip().split("."), value
+    return split_key(key.strip()), value
 
 
 def _unwrap_model(annotation: Any) -> Any:
@@ -316,9 +447,20 @@ def _unwrap_model(annotation: Any) -> Any:
     return annotation
 
 
-def check_key_path(schema: type[BaseModel], parts: list[str], label: str) -> None:
-    """Raise ConfigError unless ``parts`` names a field of the schema (dict keys are free)."""
+def _is_named(item: Any) -> bool:
+    """Whether list entries of this schema type are addressed by their ``name`` field."""
+    return isinstance(item, type) and issubclass(item, BaseModel) and "name" in item.model_fields
+
+
+def _key_kinds(schema: type[BaseModel], parts: list[str], label: str) -> list[str]:
+    """How each part of a key addresses the schema: field, key (of a dict), index or name.
+
+    Raises ConfigError for an unknown field, a position where a name is needed (entries with
+    a ``name``, such as coupling groups, are addressed by name, so that reordering them cannot
+    change what a key means), or a part below a value without sub-keys.
+    """
     current: Any = schema
+    kinds: list[str] = []
     for i, part in enumerate(parts):
         where = ".".join(parts[: i + 1])
         if isinstance(current, type) and issubclass(current, BaseModel):
@@ -326,31 +468,131 @@ def check_key_path(schema: type[BaseModel], parts: list[str], label: str) -> Non
             if part not in fields:
                 valid = ", ".join(fields)
                 raise ConfigError(f"{label}: unknown key '{where}'; valid here: {valid}")
+            kinds.append("field")
             current = _unwrap_model(fields[part].annotation)
         elif get_origin(current) is dict:
+            kinds.append("key")
             current = _unwrap_model(get_args(current)[1])
         elif get_origin(current) is list:
-            if not part.isdigit():
-                raise ConfigError(f"{label}: '{where}' must be a list index")
-            current = _unwrap_model(get_args(current)[0])
+            item = _unwrap_model(get_args(current)[0])
+            parent = ".".join(parts[:i])
+            if _is_named(item):
+                if part.isdigit():
+                    rest = ".".join(parts[i + 1 :]) or "beta"
+                    raise ConfigError(
+                        f"{label}: '{where}': address an entry of {parent} by its name, not "
+                        f"its position; valid: {parent}.<name>.{rest}"
+                    )
+                kinds.append("name")
+            elif part.isdigit():
+                kinds.append("index")
+            else:
+                raise ConfigError(
+                    f"{label}: '{where}': {parent} is a list; valid: an index 0, 1, ..."
+                )
+            current = item
         else:
             raise ConfigError(f"{label}: '{'.'.join(parts[:i])}' has no sub-keys")
+    return kinds
 
 
-def apply_set(data: dict[str, Any], parts: list[str], value: Any) -> None:
-    """Set ``data[parts[0]][parts[1]]... = value`` in place, creating mappings as needed."""
+def check_key_path(schema: type[BaseModel], parts: list[str], label: str) -> None:
+    """Raise ConfigError unless ``parts`` names a field of the schema (dict keys are free).
+
+    List entries that have a ``name`` (coupling groups) are addressed by it:
+    ``coupling.groups.ipsilateral.beta``; other lists by index (``coupling.circles.0``).
+    """
+    _key_kinds(schema, parts, label)
+
+
+def check_sweep_key(key: str, label: str) -> None:
+    """Raise ConfigError unless ``key`` is an experiment key a sweep may vary."""
+    parts = key.split(".")
+    if parts[0] == "sweep":
+        raise ConfigError(f"{label}: a sweep cannot change the 'sweep' section itself")
+    check_key_path(Experiment, parts, label)
+
+
+def _names(node: list[Any]) -> str:
+    names = [str(e.get("name")) for e in node if isinstance(e, dict) and "name" in e]
+    return ", ".join(names) or "none (the list is empty)"
+
+
+def apply_set(data: dict[str, Any], parts: list[str], value: Any, label: str | None = None) -> None:
+    """Set ``data[parts[0]][parts[1]]... = value`` in place, creating mappings as needed.
+
+    Entries of named lists (coupling groups) are found by their ``name``; other list
+    entries by index. Raises ConfigError (starting with ``label``, default the key) when the
+    key is not in the schema, a named entry or an index does not exist, or the file holds a
+    value that is not a mapping where the key needs one. Inside the sweep sections
+    (``sweep.grid`` ...) a null value removes the swept key.
+    """
+    label = label if label is not None else ".".join(parts)
+    kinds = _key_kinds(Experiment, parts, label)
     node: Any = data
-    for part in parts[:-1]:
-        if isinstance(node, list):
-            node = node[int(part)]
-            continue
-        if not isinstance(node.get(part), dict | list):
-            node[part] = {}
-        node = node[part]
-    if isinstance(node, list):
-        node[int(parts[-1])] = value
-    else:
-        node[parts[-1]] = value
+    for i, (part, kind) in enumerate(zip(parts, kinds, strict=True)):
+        last = i == len(parts) - 1
+        where = ".".join(parts[: i + 1])
+        parent = ".".join(parts[:i]) or "the file"
+        if kind in ("field", "key"):
+            if not isinstance(node, dict):
+                raise ConfigError(
+                    f"{label}: {parent} is {node!r} in the file, not a mapping with '{part}'"
+                )
+            if last:
+                if value is None and tuple(parts[:i]) in DOTTED_KEY_SECTIONS:
+                    node.pop(part, None)
+                else:
+                    node[part] = value
+                return
+            if node.get(part) is None:
+                node[part] = [] if kinds[i + 1] in ("index", "name") else {}
+            node = node[part]
+        elif not isinstance(node, list):
+            raise ConfigError(f"{label}: {parent} is {node!r} in the file, not a list")
+        elif kind == "index":
+            k = int(part)
+            if k >= len(node):
+                raise ConfigError(
+                    f"{label}: '{where}': {parent} has {len(node)} entries; valid: "
+                    + (f"0..{len(node) - 1}" if node else "none (the list is empty)")
+                )
+            if last:
+                node[k] = value
+                return
+            node = node[k]
+        else:  # name
+            found = [j for j, e in enumerate(node) if isinstance(e, dict) and e.get("name") == part]
+            if not found:
+                raise ConfigError(
+                    f"{label}: '{where}': no entry named '{part}' in {parent}; valid: "
+                    f"{_names(node)}"
+                )
+            if last:
+                node[found[0]] = value
+                return
+            node = node[found[0]]
+
+
+def lookup(data: Any, parts: Sequence[str]) -> Any:
+    """The value at a key (as :func:`apply_set` addresses it); KeyError if absent."""
+    node = data
+    for part in parts:
+        if isinstance(node, dict):
+            if part not in node:
+                raise KeyError(part)
+            node = node[part]
+        elif isinstance(node, list):
+            if part.isdigit() and int(part) < len(node):
+                node = node[int(part)]
+                continue
+            named = [e for e in node if isinstance(e, dict) and e.get("name") == part]
+            if not named:
+                raise KeyError(part)
+            node = named[0]
+        else:
+            raise KeyError(part)
+    return node
 
 
 def _valid_keys_at(loc: tuple[Any, ...]) -> str:
@@ -372,22 +614,61 @@ def _valid_keys_at(loc: tuple[Any, ...]) -> str:
     return ""
 
 
-def format_validation_error(source: str, err: ValidationError) -> str:
-    """One line: ``<file>: <field>: <problem> (got <value>)``, and how many more errors."""
+def _named_loc(loc: tuple[Any, ...], data: Any) -> str:
+    """An error location as a dotted key; entries of named lists by their name."""
+    out: list[str] = []
+    node = data
+    for part in loc:
+        name = None
+        if isinstance(node, list) and isinstance(part, int) and 0 <= part < len(node):
+            entry = node[part]
+            if isinstance(entry, dict) and isinstance(entry.get("name"), str):
+                if GROUP_NAME.match(entry["name"]):
+                    name = entry["name"]
+        out.append(name if name is not None else str(part))
+        if isinstance(node, dict):
+            node = node.get(part)
+        elif isinstance(node, list) and isinstance(part, int) and 0 <= part < len(node):
+            node = node[part]
+        else:
+            node = None
+    return ".".join(out)
+
+
+def _schema_loc_part(part: Any) -> bool:
+    """Whether a pydantic location part is a key of the data (not a union branch's name)."""
+    if isinstance(part, int):
+        return True
+    return not (part.startswith(("function-", "tuple[", "list[", "dict[")) or "[" in part)
+
+
+def format_validation_error(source: str, err: ValidationError, data: Any = None) -> str:
+    """One line: ``<file>: <field>: <problem> (got <value>)``, and how many more errors.
+
+    With ``data`` (the validated dict), coupling groups are named by their name in the field.
+    """
     errors = err.errors()
-    first = errors[0]
-    loc = tuple(p for p in first["loc"] if not (isinstance(p, str) and p.startswith("function-")))
-    field = ".".join(str(p) for p in loc)
+    locs = [tuple(p for p in e["loc"] if _schema_loc_part(p)) for e in errors]
+    loc = locs[0]
+    # the branches of a union (a number or 'critical'; a number or [low, high]) fail together:
+    # report the branch that got deepest, or all of them
+    branches = [(e, lc) for e, lc in zip(errors, locs, strict=True) if lc[: len(loc)] == loc]
+    deepest = max(len(lc) for _, lc in branches)
+    branches = [(e, lc) for e, lc in branches if len(lc) == deepest]
+    first, loc = branches[0]
+    field = _named_loc(loc, data)
     if first["type"] == "extra_forbidden":
         valid = _valid_keys_at(loc)
         msg = f"unknown key; valid keys: {valid}" if valid else "unknown key"
     elif first["type"] == "missing":
         msg = "required key is missing"
     else:
-        msg = first["msg"].removeprefix("Value error, ")
+        texts = dict.fromkeys(e["msg"].removeprefix("Value error, ") for e, _ in branches)
+        msg = ", or ".join(texts)
         if "input" in first and not isinstance(first["input"], dict):
             msg += f" (got {first['input']!r})"
-    more = f" (and {len(errors) - 1} more)" if len(errors) > 1 else ""
+    n_more = len({lc[: len(locs[0])] for lc in locs}) - 1
+    more = f" (and {n_more} more)" if n_more > 0 else ""
     if not loc:  # a cross-field check: its message names the fields
         return f"{source}: {msg}{more}"
     return f"{source}: {field}: {msg}{more}"
@@ -398,7 +679,7 @@ def build_experiment(data: dict[str, Any], source: str, base_dir: Path) -> Exper
     try:
         exp = Experiment.model_validate(data)
     except ValidationError as err:
-        raise ConfigError(format_validation_error(source, err)) from None
+        raise ConfigError(format_validation_error(source, err, data)) from None
     if not exp.model.is_absolute():
         exp.model = (base_dir / exp.model).resolve()
     return exp
@@ -407,12 +688,19 @@ def build_experiment(data: dict[str, Any], source: str, base_dir: Path) -> Exper
 def apply_sets(data: dict[str, Any], sets: Sequence[str] | None, label: str) -> dict[str, Any]:
     """Apply ``--set dotted.key=value`` overrides to an experiment dict in place.
 
-    ``label`` (the file name) starts every error line. Returns ``data``.
+    ``label`` (the file name) starts every error line. Returns ``data``. Coupling groups are
+    addressed by name (``coupling.groups.ipsilateral.beta=0.3``); in the sweep sections
+    everything after ``sweep.grid.``, ``sweep.zip.`` or ``sweep.random.ranges.`` is the swept
+    key (``sweep.grid.neuron.w_s=[0.1, 0.2]``; the value null removes it).
     """
     for assignment in sets or []:
         parts, value = parse_set(assignment)
-        check_key_path(Experiment, parts, f"{label}: --set {'.'.join(parts)}")
-        apply_set(data, parts, value)
+        where = f"{label}: --set {'.'.join(parts)}"
+        if len(parts) == 3 and tuple(parts[:2]) in DOTTED_KEY_SECTIONS[:2]:
+            check_sweep_key(parts[2], where)
+        elif len(parts) == 4 and tuple(parts[:3]) == DOTTED_KEY_SECTIONS[2]:
+            check_sweep_key(parts[3], where)
+        apply_set(data, parts, value, where)
     return data
 
 

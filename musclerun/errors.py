@@ -19,3 +19,8 @@ class SimulationUnstable(MusclerunError):
 
 class LogFormatError(MusclerunError):
     """A file is not a musclerun MCAP log, or lacks a required topic."""
+
+
+class PathError(MusclerunError):
+    """A file or folder named on the command line cannot be used: missing, a folder where a
+    file is needed (or the reverse), below a file, or not writable."""

@@ -1716,3 +1716,27 @@ def log_summary(path: Path | str) -> dict[str, Any]:
         "metadata": raw.metadata_names,
         "attachments": raw.attachment_names,
     }
+
+
+def check_musclerun_log(summary: dict[str, Any]) -> None:
+    """Raise LogFormatError unless a :func:`log_summary` describes a musclerun log.
+
+    A musclerun log carries the ``musclerun.experiment`` metadata record or at least one
+    musclerun stream (ros2msg float64[] fields in cdr). An unfinished file that holds
+    neither (cut off in its first bytes) and an MCAP file written by another program are
+    refused, with the reason and the topics found.
+    """
+    streams = [t for t, entry in summary["topics"].items() if entry["fields"]]
+    if "musclerun.experiment" in summary["metadata"] or streams:
+        return
+    path = summary["path"]
+    if not summary["complete"]:
+        raise LogFormatError(
+            f"{path}: unfinished MCAP file ({summary['problem']}) from which nothing of a "
+            "musclerun log could be recovered; valid: a log written by musclerun simulate or sweep"
+        )
+    topics = ", ".join(summary["topics"]) or "none"
+    raise LogFormatError(
+        f"{path}: not a musclerun log (no musclerun.experiment metadata, no musclerun "
+        f"stream; topics: {topics}); valid: a log written by musclerun simulate or sweep"
+    )

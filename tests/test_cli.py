@@ -140,3 +140,30 @@ def test_unstable_run_one_line(tmp_path, single_joint_yaml) -> None:
     )
     _assert_one_line_error(proc, "unstable", str(single_joint_yaml))
     assert out.exists()
+
+
+def test_info_on_a_log_without_messages(tmp_path) -> None:
+    from musclerun.record import LogWriter, StreamSpec
+
+    path = tmp_path / "empty_run.mcap"
+    with LogWriter(path, [StreamSpec("/neurons", "musclerun/msg/Neurons", (("y", 2),))]) as w:
+        w.add_metadata("musclerun.run", {"status": "interrupted"})
+    result = runner.invoke(app, ["info", str(path)])
+    assert result.exit_code == 0, result.output
+    assert "time: no messages, 0 messages" in result.output
+
+
+def test_info_and_render_warn_in_one_line_on_a_recovered_log(tmp_path, single_joint_yaml) -> None:
+    log = tmp_path / "sj.mcap"
+    done = runner.invoke(app, ["simulate", str(single_joint_yaml), "-o", str(log), "-q"])
+    assert done.exit_code == 0, done.output
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(log.read_bytes()[: log.stat().st_size // 2])
+    info = runner.invoke(app, ["info", str(cut)])
+    assert info.exit_code == 0 and "UNFINISHED" in info.output
+    result = runner.invoke(app, ["analyze", str(cut), "--no-figures", "-o", str(tmp_path / "a")])
+    assert result.exit_code == 0, result.output
+    warnings = [ln for ln in result.stderr.splitlines() if ln.strip()]
+    assert (
+        len(warnings) == 1 and warnings[0].startswith("warning: ") and "unfinished" in warnings[0]
+    )

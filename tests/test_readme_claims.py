@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-import importlib.util
+import importlib
 import re
 import subprocess
 import sys
@@ -16,12 +16,11 @@ README = ROOT / "README.md"
 
 
 def _results() -> ModuleType:
-    spec = importlib.util.spec_from_file_location("results", ROOT / "studies" / "results.py")
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    sys.modules["results"] = module  # dataclasses look their module up here
-    spec.loader.exec_module(module)
-    return module
+    """studies/results.py, importable by name (its process pool's workers import it too)."""
+    studies = str(ROOT / "studies")
+    if studies not in sys.path:
+        sys.path.insert(0, studies)
+    return importlib.import_module("results")
 
 
 def test_readme_has_every_results_block() -> None:

@@ -34,6 +34,7 @@ from musclerun.record import (
     LogRecoveryWarning,
     LogWriter,
     StreamSpec,
+    check_musclerun_log,
     log_summary,
     read_log,
 )
@@ -843,3 +844,51 @@ def test_log_without_messages_is_valid(tmp_path: Path) -> None:
     assert log.complete and log.metadata == {"config": {"a": "b"}}
     assert log.stream("/neurons").fields["x"].shape == (0, 24)
     assert log_summary(path)["message_count"] == 0
+
+
+# --------------------------------------------------------------------------------------
+# Is it a musclerun log?
+# --------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("fraction", [None, 0.5, 0.9])
+def test_finished_and_partly_truncated_logs_are_musclerun_logs(
+    finished_log: tuple[Path, Written], tmp_path: Path, fraction: float | None
+) -> None:
+    path, _ = finished_log
+    if fraction is not None:
+        cut = tmp_path / "cut.mcap"
+        data = path.read_bytes()
+        cut.write_bytes(data[: int(len(data) * fraction)])
+        path = cut
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", LogRecoveryWarning)
+        check_musclerun_log(log_summary(path))
+
+
+def test_a_log_cut_in_its_first_bytes_is_refused(
+    finished_log: tuple[Path, Written], tmp_path: Path
+) -> None:
+    path, _ = finished_log
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(path.read_bytes()[:100])
+    summary = log_summary(cut)
+    assert not summary["complete"] and summary["start_s"] is None
+    with pytest.raises(LogFormatError) as err:
+        check_musclerun_log(summary)
+    msg = str(err.value)
+    assert str(cut) in msg and "unfinished MCAP file" in msg and "\n" not in msg
+
+
+def test_an_mcap_of_another_program_is_refused(tmp_path: Path) -> None:
+    path = tmp_path / "other.mcap"
+    with path.open("wb") as f:
+        writer = Writer(f)
+        writer.start()
+        schema = writer.register_schema("Point", "jsonschema", b"{}")
+        channel = writer.register_channel("/points", "json", schema)
+        writer.add_message(channel, 0, b"{}", 0)
+        writer.finish()
+    with pytest.raises(LogFormatError) as err:
+        check_musclerun_log(log_summary(path))
+    assert "not a musclerun log" in str(err.value) and "/points" in str(err.value)

@@ -5,10 +5,14 @@ from __future__ import annotations
 import csv
 import json
 import math
+import os
+import re
+import shlex
 import shutil
 import signal
 import subprocess
 import sys
+import time
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -19,7 +23,7 @@ import yaml
 
 from musclerun import sweep as sw
 from musclerun.config import load_experiment
-from musclerun.errors import ConfigError
+from musclerun.errors import ConfigError, PathError
 
 ROOT = Path(__file__).resolve().parents[1]
 EXPERIMENTS = ROOT / "experiments"
@@ -105,11 +109,65 @@ def test_product_of_all_sections_and_sets(tmp_path) -> None:
     assert all(r.experiment.duration_s == 0.5 for r in study.runs)
 
 
-def test_list_index_keys(tmp_path) -> None:
-    path = write_study(tmp_path, {"grid": {"coupling.groups.0.beta": [0.1, 0.2]}}, HEXAPOD)
+def test_coupling_groups_are_swept_by_name(tmp_path) -> None:
+    key = "coupling.groups.ipsilateral.beta"
+    path = write_study(tmp_path, {"grid": {key: [0.1, 0.2]}}, HEXAPOD)
     study = sw.expand_study(path)
+    assert ids(study) == [f"{key}=0.1", f"{key}=0.2"]
     assert [r.experiment.coupling.groups[0].beta for r in study.runs] == [0.1, 0.2]
     assert study.runs[0].experiment.coupling.groups[1].beta == study.base.coupling.groups[1].beta
+
+
+def test_reordering_the_groups_does_not_change_what_is_swept(tmp_path) -> None:
+    key = "coupling.groups.contralateral.beta"
+    path = write_study(tmp_path, {"grid": {key: [0.1, 0.2]}}, HEXAPOD)
+    data = yaml.safe_load(path.read_text())
+    data["coupling"]["groups"].reverse()
+    (tmp_path / "reordered").mkdir()
+    reordered = tmp_path / "reordered" / "study.yaml"
+    reordered.write_text(yaml.safe_dump(data, sort_keys=False))
+    for file in (path, reordered):
+        study = sw.expand_study(file)
+        groups = {
+            r.run_id: {g.name: g.beta for g in r.experiment.coupling.groups} for r in study.runs
+        }
+        assert groups == {
+            f"{key}=0.1": {"ipsilateral": 0.33, "contralateral": 0.1},
+            f"{key}=0.2": {"ipsilateral": 0.33, "contralateral": 0.2},
+        }
+
+
+@pytest.mark.parametrize(
+    ("key", "needles"),
+    [
+        ("coupling.groups.0.beta", ["by its name", "coupling.groups.<name>.beta"]),
+        ("coupling.groups.ipsi.beta", ["no entry named 'ipsi'", "ipsilateral, contralateral"]),
+    ],
+)
+def test_group_keys_need_an_existing_name(tmp_path, key, needles) -> None:
+    path = write_study(tmp_path, {"grid": {key: [0.1, 0.2]}}, HEXAPOD)
+    with pytest.raises(ConfigError) as info:
+        sw.expand_study(path)
+    msg = str(info.value)
+    assert str(path) in msg and f"sweep.grid.{key}" in msg
+    for needle in needles:
+        assert needle in msg
+
+
+def test_set_edits_the_sweep_section(tmp_path) -> None:
+    path = write_study(tmp_path, {"grid": {"neuron.w_s": [0.5, 1.0]}, "seeds": 2})
+    study = sw.expand_study(path, ["sweep.grid.neuron.w_s=[0.1, 0.2, 0.3]", "sweep.seeds=1"])
+    assert ids(study) == [f"neuron.w_s={v},seed=0" for v in ("0.1", "0.2", "0.3")]
+    added = sw.expand_study(path, ["sweep.grid.neuron.w_y=[0.0, 0.1]", "sweep.seeds=null"])
+    assert added.keys == ("neuron.w_s", "neuron.w_y") and len(added) == 4
+    removed = sw.expand_study(path, ["sweep.grid.neuron.w_s=null"])
+    assert removed.keys == ("seed",)
+    ranged = sw.expand_study(path, ["sweep.grid.neuron.w_s={start: 0, stop: 1, num: 3}"])
+    assert [r.overrides["neuron.w_s"] for r in ranged.runs][::2] == [0.0, 0.5, 1.0]
+    with pytest.raises(ConfigError, match=r"--set sweep.grid.neuron.w_q: unknown key"):
+        sw.expand_study(path, ["sweep.grid.neuron.w_q=[1]"])
+    with pytest.raises(ConfigError, match="cannot change the 'sweep' section"):
+        sw.expand_study(path, ["sweep.grid.sweep.seeds=[1]"])
 
 
 def test_run_ids_are_compact_and_filesystem_safe() -> None:
@@ -149,11 +207,12 @@ def test_invalid_point_names_file_run_and_field(tmp_path) -> None:
 
 def test_non_convex_point_found_before_any_run(tmp_path) -> None:
     """beta = 0.45 makes the middle legs' fwd weights sum to alpha + 2 x 0.45 > 1."""
-    path = write_study(tmp_path, {"grid": {"coupling.groups.0.beta": [0.3, 0.45]}}, HEXAPOD)
+    key = "coupling.groups.ipsilateral.beta"
+    path = write_study(tmp_path, {"grid": {key: [0.3, 0.45]}}, HEXAPOD)
     with pytest.raises(ConfigError) as info:
         sw.expand_study(path)
     msg = str(info.value)
-    assert "[run coupling.groups.0.beta=0.45]" in msg and "coupling" in msg and "> 1" in msg
+    assert f"[run {key}=0.45]" in msg and "coupling" in msg and "> 1" in msg
 
 
 def test_duplicate_ids_and_repeated_keys(tmp_path) -> None:
@@ -247,7 +306,9 @@ def test_resume_reruns_incomplete_or_changed_runs(small_sweep, tmp_path) -> None
     assert ids(longer) == ids(study)
     result = sw.run_sweep(study, copy, workers=1)
     assert [r.run_id for r in result.runs if not r.skipped] == [first]
-    result = sw.run_sweep(longer, copy, workers=2)
+    with pytest.raises(PathError, match="other settings"):
+        sw.run_sweep(longer, copy, workers=2)
+    result = sw.run_sweep(longer, copy, workers=2, force=True)
     assert result.skipped == 0 and second in [r.run_id for r in result.runs]
 
 
@@ -368,3 +429,98 @@ def test_dask_local_cluster_gives_the_same_summary(small_sweep, tmp_path, alarm)
     result = sw.run_sweep(study, tmp_path / "dask", workers=2, dask="local")
     assert result.executor == "dask local" and result.counts == {"completed": 4}
     assert (tmp_path / "dask" / "summary.csv").read_text() == (out / "summary.csv").read_text()
+
+
+# ------------------------------------------------------------------------------ output folder
+
+
+def test_a_folder_of_another_sweep_is_refused_unless_forced(small_sweep, tmp_path) -> None:
+    study, out, _ = small_sweep
+    copy = tmp_path / "copy"
+    shutil.copytree(out, copy)
+    before = {p: p.read_bytes() for p in (copy / "summary.csv", copy / "sweep.yaml")}
+    other = sw.expand_study(study.path, ["sweep.seeds=3"])
+    with pytest.raises(PathError) as info:
+        sw.run_sweep(other, copy, workers=1)
+    msg = str(info.value)
+    assert str(copy) in msg and "other settings" in msg and "sweep.seeds" in msg
+    assert "--force" in msg and "\n" not in msg
+    assert {p: p.read_bytes() for p in before} == before  # nothing was touched
+    assert sw.run_sweep(study, copy, workers=1).skipped == 4  # the same settings resume
+    forced = sw.run_sweep(other, copy, workers=2, force=True)
+    assert forced.skipped == 4 and forced.counts == {"completed": 6}
+    assert "seeds: 3" in (copy / "sweep.yaml").read_text()
+
+
+def test_a_folder_that_is_not_a_sweeps_is_refused(tmp_path) -> None:
+    study = sw.expand_study(write_study(tmp_path, {"grid": {"neuron.w_s": [1.0]}}, duration_s=0.2))
+    (tmp_path / "notes").mkdir()
+    (tmp_path / "notes" / "todo.txt").write_text("keep me")
+    with pytest.raises(PathError, match="not empty and holds no sweep.yaml"):
+        sw.run_sweep(study, tmp_path / "notes", workers=1)
+    (tmp_path / "afile").write_text("x")
+    with pytest.raises(PathError, match="is a file"):
+        sw.run_sweep(study, tmp_path / "afile", workers=1, force=True)
+    (tmp_path / "empty").mkdir()
+    assert sw.run_sweep(study, tmp_path / "empty", workers=1).ok  # an empty folder is fine
+    assert sw.run_sweep(study, tmp_path / "notes", workers=1, force=True).ok
+    assert (tmp_path / "notes" / "todo.txt").read_text() == "keep me"
+
+
+# ------------------------------------------------------------------------------ Ctrl-C
+
+
+def _sweep_cli(*args: str, **kwargs: Any) -> subprocess.Popen[str]:
+    return subprocess.Popen(
+        [sys.executable, "-m", "musclerun.cli", "sweep", *args],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,  # its own process group, as a terminal's foreground job
+        **kwargs,
+    )
+
+
+def _wait_for_a_completed_run(out: Path, proc: subprocess.Popen[str]) -> None:
+    deadline = time.monotonic() + 90
+    while time.monotonic() < deadline and proc.poll() is None:
+        for record in out.glob("*/run.json"):
+            try:
+                if json.loads(record.read_text())["status"] == "completed":
+                    return
+            except (OSError, ValueError):
+                pass
+        time.sleep(0.05)
+    raise AssertionError(f"no run completed; exit code {proc.poll()}")
+
+
+@pytest.mark.parametrize("workers", ["1", "2"], ids=["serial", "pool"])
+def test_ctrl_c_says_what_finished_and_how_to_resume(tmp_path, workers) -> None:
+    values = [0.5, 0.6, 0.7, 0.8, 0.9, 1.0]
+    path = write_study(tmp_path, {"grid": {"neuron.w_s": values}}, duration_s=40.0)
+    out = tmp_path / "out"
+    proc = _sweep_cli(str(path), "-o", str(out), "-q", "--workers", workers)
+    _wait_for_a_completed_run(out, proc)
+    os.killpg(proc.pid, signal.SIGINT)  # Ctrl-C: the whole foreground process group
+    stdout, stderr = proc.communicate(timeout=90)
+    assert proc.returncode == 130, stderr
+    assert "Traceback" not in stdout + stderr
+    lines = [ln for ln in stderr.splitlines() if ln.strip()]
+    assert [ln for ln in lines if not ln.startswith("sweep ")] == [lines[-1]], stderr
+    match = re.fullmatch(r"interrupted: (\d) of 6 runs finished; resume with: (.+)", lines[-1])
+    assert match is not None, lines[-1]
+    finished = int(match.group(1))
+    assert 1 <= finished < 6
+    statuses = [r["status"] for r in read_rows(out / "summary.csv")]
+    assert statuses.count("completed") == finished and "completed" in statuses
+    assert set(statuses) <= {"completed", "interrupted", "pending"}
+    command = shlex.split(match.group(2))
+    assert command == ["musclerun", "sweep", str(path), "-o", str(out)]
+    resumed = subprocess.run(
+        [sys.executable, "-m", "musclerun.cli", *command[1:], "-q"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert resumed.returncode == 0, resumed.stderr
+    assert f"{finished} skipped as already complete" in resumed.stdout
