@@ -1,3 +1,3 @@
 """musclerun: self-organized control of muscle-driven robots in MuJoCo, logged to MCAP."""
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
