@@ -7,6 +7,7 @@ Heavy imports (mujoco, matplotlib) happen inside the commands. Every user error 
 from __future__ import annotations
 
 import json
+import shlex
 import sys
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -387,16 +388,30 @@ def render(
     from_s: Annotated[float | None, typer.Option("--from", help="start [s]")] = None,
     to_s: Annotated[float | None, typer.Option("--to", help="end [s]")] = None,
     camera: Annotated[
-        str | None, typer.Option(help="model camera (default: tracks the torso)")
+        str | None,
+        typer.Option(help="model camera (default: one framed on the robot, following it)"),
     ] = None,
     gif: Annotated[bool, typer.Option("--gif", help="also write a short GIF")] = False,
+    if_available: Annotated[
+        bool,
+        typer.Option(
+            "--if-available",
+            help="without offscreen OpenGL, print how to get the video and exit 0",
+        ),
+    ] = False,
     quiet: Annotated[bool, typer.Option("-q", "--quiet", help="no progress bar")] = False,
 ) -> None:
     """Replay a log as a video (no re-simulation); muscles coloured by their force."""
     with user_errors():
         # no mujoco import before the GL backend is chosen (MUJOCO_GL is read at import)
         from musclerun.paths import check_output_file
-        from musclerun.render import RenderError, ensure_gl_backend, render_log
+        from musclerun.render import (
+            RenderError,
+            available_gl_backend,
+            ensure_gl_backend,
+            no_gl_line,
+            render_log,
+        )
 
         _check_log_input(log, from_s, to_s)
         check_output_file(
@@ -406,6 +421,10 @@ def render(
             what="video",
             require_suffix=True,
         )
+        if if_available and available_gl_backend() is None:
+            args = [a for a in sys.argv[1:] if a != "--if-available"]
+            typer.echo(no_gl_line(shlex.join(["musclerun", *args])))
+            return
         ensure_gl_backend()
         try:
             w, h = (int(v) for v in size.lower().split("x"))
@@ -511,14 +530,18 @@ def sweep(
 def plot_sweep_command(
     out_dir: Annotated[Path, typer.Argument(help="folder written by musclerun sweep")],
     x: Annotated[str, typer.Option("--x", help="swept key on the x axis, e.g. neuron.w_s")],
-    y: Annotated[str, typer.Option("--y", help="swept key on the y axis, e.g. neuron.w_y")],
     metric: Annotated[str, typer.Option(help="summary.csv column, e.g. r_tri")],
+    y: Annotated[
+        str | None,
+        typer.Option("--y", help="swept key on the y axis, e.g. neuron.w_y (none: a line plot)"),
+    ] = None,
     output: Annotated[
         Path | None, typer.Option("-o", "--output", help="figure path without suffix")
     ] = None,
     formats: Annotated[str, typer.Option("--format", help="png,svg,pdf")] = "png",
 ) -> None:
-    """Regime map: a metric over two swept keys (mean over seeds), Hopf line where it applies."""
+    """Regime map of a metric over two swept keys (mean over seeds), or without --y a line
+    over one key (mean, min-max over seeds); Hopf line where it applies."""
     with user_errors():
         from musclerun.paths import parse_formats
         from musclerun.sweep import plot_sweep

@@ -19,21 +19,26 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
+from matplotlib import colormaps
 from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
-from matplotlib.patches import Patch
+from matplotlib.patches import Patch, Rectangle
 from matplotlib.projections.polar import PolarAxes
 
 from musclerun import gait
 
 __all__ = [
+    "CAP_FRACTION",
+    "Marker",
     "plot_regime_map",
+    "plot_sweep_line",
     "DEFAULT_SPAN_S",
     "DPI",
     "FIGSIZE_IN",
@@ -55,6 +60,12 @@ BoolArray = npt.NDArray[np.bool_]
 FIGSIZE_IN: tuple[float, float] = (8.0, 4.5)
 DPI = 120
 DEFAULT_SPAN_S = 6.0  # time-series figures show the last few seconds of the window
+ARROWS = 8  # direction arrowheads along the last cycle of a loop
+ARROW_STEP = 2  # samples an arrowhead spans
+CAP_FRACTION = 0.99  # regime-map cells at this fraction of the metric's cap or above: "at the cap"
+CAP_COLOUR = "#eeeeee"
+MAX_TICKS = 12  # at most this many tick labels on a regime map's axis
+CAP_HATCH_COLOUR = "0.7"
 FORMATS: tuple[str, ...] = ("png", "svg", "pdf")
 
 _TAB10 = (
@@ -170,7 +181,8 @@ def footfall(
 ) -> list[Path]:
     """Footfall (gait) diagram: one row per leg L1..L3, R1..R3, a bar wherever it is in stance.
 
-    Bars are coloured by tripod (A = {L1, R2, L3}, B = {R1, L2, R3}).
+    Bars are coloured by tripod (A = {L1, R2, L3}, B = {R1, L2, R3}); the title gives the
+    time span shown and the analysed window it is taken from.
 
     Args:
         analysis: the gait analysis (``stance`` (n, 6), ``time_s``, ``window``).
@@ -209,7 +221,13 @@ def footfall(
         frameon=False,
     )
     ax.grid(axis="x", alpha=0.3)
-    _suptitle(fig, "footfall diagram (bars: stance)", title)
+    w = np.flatnonzero(analysis.window)
+    shown = f"{float(t[idx[0]]):.1f}-{float(t[idx[-1]] + dt):.1f} s"
+    whole = f"{float(t[w[0]]):.1f}-{float(t[w[-1]] + dt):.1f} s" if w.size else shown
+    if shown != whole:
+        ax.set_xlabel(f"time [s] (the last {span_s:g} s of the analysed window {whole})")
+    what = f"footfall diagram, {shown} (bars: stance)"
+    _suptitle(fig, what, title)
     return _save(fig, stem, formats)
 
 
@@ -283,7 +301,8 @@ def limit_cycles(
     """Per-leg limit-cycle portrait: lift [rad] against protraction [rad] in the window.
 
     2 x 3 panels (top row the left legs, bottom row the right legs, as in ``legs`` order
-    L1 L2 L3 R1 R2 R3); the dot marks the last sample.
+    L1 L2 L3 R1 R2 R3); arrowheads along the last cycle show the direction of travel, the
+    dot marks the last sample.
 
     Args:
         protraction_rad, lift_rad: shape (n, legs). window: mask, shape (n,).
@@ -297,6 +316,7 @@ def limit_cycles(
         ax: Axes = axes.flat[j]
         c = _colour(leg, j)
         ax.plot(p[w, j], q[w, j], color=c, lw=0.7, alpha=0.8)
+        _direction_arrows(ax, p[w, j], q[w, j])
         ax.plot(p[w, j][-1], q[w, j][-1], "o", color=c, mec="black", mew=0.6)
         ax.set_title(leg, fontsize=9)
         ax.grid(alpha=0.3)
@@ -304,7 +324,7 @@ def limit_cycles(
         ax.set_xlabel("protraction [rad]")
     for ax in axes[:, 0]:
         ax.set_ylabel("lift [rad]")
-    _suptitle(fig, "leg limit cycles in the window (lift vs protraction)", title)
+    _suptitle(fig, "leg limit cycles in the window (lift vs protraction; arrows: direction)", title)
     return _save(fig, stem, formats)
 
 
@@ -432,6 +452,23 @@ def joint_angles(
     return _save(fig, stem, formats)
 
 
+def _direction_arrows(ax: Axes, x: FloatArray, y: FloatArray, count: int = ARROWS) -> int:
+    """Arrowheads at ``count`` points of the last cycle of the curve (x(t), y(t)), pointing
+    the way it is travelled; the cycle is found on ``y`` (else on ``x`` when ``y`` does not
+    cycle). Each arrow spans a few samples so that its direction is not noise. Returns the
+    number drawn."""
+    marks = _last_cycle_marks(y, count) or _last_cycle_marks(x, count)
+    for i in marks:
+        k = min(i + ARROW_STEP, len(x) - 1)
+        ax.annotate(
+            "",
+            xy=(x[k], y[k]),
+            xytext=(x[i], y[i]),
+            arrowprops={"arrowstyle": "-|>", "color": "black", "lw": 1.0, "mutation_scale": 14},
+        )
+    return len(marks)
+
+
 def _last_cycle_marks(signal: FloatArray, count: int) -> list[int]:
     """``count`` sample indices spread over the last cycle of ``signal`` (between its last
     two upward crossings of the median), each followed by one more sample; [] if < 1 cycle."""
@@ -473,13 +510,7 @@ def foot_loop(
         c = _colour(leg, j)
         pw, qw = p[w, j], q[w, j]
         ax.plot(pw, qw, color=c, lw=0.8, alpha=0.7)
-        for i in _last_cycle_marks(qw, 8):
-            ax.annotate(
-                "",
-                xy=(pw[i + 1], qw[i + 1]),
-                xytext=(pw[i], qw[i]),
-                arrowprops={"arrowstyle": "-|>", "color": "black", "lw": 1.0, "mutation_scale": 14},
-            )
+        _direction_arrows(ax, pw, qw)
         ax.plot(pw[-1], qw[-1], "o", color=c, mec="black", mew=0.6, label="last sample")
         direction = (loop or {}).get(leg)
         ax.set_title(f"{leg}: {direction}" if direction else leg, fontsize=9)
@@ -563,6 +594,91 @@ def _cell_edges(centres: FloatArray) -> FloatArray:
     return np.concatenate(([c[0] - (mid[0] - c[0])], mid, [c[-1] + (c[-1] - mid[-1])]))
 
 
+@dataclass(frozen=True)
+class Marker:
+    """A point to mark on a sweep figure: (x, y) (y None on a line plot) and its legend."""
+
+    x: float
+    y: float | None
+    label: str
+
+
+def _cell_text(value: float, largest: float) -> str:
+    """A cell's value: 3 significant digits, but no more decimals than the map's largest
+    magnitude ``largest`` needs for 3 (so 44.8 beside 0.1, not 0.00819); "-" without one."""
+    if not math.isfinite(value):
+        return "-"
+    decimals = max(0, 2 - math.floor(math.log10(largest))) if largest > 0 else 2
+    if value != 0:
+        decimals = min(decimals, max(0, 2 - math.floor(math.log10(abs(value)))))
+    text = f"{value:.{decimals}f}"
+    return "0" if float(text) == 0 else text
+
+
+def _luminance(rgba: Any) -> float:
+    """Relative luminance of an RGB(A) colour with components in [0, 1]."""
+    r, g, b = (float(c) for c in np.asarray(rgba, dtype=float).ravel()[:3])
+    return 0.2126 * r + 0.7152 * g + 0.0722 * b
+
+
+def _index_map(values: FloatArray) -> Callable[[Any], Any]:
+    """Swept value -> position on an axis of equal cells (value i at i): piecewise linear
+    between the values, extended linearly beyond the first and the last."""
+    v = np.asarray(values, dtype=float)
+    if v.size == 1:
+        return lambda u: np.asarray(u, dtype=float) - v[0]
+    first, last = 1.0 / (v[1] - v[0]), 1.0 / (v[-1] - v[-2])
+    idx = np.arange(v.size, dtype=float)
+
+    def position(u: Any) -> Any:
+        a = np.asarray(u, dtype=float)
+        inner = np.interp(a, v, idx)
+        below = (a - v[0]) * first
+        above = (v.size - 1) + (a - v[-1]) * last
+        return np.where(a < v[0], below, np.where(a > v[-1], above, inner))
+
+    return position
+
+
+def _wrap_label(label: str, width: int) -> str:
+    """A long axis label broken before its parenthesis: ``beta contralateral`` over
+    ``(coupling.groups.contralateral.beta)``."""
+    if len(label) <= width or " (" not in label:
+        return label
+    head, tail = label.split(" (", 1)
+    return f"{head}\n({tail}"
+
+
+def _mark_point(
+    ax: Axes, marker: Marker, x: FloatArray, y: FloatArray, xe: FloatArray, ye: FloatArray
+) -> Any:
+    """Mark ``marker`` on a map: the cell's outline when it is a grid point (its value stays
+    readable), else a star at its coordinates; returns the legend handle."""
+    assert marker.y is not None
+    i = np.flatnonzero(np.isclose(y, marker.y, rtol=1e-9, atol=1e-12))
+    j = np.flatnonzero(np.isclose(x, marker.x, rtol=1e-9, atol=1e-12))
+    if i.size and j.size:
+        i0, j0 = int(i[0]), int(j[0])
+        for colour, lw in (("black", 4.0), ("white", 1.8)):
+            ax.add_patch(
+                Rectangle(
+                    (xe[j0], ye[i0]),
+                    xe[j0 + 1] - xe[j0],
+                    ye[i0 + 1] - ye[i0],
+                    fill=False,
+                    edgecolor=colour,
+                    linewidth=lw,
+                    zorder=4,
+                )
+            )
+        return Patch(facecolor="none", edgecolor="black", linewidth=2.0, label=marker.label)
+    (star,) = ax.plot(
+        marker.x, marker.y, marker="*", ms=16, color="white", mec="black", mew=1.2, ls="none",
+        label=marker.label, zorder=5,
+    )  # fmt: skip
+    return star
+
+
 def plot_regime_map(
     xs: npt.ArrayLike,
     ys: npt.ArrayLike,
@@ -574,21 +690,39 @@ def plot_regime_map(
     hopf_line: Callable[[FloatArray], Any] | None = None,
     extra_line: tuple[str, Callable[[FloatArray], Any]] | None = None,
     formats: Sequence[str] = ("png",),
+    *,
+    cap: tuple[float, str] | None = None,
+    marker: Marker | None = None,
+    caption: str = "",
+    annotate: bool = True,
 ) -> list[Path]:
     """Regime map of a two-parameter sweep: one cell per (x, y) point, coloured by a metric.
+
+    Each cell carries its value (3 significant digits; white on dark cells, black on light).
+    With ``cap`` (the largest value the metric can take, e.g. a joint amplitude at the
+    joint's range), cells at ``CAP_FRACTION * cap`` or above are hatched light grey ("at
+    the cap") and the colour scale spans the other cells, so the structure below the cap is
+    not washed out in one colour; the legend says so.
+
+    The colour bar is labelled with ``metric`` up to its first " (" (the title has all).
 
     Args:
         xs: swept x values, sorted, shape (nx,); ys: swept y values, sorted, shape (ny,).
         grid: the metric per cell, shape (ny, nx) (e.g. the mean over seeds from
             ``musclerun.sweep.regime_table``); NaN cells (no completed run) are grey.
-        x_label, y_label: axis labels (the sweep keys, e.g. ``neuron.w_s``, ``neuron.w_y``).
-        metric: colour-bar label (the metric column, e.g. ``joint_amplitude_deg.hinge``).
+        x_label, y_label: axis labels (e.g. ``w_s (sensory weight of s_rel)``).
+        metric: the title and colour-bar label (e.g. ``joint amplitude [deg] of hinge``).
         path: output path stem; writes ``<stem>.<fmt>`` for each format.
         hopf_line: optional y(x) drawn on top as a dashed line, e.g. the Hopf line
             ``w_y = 4/a + tau_x/tau_b`` of the isolated neuron; takes an array of x values.
         extra_line: optional (legend label, y(x)) drawn dotted, e.g. an estimate of the
             boundary with the body in the loop.
         formats: any of ``"png"``, ``"svg"``, ``"pdf"``.
+        cap: (the metric's ceiling, what sets it, e.g. ``"joint range +-45 deg"``), or None.
+        marker: a point to mark, e.g. the base experiment's values: its cell outlined when
+            it is a grid point, else a white star.
+        caption: text under the figure (seeds, run length, metric window).
+        annotate: write each cell's value in it.
 
     Returns:
         The written files.
@@ -600,35 +734,179 @@ def plot_regime_map(
         raise ValueError(f"xs and ys must be non-empty 1-D arrays, got {x.shape} and {y.shape}")
     if z.shape != (y.size, x.size):
         raise ValueError(f"grid must have shape (ny, nx) = {(y.size, x.size)}, got {z.shape}")
+    # cells of equal size, one per swept value (also for uneven grids such as 0, 0.1, 0.33):
+    # the axes run over the value's index; lines and the marker are mapped onto it
+    vx, vy = x, y
+    fx, fy = _index_map(vx), _index_map(vy)
+    x, y = np.arange(vx.size, dtype=float), np.arange(vy.size, dtype=float)
     xe, ye = _cell_edges(x), _cell_edges(y)
     fig = _figure()
     ax = fig.add_subplot()
     ax.set_facecolor("0.8")  # cells without a value
-    finite = z[np.isfinite(z)]
-    vmin, vmax = (float(finite.min()), float(finite.max())) if finite.size else (0.0, 1.0)
-    mesh = ax.pcolormesh(
-        xe, ye, np.ma.masked_invalid(z), cmap="viridis", shading="flat", vmin=vmin, vmax=vmax
+    at_cap = (
+        np.isfinite(z) & (z >= CAP_FRACTION * cap[0])
+        if cap is not None
+        else np.zeros(z.shape, bool)
     )
-    fig.colorbar(mesh, ax=ax, label=metric)
-    xx = np.linspace(xe[0], xe[-1], 200)
+    coloured = np.where(at_cap, np.nan, z)
+    finite = coloured[np.isfinite(coloured)]
+    vmin, vmax = (float(finite.min()), float(finite.max())) if finite.size else (0.0, 1.0)
+    if vmax <= vmin:
+        vmin, vmax = vmin - 0.5, vmax + 0.5
+    cmap = colormaps["viridis"]
+    mesh = ax.pcolormesh(
+        xe, ye, np.ma.masked_invalid(coloured), cmap=cmap, shading="flat", vmin=vmin, vmax=vmax
+    )
+    bar = fig.colorbar(mesh, ax=ax)
+    bar.set_label(metric.split(" (", 1)[0], fontsize=9)
+    handles: list[Any] = []
+    if cap is not None and np.any(at_cap):
+        for i, j in zip(*np.nonzero(at_cap), strict=True):
+            ax.add_patch(
+                Rectangle(
+                    (xe[j], ye[i]),
+                    xe[j + 1] - xe[j],
+                    ye[i + 1] - ye[i],
+                    facecolor=CAP_COLOUR,
+                    edgecolor=CAP_HATCH_COLOUR,
+                    hatch="///",
+                    linewidth=0.0,
+                )
+            )
+        handles.append(
+            Patch(
+                facecolor=CAP_COLOUR,
+                edgecolor=CAP_HATCH_COLOUR,
+                hatch="///",
+                label=f"at the cap (>= {CAP_FRACTION:.0%} of {cap[0]:.3g}, {cap[1]})",
+            )
+        )
+    if annotate:
+        norm = mesh.norm
+        size = 7 if max(x.size, y.size) > 8 else 8
+        largest = float(np.nanmax(np.abs(z))) if np.any(np.isfinite(z)) else 0.0
+        for i in range(y.size):
+            for j in range(x.size):
+                v = z[i, j]
+                if at_cap[i, j] or not math.isfinite(v):
+                    colour = "black"
+                else:
+                    colour = "white" if _luminance(cmap(norm(v))) < 0.5 else "black"
+                cx, cy = x[j], y[i]  # the cell's centre, where its tick is
+                ax.text(
+                    cx,
+                    cy,
+                    _cell_text(v, largest),
+                    ha="center",
+                    va="center",
+                    fontsize=size,
+                    color=colour,
+                )
+    vxe = _cell_edges(vx)
+    xx = np.linspace(vxe[0], vxe[-1], 400)
     if hopf_line is not None:
         yy = np.broadcast_to(np.asarray(hopf_line(xx), dtype=float), xx.shape)
-        ax.plot(xx, yy, color="#d62728", lw=2.0, ls="--", label="Hopf line (isolated neuron)")
+        handles += ax.plot(
+            fx(xx), fy(yy), color="#d62728", lw=2.0, ls="--", label="Hopf line (isolated neuron)"
+        )
     if extra_line is not None:
         label, fn = extra_line
         yy = np.broadcast_to(np.asarray(fn(xx), dtype=float), xx.shape)
-        ax.plot(xx, yy, color="white", lw=1.5, ls=":", label=label)
-    if hopf_line is not None or extra_line is not None:
-        ax.legend(loc="upper right", fontsize=8, framealpha=0.8)
-    if x.size <= 12:
-        ax.set_xticks(x, [f"{v:g}" for v in x])
-    if y.size <= 12:
-        ax.set_yticks(y, [f"{v:g}" for v in y])
+        handles += ax.plot(fx(xx), fy(yy), color="#d62728", lw=1.6, ls=":", label=label)
+    if marker is not None and marker.y is not None:
+        at = Marker(float(fx(marker.x)), float(fy(marker.y)), marker.label)
+        handles.append(_mark_point(ax, at, x, y, xe, ye))
+    if handles:
+        ax.legend(
+            handles=handles,
+            loc="upper center",
+            bbox_to_anchor=(0.5, -0.13),
+            ncol=2 if len(handles) > 1 else 1,
+            fontsize=8,
+            frameon=False,
+        )
+    kx, ky = math.ceil(vx.size / MAX_TICKS), math.ceil(vy.size / MAX_TICKS)
+    ax.set_xticks(x[::kx], [f"{v:g}" for v in vx[::kx]])
+    ax.set_yticks(y[::ky], [f"{v:g}" for v in vy[::ky]])
     ax.set_xlim(xe[0], xe[-1])
     ax.set_ylim(ye[0], ye[-1])
-    ax.set_xlabel(x_label)
-    ax.set_ylabel(y_label)
+    ax.set_xlabel(_wrap_label(x_label, 70))
+    ax.set_ylabel(_wrap_label(y_label, 40))
     n_missing = int(np.sum(~np.isfinite(z)))
     note = f" ({n_missing} cell(s) without a completed run)" if n_missing else ""
-    ax.set_title(f"{metric} over {x_label} x {y_label}{note}", fontsize=10)
+    ax.set_title(f"{metric}{note}", fontsize=10)
+    lines = [f"each cell: {caption}"] if caption else []
+    if cap is not None and np.any(at_cap):
+        lines.append("hatched cells are at the cap; the colour scale spans the cells below it")
+    if lines:
+        fig.supxlabel("\n".join(lines), fontsize=8, color="0.3")
+    return _save(fig, Path(path), formats)
+
+
+def plot_sweep_line(
+    xs: npt.ArrayLike,
+    values: Sequence[npt.ArrayLike],
+    x_label: str,
+    metric: str,
+    path: Path | str,
+    *,
+    marker: Marker | None = None,
+    cap: tuple[float, str] | None = None,
+    caption: str = "",
+    vline: tuple[float, str] | None = None,
+    formats: Sequence[str] = ("png",),
+) -> list[Path]:
+    """A metric along one swept key: the mean over seeds, the min-max band, every run.
+
+    Args:
+        xs: swept values, sorted, shape (nx,).
+        values: for each x the metric of its completed runs (any number, maybe none).
+        x_label, metric: axis labels (the y axis shows ``metric`` up to its first " (",
+            the title all of it).
+        path: output path stem; writes ``<stem>.<fmt>`` for each format.
+        marker: the base experiment's x (a vertical dotted line), or None.
+        cap: (the metric's ceiling, what sets it), drawn as a grey line (e.g. a joint
+            amplitude at the joint's range), or None.
+        caption: text under the figure (seeds, run length, metric window).
+        vline: (x, label) drawn dashed, e.g. the Hopf line of the isolated neuron.
+        formats: any of ``"png"``, ``"svg"``, ``"pdf"``.
+
+    Returns:
+        The written files.
+    """
+    x = np.asarray(xs, dtype=float)
+    runs = [np.asarray(v, dtype=float).ravel() for v in values]
+    if x.ndim != 1 or x.size == 0 or len(runs) != x.size:
+        raise ValueError(
+            f"xs must be a non-empty 1-D array with one value list each, got {x.shape}"
+        )
+    n = np.array([r.size for r in runs])
+    mean = np.array([r.mean() if r.size else np.nan for r in runs])
+    lo = np.array([r.min() if r.size else np.nan for r in runs])
+    hi = np.array([r.max() if r.size else np.nan for r in runs])
+    fig = _figure()
+    ax = fig.add_subplot()
+    most = int(n.max()) if n.size else 0
+    if most > 1:
+        ax.fill_between(x, lo, hi, color="#1f77b4", alpha=0.2, lw=0, label="min-max over runs")
+        px = np.concatenate([np.full(r.size, xv) for r, xv in zip(runs, x, strict=True)])
+        ax.plot(px, np.concatenate(runs), "o", ms=3, color="0.35", alpha=0.7, label="each run")
+    ax.plot(x, mean, "-o", color="#1f77b4", lw=1.8, ms=5, label="mean" if most > 1 else "value")
+    if cap is not None:
+        ax.axhline(cap[0], color="0.5", lw=1.0, ls="-.", label=f"cap {cap[0]:.3g} ({cap[1]})")
+    if vline is not None:
+        ax.axvline(vline[0], color="#d62728", lw=1.6, ls="--", label=vline[1])
+    if marker is not None:
+        ax.axvline(marker.x, color="black", lw=1.2, ls=":", label=marker.label)
+    if x.size <= 12:
+        ax.set_xticks(x, [f"{v:g}" for v in x])
+    ax.set_xlabel(x_label)
+    ax.set_ylabel(metric.split(" (", 1)[0])
+    ax.grid(alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+    missing = int(np.sum(n == 0))
+    note = f" ({missing} point(s) without a completed run)" if missing else ""
+    ax.set_title(f"{metric} over {x_label}{note}", fontsize=10)
+    if caption:
+        fig.supxlabel(f"each point: {caption}", fontsize=8, color="0.3")
     return _save(fig, Path(path), formats)

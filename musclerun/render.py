@@ -4,26 +4,46 @@ The model is rebuilt from the log's ``model.xml`` attachment; every frame sets t
 joint from ``/body`` (position, orientation w x y z) and the hinges from ``/joints``
 (position, by joint name), runs ``mj_fwdPosition`` (kinematics, tendon paths, tracking
 cameras) and draws the scene with :class:`mujoco.Renderer`. Muscles (tendons) are coloured
-from grey (slack) to red by the force they pull with, ``sqrt(|F| / F_max)`` (``/muscles``
-force; ``F_max`` from the ``musclerun.resolved`` metadata), or by the neuron activity ``y``
+from grey (slack) to red in proportion to the force they pull with (``/muscles`` force),
+full red at ``F_ref``: the 95th percentile of the pulling forces in the frames rendered,
+rounded up to 1, 1.5, 2, 2.5, 3, 4, 5, 6 or 8 times a power of ten (``F_max`` is a cap the
+muscles seldom reach, and most of them pull a little all the time, so a scale up to it
+leaves every muscle the same pale red); or by the neuron activity ``y``
 (``/neurons``) when the log has no forces. Frame ``k`` shows the last logged sample at or
 before ``start + k / fps``. Output: H.264 MP4 (yuv420p, so ordinary players open it) via
 the ffmpeg binary of ``imageio-ffmpeg``, and optionally a short GIF (Pillow).
 
-Drawing choices (the model file is not changed): sites are hidden (the red origin and
-insertion dots would read as muscle activity), tendons are at least 2 mm wide, floor
-reflections are off and the shadow map is 1024 px (each costs ~2x the frame time in
-software rendering), and directional lights of the world follow the torso horizontally
-(their shadow map covers only ``shadowclip * extent`` around the light: a robot that walked
-away would lose its shadow and leave shadow-map streaks on the floor).
+Drawing choices (the model file is not changed): the default camera is framed on the
+robot: it looks from the direction of the model's own camera (at least
+``-CAMERA_ELEVATION_DEG`` downwards) from the distance at which the sphere around the
+robot's geoms (over the rendered frames, relative to the tracked torso) spans about
+``FRAME_FILL`` of the frame height, and it follows a free-moving torso (``--camera NAME``
+picks a camera of the model instead). Sites are hidden (the red origin and insertion dots
+would read as muscle activity); tendons are drawn at least ``TENDON_WIDTH_FRACTION`` of
+that radius wide. Each frame carries the simulated time
+(``t = 24.50 s``, the time of the sample shown) in its top-left corner and a colour key of
+the muscle force (``0 N`` slack grey to ``F_ref`` red) in its bottom-left corner, stamped
+into the pixels with a built-in 5 x 7 bitmap font (``mujoco.Renderer`` draws no text
+offscreen). Floor reflections are off and the shadow map is 1024 px (each costs ~2x the
+frame time in software rendering); directional lights of the world follow the torso
+horizontally. With the framed camera, their shadow map spans ``SHADOW_COVER`` robot radii
+around the torso (finer shadows than the model's ``shadowclip * extent``), and the far
+clipping plane is pulled in to just beyond the floor in view (see :func:`_size_to_robot`:
+the model's 50 m depth range left dark specks of false shadow on the far floor that read
+as objects lying there).
 
 OpenGL: MuJoCo picks its backend from ``MUJOCO_GL`` once, when ``mujoco`` is first
 imported. :func:`ensure_gl_backend` chooses one when the variable is unset (``egl``, then
-``osmesa``, each tried by creating a tiny renderer in a subprocess) and sets it in
-``os.environ``; call it before anything imports ``mujoco`` (the CLI's ``render`` command
-does nothing else first). When ``mujoco`` was already imported with another backend (a
-Python session, the test suite), :func:`render_log` renders in a child process that has
-the right ``MUJOCO_GL``; the result is the same.
+``osmesa``, each tried by creating a tiny renderer in a subprocess; the variable
+``MUSCLERUN_GL_BACKENDS``, a comma-separated list, replaces that list, and an empty list
+tries none, as on a machine without offscreen OpenGL) and sets it in ``os.environ``; call
+it before anything imports ``mujoco`` (the CLI's ``render`` command does nothing else
+first). :func:`available_gl_backend` answers whether rendering can work at all (it also
+tries a ``MUJOCO_GL`` that is set), and :func:`no_gl_line` is the one line to print
+instead of a video when it cannot (``musclerun render --if-available``). When ``mujoco``
+was already imported with another backend (a Python session, the test suite),
+:func:`render_log` renders in a child process that has the right ``MUJOCO_GL``; the
+result is the same.
 """
 
 from __future__ import annotations
@@ -36,7 +56,7 @@ import sys
 import tempfile
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -50,22 +70,39 @@ __all__ = [
     "GLBackendError",
     "RenderError",
     "RenderResult",
+    "available_gl_backend",
     "ensure_gl_backend",
     "frame_indices",
+    "gl_candidates",
+    "no_gl_line",
     "render_log",
 ]
 
 GL_CANDIDATES = ("egl", "osmesa")
-"""Backends tried, in order, when ``MUJOCO_GL`` is unset."""
+"""Backends tried, in order, when ``MUJOCO_GL`` is unset (see :func:`gl_candidates`)."""
+GL_BACKENDS_ENV = "MUSCLERUN_GL_BACKENDS"
+"""Environment variable: comma-separated backends to try instead of ``GL_CANDIDATES``."""
 
 GIF_FPS = 10.0  # GIF frame rate at most [frames/s]
 GIF_MAX_S = 10.0  # the GIF covers at most this much of the rendered span [s]
 GIF_SCALE = 2  # the GIF is this many times smaller than the video in each dimension
 
 SHADOW_SIZE = 1024  # shadow map [px]; MuJoCo's 4096 costs ~2x the frame time on llvmpipe
+SHADOW_COVER = 4.0  # the shadow map of a directional light spans 4 robot radii each way
+DEPTH_MARGIN = 1.5  # far clipping plane: 1.5 x the farthest floor in view or light height
 SLACK_RGBA = (0.62, 0.64, 0.68, 1.0)  # muscle colour without force
-PULL_RGBA = (0.95, 0.05, 0.05, 1.0)  # muscle colour at F_max (or y = 1)
+PULL_RGBA = (0.95, 0.05, 0.05, 1.0)  # muscle colour at F_ref (or y = 1)
+FORCE_PERCENTILE = 95.0  # F_ref: this percentile of the log's pulling forces, rounded up
+_NICE = (1.0, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0)
 MIN_TENDON_WIDTH_M = 0.002  # thinner tendons are drawn this wide, so they show at 640x480
+TENDON_WIDTH_FRACTION = 0.012  # ... and at least this fraction of the robot's radius
+CAMERA_AZIMUTH_DEG = 115.0  # framed camera without a model camera: from the front right
+CAMERA_ELEVATION_DEG = -35.0  # ... looking down at least this much (no horizon in view)
+FIXED_ELEVATION_DEG = -50.0  # ... and this much at a robot fixed to the world (over its stand)
+FRAME_FILL = 1.4  # the robot's bounding sphere spans this fraction of the frame height
+EXTENT_SAMPLES = 25  # frames posed to measure the robot's extent for the camera
+TEXT_RGB = (255, 255, 255)  # overlay text
+TEXT_BOX_ALPHA = 0.6  # darkening of the box behind the overlay text
 
 _PROBE = """
 import mujoco
@@ -149,14 +186,56 @@ def _probe(backend: str, timeout_s: float = 120.0) -> bool:
     return _probed[backend]
 
 
+def gl_candidates() -> tuple[str, ...]:
+    """The backends to try when ``MUJOCO_GL`` is unset: ``MUSCLERUN_GL_BACKENDS`` if set
+    (comma-separated; empty or ``none``: none at all), else ``GL_CANDIDATES``."""
+    value = os.environ.get(GL_BACKENDS_ENV)
+    if value is None:
+        return tuple(GL_CANDIDATES)
+    names = [v.strip().lower() for v in value.split(",")]
+    return tuple(n for n in names if n and n != "none")
+
+
+def available_gl_backend() -> str | None:
+    """The OpenGL backend rendering would use, or None where none works.
+
+    Unlike :func:`ensure_gl_backend`, a ``MUJOCO_GL`` that is set is tried too (a broken
+    one gives None). Without ``MUJOCO_GL``, the first working candidate is set in it.
+    """
+    chosen = os.environ.get("MUJOCO_GL", "").strip().lower()
+    if chosen:
+        return chosen if _probe(chosen) else None
+    try:
+        return ensure_gl_backend()
+    except GLBackendError:
+        return None
+
+
+def no_gl_line(command: str = "musclerun render") -> str:
+    """The one line printed instead of a video where no OpenGL backend works."""
+    chosen = os.environ.get("MUJOCO_GL", "").strip()
+    candidates = gl_candidates()
+    if chosen:
+        tried = f"MUJOCO_GL={chosen} does not work"
+    elif candidates:
+        tried = f"tried MUJOCO_GL={', '.join(candidates)}"
+    else:
+        tried = f"no backend to try: {GL_BACKENDS_ENV} is empty"
+    return (
+        f"video skipped: no offscreen OpenGL here ({tried}); for the video, install "
+        f"libosmesa6 (Debian: apt-get install -y libosmesa6) and run: {command}"
+    )
+
+
 def ensure_gl_backend() -> str:
     """The OpenGL backend for offscreen rendering; sets ``MUJOCO_GL`` when it was unset.
 
     A ``MUJOCO_GL`` already set is kept as it is (it is the user's choice; rendering reports
     it if it fails). Otherwise ``egl``, then ``osmesa`` are tried, each by rendering a tiny
     model in a subprocess (~1 s, once per process), and the first that works is written to
-    ``os.environ["MUJOCO_GL"]``. Takes effect in this process only if ``mujoco`` has not been
-    imported yet: call it first thing (the CLI ``render`` command does).
+    ``os.environ["MUJOCO_GL"]`` (the list: :func:`gl_candidates`). Takes effect in this
+    process only if ``mujoco`` has not been imported yet: call it first thing (the CLI
+    ``render`` command does).
 
     Raises:
         GLBackendError: no candidate works; the message names the package to install.
@@ -164,13 +243,14 @@ def ensure_gl_backend() -> str:
     chosen = os.environ.get("MUJOCO_GL", "").strip().lower()
     if chosen:
         return chosen
-    for backend in GL_CANDIDATES:
+    candidates = gl_candidates()
+    for backend in candidates:
         if _probe(backend):
             os.environ["MUJOCO_GL"] = backend
             return backend
     raise GLBackendError(
         "no OpenGL backend for offscreen rendering works here (tried MUJOCO_GL="
-        f"{', '.join(GL_CANDIDATES)}): {_INSTALL_HINT}"
+        f"{', '.join(candidates) or 'none'}): {_INSTALL_HINT}"
     )
 
 
@@ -302,6 +382,8 @@ class _Replay:
     joint_pos: FloatArray | None  # (n, n_joints)
     muscle_names: list[str]
     activity: FloatArray | None  # (n, n_muscles), 0..1
+    force: FloatArray | None = None  # (n, n_muscles), |F| [N], when the log has /muscles
+    key: tuple[str, str] | None = None  # colour key labels at activity 0 and 1
 
 
 def _held(stream_t: FloatArray, values: FloatArray, t: FloatArray) -> FloatArray:
@@ -322,20 +404,16 @@ def _replay(log: Log) -> _Replay:
     t = streams[pose_topic].time_s
     body = streams.get("/body")
     joints = streams.get("/joints")
-    activity, muscle_names = None, []
+    activity, force, muscle_names, key = None, None, [], None
     if "/muscles" in streams:
         muscles = streams["/muscles"]
         muscle_names = muscles.names
-        force = np.abs(muscles.fields["force"])
-        f_max = _f_max(log, muscle_names)
-        if f_max is None:  # not a musclerun run record: scale by the largest force seen
-            f_max = np.maximum(force.max(axis=0), 1e-12)
-        activity = np.sqrt(np.clip(force / f_max, 0.0, 1.0))
-        activity = _held(muscles.time_s, activity, t)
+        force = _held(muscles.time_s, np.abs(np.nan_to_num(muscles.fields["force"])), t)
     elif "/neurons" in streams:
         neurons = streams["/neurons"]
         muscle_names = neurons.names
         activity = _held(neurons.time_s, np.clip(neurons.fields["y"], 0.0, 1.0), t)
+        key = ("y 0", "1")
     return _Replay(
         time_s=t,
         body_pos=None if body is None else _held(body.time_s, body.fields["position"], t),
@@ -344,18 +422,29 @@ def _replay(log: Log) -> _Replay:
         joint_pos=None if joints is None else _held(joints.time_s, joints.fields["position"], t),
         muscle_names=muscle_names,
         activity=activity,
+        force=force,
+        key=key,
     )
 
 
-def _f_max(log: Log, muscle_names: Sequence[str]) -> FloatArray | None:
-    """Per-muscle F_max [N] from the ``musclerun.resolved`` metadata, or None."""
-    try:
-        resolved = json.loads(log.metadata["musclerun.resolved"]["json"])
-        by_name = dict(zip(resolved["muscles"], resolved["F_max_N"], strict=True))
-        values = np.array([float(by_name[name]) for name in muscle_names])
-    except (KeyError, ValueError, TypeError):
-        return None
-    return values if np.all(values > 0) else None
+def _force_scale(replay: _Replay, idx: npt.NDArray[np.intp]) -> _Replay:
+    """``replay`` with the muscle colours of a force log: ``|F| / F_ref`` (0..1) with
+    ``F_ref`` from the samples ``idx`` that are rendered (see the module docstring)."""
+    if replay.force is None or not replay.muscle_names:
+        return replay
+    shown = replay.force[idx]
+    f_ref = _nice_ceil(float(np.percentile(shown, FORCE_PERCENTILE)) if shown.size else 0.0)
+    activity = np.clip(replay.force / f_ref, 0.0, 1.0)
+    return replace(replay, activity=activity, key=("0 N", f"{f_ref:g} N"))
+
+
+def _nice_ceil(value: float) -> float:
+    """The smallest of 1, 1.5, 2, 2.5, 3, 4, 5, 6, 8 times a power of ten >= ``value`` (1 if
+    ``value`` <= 0)."""
+    if not (value > 0 and math.isfinite(value)):
+        return 1.0
+    scale = 10.0 ** math.floor(math.log10(value))
+    return next(n * scale for n in _NICE if n * scale >= value * (1 - 1e-12))
 
 
 def _load_model(log: Log) -> Any:
@@ -385,32 +474,194 @@ def _free_joint(model: Any) -> int | None:
     return next((j for j in range(model.njnt) if int(model.jnt_type[j]) == free), None)
 
 
-def _camera(model: Any, name: str | None, log_path: Path) -> Any:
-    """The camera to draw from: a camera id, or an ``MjvCamera`` (free or tracking)."""
+def _camera(model: Any, data: Any, name: str | None, log_path: Path, framing: _Framing) -> Any:
+    """The camera to draw from: a model camera's id (``name``), else a framed ``MjvCamera``.
+
+    The framed camera looks at the robot from the direction of the model's own view (its
+    first camera that tracks the torso, else its first camera, else ``CAMERA_AZIMUTH_DEG``),
+    at least ``-CAMERA_ELEVATION_DEG`` downwards (``-FIXED_ELEVATION_DEG`` at a robot
+    without a free joint, so that a stand does not hide the limb), at the distance at which
+    the robot's bounding sphere spans about ``FRAME_FILL`` of the frame height. It tracks
+    the torso of a free-moving robot (``mjCAMERA_TRACKING``: looks at the torso's subtree
+    centre of mass) and stays put for a robot fixed to the world, turned round when it
+    would look at the moving limbs across the parts fixed to the world. ``data``: posed
+    (``cam_xmat`` is read).
+    """
     import mujoco
 
-    names = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_CAMERA, i) for i in range(model.ncam)]
     if name is not None:
+        names = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_CAMERA, i) for i in range(model.ncam)]
         if name not in names:
             valid = ", ".join(n for n in names if n) or "none"
             raise RenderError(f"{log_path}: the model has no camera {name!r}; cameras: {valid}")
         return names.index(name)
-    free = _free_joint(model)
-    torso = -1 if free is None else int(model.jnt_bodyid[free])
+    azimuth, elevation = CAMERA_AZIMUTH_DEG, CAMERA_ELEVATION_DEG
+    model_cam = _model_view(model, framing.torso)
+    if model_cam is not None:
+        forward = -np.asarray(data.cam_xmat[model_cam]).reshape(3, 3)[:, 2]  # looks along -z
+        if math.hypot(forward[0], forward[1]) > 1e-6:
+            azimuth = math.degrees(math.atan2(forward[1], forward[0]))
+        elevation = math.degrees(math.asin(np.clip(forward[2], -1, 1)))
+    steepest = CAMERA_ELEVATION_DEG if framing.torso is not None else FIXED_ELEVATION_DEG
+    elevation = min(elevation, steepest)
+    if framing.torso is None and framing.moving_side is not None:
+        a = math.radians(azimuth)
+        if math.cos(a) * framing.moving_side[0] + math.sin(a) * framing.moving_side[1] > 0:
+            azimuth += 180.0  # the camera would see the limbs behind the stand
+    cam = mujoco.MjvCamera()
+    mujoco.mjv_defaultFreeCamera(model, cam)
+    half_fovy = math.radians(float(model.vis.global_.fovy)) / 2.0
+    cam.distance = framing.radius_m / math.tan(half_fovy) / FRAME_FILL
+    cam.azimuth = azimuth
+    cam.elevation = elevation
+    if framing.torso is not None:
+        cam.type = mujoco.mjtCamera.mjCAMERA_TRACKING
+        cam.trackbodyid = framing.torso
+    else:
+        cam.type = mujoco.mjtCamera.mjCAMERA_FREE
+        cam.lookat[:] = framing.centre_m
+    return cam
+
+
+def _model_view(model: Any, torso: int | None) -> int | None:
+    """The model camera whose direction the framed camera takes: the first that tracks the
+    torso, else the first camera; None without cameras."""
+    import mujoco
+
     modes = mujoco.mjtCamLight
     tracking = {int(modes.mjCAMLIGHT_TRACKCOM), int(modes.mjCAMLIGHT_TRACK)}
     for i in range(model.ncam):
-        if int(model.cam_mode[i]) in tracking and int(model.cam_bodyid[i]) == torso:
-            return i
-    if model.ncam and torso < 0:
-        return 0
-    cam = mujoco.MjvCamera()
-    mujoco.mjv_defaultFreeCamera(model, cam)
-    if torso >= 0:  # a free body without a tracking camera: follow it
-        cam.type = mujoco.mjtCamera.mjCAMERA_TRACKING
-        cam.trackbodyid = torso
-        cam.elevation = -25.0
-    return cam
+        if torso is not None and int(model.cam_mode[i]) in tracking:
+            if int(model.cam_bodyid[i]) == torso:
+                return i
+    return 0 if model.ncam else None
+
+
+@dataclass(frozen=True)
+class _Framing:
+    """Where the robot is and how big: what the default camera and the shadows are sized by.
+
+    Attributes:
+        torso: the body the camera tracks (the free joint's), or None (a fixed robot).
+        centre_m: the centre of the robot's geoms over the sampled frames [m], shape (3,):
+            relative to the torso's subtree centre of mass when ``torso`` is set, else in
+            world coordinates.
+        radius_m: the radius of the sphere around that centre that holds them [m].
+    """
+
+    torso: int | None
+    centre_m: FloatArray
+    radius_m: float
+    lookat_z_m: float = 0.0  # mean height of the looked-at point [m]
+    floor_z_m: float | None = None  # height of the floor (the highest plane of the world) [m]
+    moving_side: FloatArray | None = None  # horizontal direction, fixed parts -> moving ones
+
+
+def _framing(model: Any, data: Any, poser: _Poser, samples: npt.NDArray[np.intp]) -> _Framing:
+    """Measure the robot's extent: every geom not fixed to the world (the floor and scene
+    decorations are), bounding spheres included, posed at the sample indices ``samples``."""
+    import mujoco
+
+    free = _free_joint(model)
+    torso = None if free is None else int(model.jnt_bodyid[free])
+    robot = np.flatnonzero(np.asarray(model.geom_bodyid) != 0)
+    if robot.size == 0:  # nothing moves: frame every geom
+        robot = np.arange(model.ngeom)
+    rbound = np.asarray(model.geom_rbound)[robot]
+    lo = np.full(3, np.inf)
+    hi = np.full(3, -np.inf)
+    heights = []
+    for i in samples:
+        poser.pose(data, int(i))
+        pos = np.asarray(data.geom_xpos)[robot]
+        if torso is not None:
+            heights.append(float(data.subtree_com[torso][2]))
+            pos = pos - np.asarray(data.subtree_com[torso])
+        lo = np.minimum(lo, (pos - rbound[:, None]).min(axis=0))
+        hi = np.maximum(hi, (pos + rbound[:, None]).max(axis=0))
+    if not np.all(np.isfinite(lo) & np.isfinite(hi)):
+        return _Framing(torso, np.zeros(3), max(float(model.stat.extent), 1e-3))
+    if torso is not None:  # the camera looks at the centre of mass: a sphere around it
+        centre = np.zeros(3)
+        radius = float(np.linalg.norm(np.maximum(np.abs(lo), np.abs(hi))))
+        lookat_z = float(np.mean(heights))
+    else:
+        centre = 0.5 * (lo + hi)
+        radius = float(0.5 * np.linalg.norm(hi - lo))
+        lookat_z = float(centre[2])
+    plane = int(mujoco.mjtGeom.mjGEOM_PLANE)
+    floors = [
+        float(model.geom_pos[g][2])
+        for g in range(model.ngeom)
+        if int(model.geom_type[g]) == plane and int(model.geom_bodyid[g]) == 0
+    ]
+    weld = np.asarray(model.body_weldid)[np.asarray(model.geom_bodyid)[robot]]
+    side = None
+    if torso is None and np.any(weld == 0) and np.any(weld != 0):
+        pos = np.asarray(data.geom_xpos)[robot]
+        d = pos[weld != 0, :2].mean(axis=0) - pos[weld == 0, :2].mean(axis=0)
+        side = d / np.linalg.norm(d) if np.linalg.norm(d) > 1e-9 else None
+    floor = max(floors) if floors else None
+    return _Framing(torso, centre, max(radius, 1e-3), lookat_z, floor, side)
+
+
+def _visible_floor_m(framing: _Framing, cam: Any, fovy_deg: float, aspect: float) -> float | None:
+    """How far the framed camera ``cam`` sees the floor: the largest distance from the
+    camera to the floor seen in a corner of the frame [m]; None when the horizon (or no
+    floor) is in view."""
+    if framing.floor_z_m is None or framing.lookat_z_m <= framing.floor_z_m:
+        return None
+    gap = framing.lookat_z_m - framing.floor_z_m
+    az, el = math.radians(cam.azimuth), math.radians(cam.elevation)
+    forward = np.array([math.cos(el) * math.cos(az), math.cos(el) * math.sin(az), math.sin(el)])
+    up = np.array([-math.sin(el) * math.cos(az), -math.sin(el) * math.sin(az), math.cos(el)])
+    right = np.cross(forward, up)
+    eye = -float(cam.distance) * forward  # relative to the looked-at point
+    t = math.tan(math.radians(fovy_deg) / 2.0)
+    longest = 0.0
+    for su in (-1.0, 1.0):
+        for sr in (-1.0, 1.0):
+            ray = forward + su * t * up + sr * t * aspect * right
+            if ray[2] >= -1e-3:
+                return None
+            hit = eye + ray * ((-gap - eye[2]) / ray[2])
+            longest = max(longest, float(np.linalg.norm(hit - eye)))
+    return longest
+
+
+def _size_to_robot(
+    model: Any, framing: _Framing, tendons: npt.NDArray[np.intp], cam: Any, aspect: float
+) -> None:
+    """Muscle widths, the shadow map and the depth range sized to the robot (the model in
+    memory only; call before the renderer is made: MuJoCo copies them into its GL context).
+
+    With the framed camera (``cam`` an ``MjvCamera``), the shadow map of the directional
+    lights (which follow the torso) spans ``SHADOW_COVER`` robot radii each way, and where
+    it sees no horizon the far clipping plane is ``DEPTH_MARGIN`` times the farther of the
+    floor in view and the lights' height: MuJoCo's shadow pass uses the camera's depth
+    range, and the model's (``zfar * extent``, 50 m for the hexapod) was too coarse for the
+    floor's depth test, leaving dark specks of false shadow on the far floor.
+    """
+    import mujoco
+
+    if tendons.size:
+        width = max(MIN_TENDON_WIDTH_M, TENDON_WIDTH_FRACTION * framing.radius_m)
+        model.tendon_width[tendons] = np.maximum(model.tendon_width[tendons], width)
+    extent = float(model.stat.extent)
+    if isinstance(cam, int) or extent <= 0:
+        return
+    model.vis.map.shadowclip = SHADOW_COVER * framing.radius_m / extent
+    floor = _visible_floor_m(framing, cam, float(model.vis.global_.fovy), aspect)
+    if floor is None or framing.floor_z_m is None:
+        return
+    directional = int(mujoco.mjtLightType.mjLIGHT_DIRECTIONAL)
+    heights = [
+        float(model.light_pos[i][2]) - framing.floor_z_m
+        for i in range(model.nlight)
+        if int(model.light_type[i]) == directional
+    ]
+    far = DEPTH_MARGIN * max([floor, *heights])
+    model.vis.map.zfar = min(float(model.vis.map.zfar), far / extent)
 
 
 class _Poser:
@@ -440,9 +691,6 @@ class _Poser:
         self.tendon_ids = np.array([t for t in tendons if t >= 0], dtype=int)
         if len(self.tendon_ids):
             model.tendon_matid[self.tendon_ids] = -1  # colour by rgba, not by a material
-            model.tendon_width[self.tendon_ids] = np.maximum(
-                model.tendon_width[self.tendon_ids], MIN_TENDON_WIDTH_M
-            )
         self.slack = np.array(SLACK_RGBA)
         self.pull = np.array(PULL_RGBA)
         # directional lights of the world follow the torso (see the module docstring)
@@ -497,14 +745,19 @@ def _render(
     log = read_log(log_path)
     replay = _replay(log)
     times, idx = frame_indices(replay.time_s, fps, start_s, end_s)
+    replay = _force_scale(replay, idx)
     model = _load_model(log)
     poser = _Poser(model, replay, log.path)
-    cam = _camera(model, camera, log.path)
+    data = mujoco.MjData(model)
+    samples = idx[np.linspace(0, len(idx) - 1, min(len(idx), EXTENT_SAMPLES)).astype(int)]
+    framing = _framing(model, data, poser, samples)
+    cam = _camera(model, data, camera, log.path, framing)
     width, height = int(size[0]), int(size[1])
+    _size_to_robot(model, framing, poser.tendon_ids, cam, width / height)
     model.vis.global_.offwidth = max(int(model.vis.global_.offwidth), width)
     model.vis.global_.offheight = max(int(model.vis.global_.offheight), height)
     model.vis.quality.shadowsize = min(int(model.vis.quality.shadowsize), SHADOW_SIZE)
-    data = mujoco.MjData(model)
+    overlay = _Overlay(height, replay.key)
     option = mujoco.MjvOption()
     option.sitegroup[:] = 0  # muscle origin/insertion sites would look like muscle colour
     out = Path(out_path)
@@ -540,7 +793,7 @@ def _render(
         for k, i in enumerate(idx):
             poser.pose(data, int(i))
             renderer.update_scene(data, camera=cam, scene_option=option)
-            frame = renderer.render()
+            frame = overlay.draw(renderer.render(), float(replay.time_s[int(i)]))
             writer.send(frame)
             if gif_path is not None and k % gif_step == 0 and times[k] <= gif_last + 1e-9:
                 gif_frames.append(_downscale(frame, GIF_SCALE))
@@ -583,6 +836,127 @@ def _write_gif(path: Path, frames: list[npt.NDArray[np.uint8]], fps: float) -> N
         duration=int(round(1000.0 / fps)),
         loop=0,
     )
+
+
+# --------------------------------------------------------------------------------------
+# Text overlay (a 5 x 7 bitmap font: mujoco.Renderer draws no text offscreen)
+# --------------------------------------------------------------------------------------
+
+_GLYPHS: dict[str, tuple[str, ...]] = {
+    "0": (".###.", "#...#", "#..##", "#.#.#", "##..#", "#...#", ".###."),
+    "1": ("..#..", ".##..", "..#..", "..#..", "..#..", "..#..", ".###."),
+    "2": (".###.", "#...#", "....#", "...#.", "..#..", ".#...", "#####"),
+    "3": ("#####", "...#.", "..#..", "...#.", "....#", "#...#", ".###."),
+    "4": ("...#.", "..##.", ".#.#.", "#..#.", "#####", "...#.", "...#."),
+    "5": ("#####", "#....", "####.", "....#", "....#", "#...#", ".###."),
+    "6": ("..##.", ".#...", "#....", "####.", "#...#", "#...#", ".###."),
+    "7": ("#####", "....#", "...#.", "..#..", ".#...", ".#...", ".#..."),
+    "8": (".###.", "#...#", "#...#", ".###.", "#...#", "#...#", ".###."),
+    "9": (".###.", "#...#", "#...#", ".####", "....#", "...#.", ".##.."),
+    ".": (".....", ".....", ".....", ".....", ".....", ".##..", ".##.."),
+    "-": (".....", ".....", ".....", "#####", ".....", ".....", "....."),
+    "=": (".....", ".....", "#####", ".....", "#####", ".....", "....."),
+    " ": (".....",) * 7,
+    "t": (".#...", ".#...", "####.", ".#...", ".#...", ".#..#", "..##."),
+    "s": (".....", ".....", ".###.", "#....", ".###.", "....#", "####."),
+    "N": ("#...#", "##..#", "#.#.#", "#..##", "#...#", "#...#", "#...#"),
+    "F": ("#####", "#....", "#....", "####.", "#....", "#....", "#...."),
+    "a": (".....", ".....", ".###.", "....#", ".####", "#...#", ".####"),
+    "m": (".....", ".....", "##.#.", "#.#.#", "#.#.#", "#.#.#", "#.#.#"),
+    "x": (".....", ".....", "#...#", ".#.#.", "..#..", ".#.#.", "#...#"),
+    "y": (".....", ".....", "#...#", "#...#", ".####", "....#", ".###."),
+}
+_GLYPH_H, _GLYPH_W = 7, 5
+
+
+def _text_mask(text: str, scale: int) -> npt.NDArray[np.bool_]:
+    """The pixels of ``text`` in the bitmap font, ``scale`` px per font pixel, shape
+    (7 scale, (6 len - 1) scale); characters without a glyph are blanks."""
+    blank = np.zeros((_GLYPH_H, _GLYPH_W), dtype=bool)
+    gap = np.zeros((_GLYPH_H, 1), dtype=bool)
+    parts: list[npt.NDArray[np.bool_]] = []
+    for ch in text:
+        rows = _GLYPHS.get(ch)
+        glyph = blank if rows is None else np.array([[c == "#" for c in r] for r in rows])
+        parts += [glyph, gap]
+    mask = np.concatenate(parts[:-1], axis=1) if parts else blank[:, :0]
+    return np.kron(mask, np.ones((scale, scale), dtype=bool)).astype(bool)
+
+
+def _clip_box(
+    frame: npt.NDArray[np.uint8], x: int, y: int, h: int, w: int
+) -> tuple[slice, slice, slice, slice] | None:
+    """Frame and patch slices of an (h, w) patch at (x, y), clipped to the frame."""
+    fh, fw = frame.shape[:2]
+    x0, y0, x1, y1 = max(x, 0), max(y, 0), min(x + w, fw), min(y + h, fh)
+    if x1 <= x0 or y1 <= y0:
+        return None
+    return slice(y0, y1), slice(x0, x1), slice(y0 - y, y1 - y), slice(x0 - x, x1 - x)
+
+
+class _Overlay:
+    """Stamps the simulated time (top left) and the muscle colour key (bottom left).
+
+    Sizes scale with the frame height (1 font pixel per 160 px of height, at least 1).
+    """
+
+    def __init__(self, height: int, key: tuple[str, str] | None) -> None:
+        self.scale = max(1, height // 160)
+        self.pad = 2 * self.scale
+        self.key = None if key is None else self._key_patch(key)
+
+    def _key_patch(
+        self, key: tuple[str, str]
+    ) -> tuple[npt.NDArray[np.uint8], npt.NDArray[np.bool_]]:
+        """The colour key as an RGB patch and the mask of its pixels (boxed labels, bar)."""
+        k, pad = self.scale, self.pad
+        left, right = _text_mask(key[0], k), _text_mask(key[1], k)
+        bar_w, bar_h = 40 * k, _GLYPH_H * k
+        h = _GLYPH_H * k + 2 * pad
+        w = left.shape[1] + right.shape[1] + bar_w + 4 * pad + 2 * pad
+        rgb = np.zeros((h, w, 3), dtype=np.float64)
+        inside = np.ones((h, w), dtype=bool)
+        x = pad
+        for part in (left, None, right):
+            if part is None:  # the bar: slack (activity 0) to pulling with F_ref (1)
+                a = np.linspace(0.0, 1.0, bar_w)[:, None]
+                colours = (1.0 - a) * np.array(SLACK_RGBA[:3]) + a * np.array(PULL_RGBA[:3])
+                rgb[pad : pad + bar_h, x : x + bar_w] = 255.0 * colours[None, :, :]
+                x += bar_w + 2 * pad
+                continue
+            ph, pw = part.shape
+            rgb[pad : pad + ph, x : x + pw][part] = TEXT_RGB
+            x += pw + 2 * pad
+        return rgb.astype(np.uint8), inside
+
+    def _stamp(self, frame: npt.NDArray[np.uint8], x: int, y: int, text: str) -> None:
+        mask = _text_mask(text, self.scale)
+        h, w = mask.shape[0] + 2 * self.pad, mask.shape[1] + 2 * self.pad
+        box = _clip_box(frame, x, y, h, w)
+        if box is None:
+            return
+        fy, fx, py, px = box
+        region = frame[fy, fx]
+        region[:] = (region * (1.0 - TEXT_BOX_ALPHA)).astype(np.uint8)
+        full = np.zeros((h, w), dtype=bool)
+        full[self.pad : self.pad + mask.shape[0], self.pad : self.pad + mask.shape[1]] = mask
+        region[full[py, px]] = TEXT_RGB
+
+    def draw(self, frame: npt.NDArray[np.uint8], time_s: float) -> npt.NDArray[np.uint8]:
+        """``frame`` (h, w, 3) with the overlay, changed in place and returned."""
+        out = np.ascontiguousarray(frame)
+        self._stamp(out, self.pad, self.pad, f"t = {time_s:.2f} s")
+        if self.key is not None:
+            rgb, _ = self.key
+            y = out.shape[0] - rgb.shape[0] - self.pad
+            box = _clip_box(out, self.pad, y, rgb.shape[0], rgb.shape[1])
+            if box is not None:
+                fy, fx, py, px = box
+                region = out[fy, fx]
+                patch = rgb[py, px]
+                dark = (region * (1.0 - TEXT_BOX_ALPHA)).astype(np.uint8)
+                region[:] = np.where(patch.any(axis=-1, keepdims=True), patch, dark)
+        return out
 
 
 # --------------------------------------------------------------------------------------

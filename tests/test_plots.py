@@ -104,3 +104,125 @@ def test_plot_functions_on_synthetic_signals(tmp_path) -> None:
     assert written[2].read_bytes().startswith(b"%PDF")
     with pytest.raises(ValueError, match="gif"):
         plots.leg_angles(t, p, gait.LEGS, tmp_path / "c", formats=("gif",))
+
+
+# ------------------------------------------------------------------ figure content
+
+
+@pytest.fixture
+def captured(monkeypatch: pytest.MonkeyPatch) -> list:
+    """The figures the plot functions save, kept (with their Axes) before they are cleared."""
+    figures: list = []
+    save = plots._save
+
+    def keep(fig, stem, formats):
+        figures.append(
+            [
+                {
+                    "texts": [t.get_text() for t in ax.texts],
+                    "title": ax.get_title(),
+                    "xlabel": ax.get_xlabel(),
+                    "ylabel": ax.get_ylabel(),
+                    "lines": len(ax.lines),
+                    "collections": [type(c).__name__ for c in ax.collections],
+                    "patches": [type(p).__name__ for p in ax.patches],
+                    "legend": [t.get_text() for t in ax.get_legend().get_texts()]
+                    if ax.get_legend()
+                    else [],
+                    "suptitle": fig._suptitle.get_text() if fig._suptitle else "",
+                    "supxlabel": fig._supxlabel.get_text() if fig._supxlabel else "",
+                }
+                for ax in fig.axes
+            ]
+        )
+        return save(fig, stem, formats)
+
+    monkeypatch.setattr(plots, "_save", keep)
+    return figures
+
+
+def test_regime_map_writes_values_marks_the_cap_and_the_base_point(tmp_path, captured) -> None:
+    xs, ys = np.array([0.0, 0.1, 0.33]), np.array([0.0, 0.5])
+    grid = np.array([[0.0, 12.3456, 45.0], [3.0, 44.9, np.nan]])
+    written = plots.plot_regime_map(
+        xs, ys, grid, "w_s (sensory weight)", "w_y", "amplitude [deg]", tmp_path / "m",
+        cap=(45.0, "hinge range -45..45 deg"), marker=plots.Marker(0.1, 0.5, "base (0.1, 0.5)"),
+        caption="one run (seed 0); runs of 8 s",
+    )  # fmt: skip
+    _check_png(written[0])
+    ax = captured[0][0]
+    assert sorted(ax["texts"]) == sorted(["0", "12.3", "45.0", "3.0", "44.9", "-"])
+    assert any("at the cap" in t for t in ax["legend"])  # 45.0 and 44.9 (>= 99 % of 45)
+    assert ax["patches"].count("Rectangle") >= 2 + 2  # two hatched cells, the base cell outline
+    assert "base (0.1, 0.5)" in ax["legend"]
+    assert "seed 0" in captured[0][0]["supxlabel"] and "colour scale" in ax["supxlabel"]
+
+
+def test_sweep_figures_name_the_axes_and_draw_one_key_as_a_line(tmp_path, captured) -> None:
+    from musclerun import sweep as sw
+    from musclerun.errors import ConfigError
+
+    out = tmp_path / "sweep"
+    out.mkdir()
+    rows = ["run_id,neuron.w_s,seed,status,error,m"]
+    for i, w in enumerate((0.0, 0.5, 1.0)):
+        for seed in range(3):
+            rows.append(f"r{i}{seed},{w},{seed},completed,,{w * 10 + seed}")
+    (out / "summary.csv").write_text("\n".join(rows) + "\n")
+    written = sw.plot_sweep(out, "neuron.w_s", None, "m", path=tmp_path / "line")
+    _check_png(written[0])
+    ax = captured[0][0]
+    assert ax["xlabel"] == "w_s (sensory weight of s_rel)"
+    assert ax["lines"] >= 2 and any("Poly" in c for c in ax["collections"])  # mean, runs, band
+    assert "QuadMesh" not in ax["collections"]
+    assert "mean over 3 seeds (0-2)" in ax["supxlabel"]
+    (out / "summary.csv").write_text(
+        "run_id,neuron.w_s,neuron.w_y,status,error,m\na,0,0,completed,,1\nb,1,0,completed,,2\n"
+    )
+    with pytest.raises(ConfigError, match="also varies neuron.w_y"):
+        sw.plot_sweep(out, "neuron.w_s", None, "m", path=tmp_path / "line2")
+    sw.plot_sweep(out, "neuron.w_s", "neuron.w_y", "m", path=tmp_path / "map")
+    assert "QuadMesh" in captured[-1][0]["collections"]
+    assert sorted(captured[-1][0]["texts"]) == ["1.00", "2.00"]
+
+
+def test_axis_labels_name_coupling_groups_in_both_key_forms() -> None:
+    from musclerun import sweep as sw
+
+    base = sw.expand_base(EXPERIMENTS / "study_hexapod_coupling.yaml")
+    by_index = sw.axis_label("coupling.groups.0.beta", base)
+    assert by_index == "beta ipsilateral (coupling.groups.0.beta)"
+    named = "coupling.groups.contralateral.beta"
+    assert sw.axis_label(named, base) == f"beta contralateral ({named})"
+    assert sw.base_value(base, "coupling.groups.0.beta") == 0.33
+    assert sw.base_value(base, "coupling.groups.ipsilateral.beta") == 0.33
+    assert sw.axis_label("neuron.w_s") == "w_s (sensory weight of s_rel)"
+    assert sw.axis_label("neuron.tau_b_s") == "tau_b [s] (threshold time constant)"
+    assert sw.metric_label("r_tri").startswith("R_tri")
+    assert sw.metric_label("joint_amplitude_deg.hinge") == (
+        "joint amplitude [deg] of hinge (joint_amplitude_deg.hinge)"
+    )
+    joint = sw.expand_base(EXPERIMENTS / "study_single_joint_regime.yaml")
+    cap = sw.metric_cap(joint, "joint_amplitude_deg.hinge")
+    assert cap is not None and cap[0] == pytest.approx(45.0) and "-45..45" in cap[1]
+    assert sw.metric_cap(joint, "r_tri") is None
+
+
+def test_loops_show_their_direction_and_the_footfall_its_window(tmp_path, captured) -> None:
+    from types import SimpleNamespace
+
+    t = np.arange(0.0, 10.0, 0.01)
+    offsets = np.array(gait.TEMPLATES["tripod"])
+    p = 0.4 * np.sin(2 * np.pi * (t[:, None] + offsets[None, :]))
+    lift = 0.3 * np.cos(2 * np.pi * (t[:, None] + offsets[None, :]))
+    window = t >= 3.0
+    plots.limit_cycles(p, lift, gait.LEGS, window, tmp_path / "lc")
+    plots.foot_loop(p[:, :1], lift[:, :1], ["L1"], window, tmp_path / "fl")
+    for figure in captured:
+        for ax in figure:
+            assert ax["texts"].count("") == plots.ARROWS  # the arrowheads (empty annotations)
+    analysis = SimpleNamespace(time_s=t, window=window, stance=np.sin(2 * np.pi * p) > 0)
+    plots.footfall(analysis, tmp_path / "ff", span_s=4.0)
+    ff = captured[-1][0]
+    assert "6.0-10.0 s" in captured[-1][0]["suptitle"]
+    assert "last 4 s of the analysed window 3.0-10.0 s" in ff["xlabel"]

@@ -93,6 +93,14 @@ def test_render_shows_the_robot_walking(hexapod_log: Path, gl_backend: str, tmp_
     assert _orange(frames[0][: h // 8]).mean() < 0.001  # the far floor and the sky
     floor = frames[0][-h // 8 :].reshape(-1, 3).astype(int)  # the near floor: blue-grey
     assert np.median(floor[:, 2] - floor[:, 0]) > 5
+    # the framed camera: the robot fills the frame (the model's own camera left ~4.5 % torso)
+    assert _orange(frames[0]).mean() > 0.07
+    # the far floor below the time overlay: no sky, no dark specks of false shadow
+    far = frames[:, h // 8 : h // 4].astype(int).sum(axis=-1)
+    assert np.mean(far < 150) < 0.001
+    # the simulated time is stamped top left: it changes from frame to frame
+    corner = frames[:, : h // 10, : w // 3].astype(int)
+    assert np.mean(np.abs(corner[0] - corner[-1]) > 60) > 0.002
     # the GIF: at most 10 s, 10 frames/s, half the size
     assert res.gif_path == res.path.with_suffix(".gif")
     with Image.open(res.gif_path) as gif:
@@ -158,3 +166,73 @@ def test_backend_fallback_order(monkeypatch: pytest.MonkeyPatch, gl_backend: str
     monkeypatch.setattr(render, "GL_CANDIDATES", ("no_such_backend", gl_backend))
     assert render.ensure_gl_backend() == gl_backend
     assert os.environ["MUJOCO_GL"] == gl_backend
+
+
+def test_time_overlay_stamps_the_time_and_the_force_key() -> None:
+    overlay = render._Overlay(480, ("0 N", "20 N"))
+    blank = np.full((480, 640, 3), 100, dtype=np.uint8)
+    a = overlay.draw(blank.copy(), 1.0)
+    b = overlay.draw(blank.copy(), 2.5)
+    changed = np.any(a != b, axis=-1)
+    assert changed.any() and not changed[60:420].any()  # only the time text differs
+    assert np.any(a[:40, :200] == 255) and np.all(a[200:300, 200:400] == 100)
+    key = a[-40:, :250].reshape(-1, 3).astype(int)
+    assert np.any((key[:, 0] > 200) & (key[:, 1] < 60))  # the red end of the force key
+    tiny = render._Overlay(16, None).draw(np.zeros((16, 16, 3), dtype=np.uint8), 12.34)
+    assert tiny.shape == (16, 16, 3)  # clipped to a small frame
+
+
+def test_force_reference_is_a_round_number() -> None:
+    assert [render._nice_ceil(v) for v in (0.0, 0.7, 13.0, 20.0, 23.0, 41.0)] == [
+        1.0, 0.8, 15.0, 20.0, 25.0, 50.0,
+    ]  # fmt: skip
+
+
+def _without_gl_env() -> dict[str, str]:
+    """The environment of a machine without offscreen OpenGL: no backend to try."""
+    env = {k: v for k, v in os.environ.items() if k not in ("MUJOCO_GL", "PYOPENGL_PLATFORM")}
+    env[render.GL_BACKENDS_ENV] = ""
+    return env
+
+
+def test_no_gl_backend_is_reported_not_raised_when_asked() -> None:
+    script = (
+        "import musclerun.render as r; print(r.available_gl_backend()); "
+        "print(r.gl_candidates()); print(r.no_gl_line('musclerun render x.mcap'))"
+    )
+    proc = subprocess.run(
+        [sys.executable, "-c", script], env=_without_gl_env(), capture_output=True, text=True,
+        timeout=120,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    backend, candidates, line = proc.stdout.splitlines()
+    assert backend == "None" and candidates == "()"
+    assert "libosmesa6" in line and line.endswith("run: musclerun render x.mcap")
+    env = _without_gl_env()
+    env[render.GL_BACKENDS_ENV] = "no_such_backend, osmesa"
+    proc = subprocess.run(
+        [sys.executable, "-c", "import musclerun.render as r; print(r.gl_candidates())"],
+        env=env, capture_output=True, text=True, timeout=60,
+    )  # fmt: skip
+    assert proc.stdout.strip() == "('no_such_backend', 'osmesa')"
+
+
+def test_render_if_available_without_gl_exits_0_with_one_line(
+    hexapod_log: Path, tmp_path: Path
+) -> None:
+    """``make reproduce-figure`` on a machine without EGL and OSMesa: no video, one line."""
+    video = tmp_path / "v.mp4"
+    args = ["render", str(hexapod_log), "-o", str(video), "--gif", "--if-available"]
+    proc = subprocess.run(
+        [sys.executable, "-m", "musclerun.cli", *args], env=_without_gl_env(),
+        capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    lines = proc.stdout.strip().splitlines()
+    assert len(lines) == 1 and "libosmesa6" in lines[0] and "--if-available" not in lines[0]
+    assert not video.exists()
+    proc = subprocess.run(
+        [sys.executable, "-m", "musclerun.cli", *args[:-1]], env=_without_gl_env(),
+        capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert proc.returncode == 2 and "libosmesa6" in proc.stderr  # without the flag: an error
