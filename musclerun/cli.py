@@ -28,6 +28,19 @@ app = typer.Typer(
 )
 
 
+# Options shared by several commands, declared once.
+SetOption = Annotated[
+    list[str] | None,
+    typer.Option("--set", help="override a key: dotted.key=value (repeatable)"),
+]
+SeedOption = Annotated[int | None, typer.Option(help="override the seed")]
+DurationOption = Annotated[float | None, typer.Option(help="override duration_s (s)")]
+QuietOption = Annotated[bool, typer.Option("-q", "--quiet", help="no progress bar")]
+FormatOption = Annotated[
+    str, typer.Option("--format", help="figure formats, comma separated: png,svg,pdf")
+]
+
+
 def _version(value: bool) -> None:
     if value:
         import musclerun
@@ -96,14 +109,11 @@ def _progress(total_s: float, label: str) -> tuple[Callable[[float], None], Call
 def simulate(
     experiment: Annotated[Path, typer.Argument(help="experiment YAML file")],
     output: Annotated[Path | None, typer.Option("-o", "--output", help="MCAP log path")] = None,
-    set_: Annotated[
-        list[str] | None,
-        typer.Option("--set", help="override a key: dotted.key=value (repeatable)"),
-    ] = None,
-    seed: Annotated[int | None, typer.Option(help="override the seed")] = None,
-    duration: Annotated[float | None, typer.Option(help="override duration_s [s]")] = None,
+    set_: SetOption = None,
+    seed: SeedOption = None,
+    duration: DurationOption = None,
     no_log: Annotated[bool, typer.Option("--no-log", help="do not write a log")] = False,
-    quiet: Annotated[bool, typer.Option("-q", "--quiet", help="no progress bar")] = False,
+    quiet: QuietOption = False,
 ) -> None:
     """Run one experiment headless and write its MCAP log."""
     with user_errors():
@@ -158,13 +168,10 @@ def rerun(
         Path | None,
         typer.Option("-o", "--output", help="new MCAP log (default: LOG.rerun.mcap beside LOG)"),
     ] = None,
-    set_: Annotated[
-        list[str] | None,
-        typer.Option("--set", help="override a key: dotted.key=value (repeatable)"),
-    ] = None,
-    seed: Annotated[int | None, typer.Option(help="override the seed")] = None,
-    duration: Annotated[float | None, typer.Option(help="override duration_s [s]")] = None,
-    quiet: Annotated[bool, typer.Option("-q", "--quiet", help="no progress bar")] = False,
+    set_: SetOption = None,
+    seed: SeedOption = None,
+    duration: DurationOption = None,
+    quiet: QuietOption = False,
 ) -> None:
     """Rebuild a run from what its log carries (experiment and model) and simulate it again."""
     with user_errors():
@@ -194,10 +201,7 @@ def _print_gamma(run: Any) -> None:
 @app.command()
 def validate(
     experiment: Annotated[Path, typer.Argument(help="experiment YAML file")],
-    set_: Annotated[
-        list[str] | None,
-        typer.Option("--set", help="override a key: dotted.key=value (repeatable)"),
-    ] = None,
+    set_: SetOption = None,
     show_matrix: Annotated[bool, typer.Option("--matrix/--no-matrix")] = True,
 ) -> None:
     """Check an experiment, print it resolved, and where each neuron sits w.r.t. the Hopf line."""
@@ -342,13 +346,11 @@ def analyze(
         typer.Option("-o", "--output", help="output folder (default: <log>_analysis/)"),
     ] = None,
     from_s: Annotated[
-        float | None, typer.Option("--from", help="window start [s] (default: 1/3 of the run)")
+        float | None, typer.Option("--from", help="window start (s) (default: 1/3 of the run)")
     ] = None,
-    to_s: Annotated[float | None, typer.Option("--to", help="window end [s]")] = None,
+    to_s: Annotated[float | None, typer.Option("--to", help="window end (s)")] = None,
     as_json: Annotated[bool, typer.Option("--json", help="print metrics as JSON")] = False,
-    formats: Annotated[
-        str, typer.Option("--format", help="figure formats, comma separated: png,svg,pdf")
-    ] = "png",
+    formats: FormatOption = "png",
     no_figures: Annotated[bool, typer.Option("--no-figures", help="metrics only")] = False,
 ) -> None:
     """Gait metrics (metrics.json) and figures of a log."""
@@ -385,8 +387,8 @@ def render(
     ] = None,
     fps: Annotated[int, typer.Option(min=1, max=240, help="frames per second")] = 30,
     size: Annotated[str, typer.Option(help="frame size WIDTHxHEIGHT")] = "640x480",
-    from_s: Annotated[float | None, typer.Option("--from", help="start [s]")] = None,
-    to_s: Annotated[float | None, typer.Option("--to", help="end [s]")] = None,
+    from_s: Annotated[float | None, typer.Option("--from", help="start (s)")] = None,
+    to_s: Annotated[float | None, typer.Option("--to", help="end (s)")] = None,
     camera: Annotated[
         str | None,
         typer.Option(help="model camera (default: one framed on the robot, following it)"),
@@ -399,7 +401,7 @@ def render(
             help="without offscreen OpenGL, print how to get the video and exit 0",
         ),
     ] = False,
-    quiet: Annotated[bool, typer.Option("-q", "--quiet", help="no progress bar")] = False,
+    quiet: QuietOption = False,
 ) -> None:
     """Replay a log as a video (no re-simulation); muscles coloured by their force."""
     with user_errors():
@@ -483,7 +485,7 @@ def sweep(
         bool,
         typer.Option("--force", help="run into a folder that holds a sweep with other settings"),
     ] = False,
-    quiet: Annotated[bool, typer.Option("-q", "--quiet", help="no progress bar")] = False,
+    quiet: QuietOption = False,
 ) -> None:
     """Expand an experiment's sweep into runs, run them all, write OUT/summary.csv."""
     with user_errors():
@@ -538,7 +540,7 @@ def plot_sweep_command(
     output: Annotated[
         Path | None, typer.Option("-o", "--output", help="figure path without suffix")
     ] = None,
-    formats: Annotated[str, typer.Option("--format", help="png,svg,pdf")] = "png",
+    formats: FormatOption = "png",
 ) -> None:
     """Regime map of a metric over two swept keys (mean over seeds), or without --y a line
     over one key (mean, min-max over seeds); Hopf line where it applies."""
@@ -555,9 +557,9 @@ def plot_sweep_command(
 def compare(
     logs: Annotated[list[Path], typer.Argument(help="MCAP logs written by simulate")],
     from_s: Annotated[
-        float | None, typer.Option("--from", help="window start [s] (default: 1/3 of each run)")
+        float | None, typer.Option("--from", help="window start (s) (default: 1/3 of each run)")
     ] = None,
-    to_s: Annotated[float | None, typer.Option("--to", help="window end [s]")] = None,
+    to_s: Annotated[float | None, typer.Option("--to", help="window end (s)")] = None,
     as_json: Annotated[bool, typer.Option("--json", help="print the table as JSON")] = False,
     as_csv: Annotated[bool, typer.Option("--csv", help="print the table as CSV")] = False,
 ) -> None:
