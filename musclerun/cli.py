@@ -182,10 +182,13 @@ def rerun(
             rebuild,
         )
 
-        recipe = read_recipe(log)
+        from musclerun.paths import check_input_file, check_output_file
+
+        recipe = read_recipe(check_input_file(log))
         run = rebuild(recipe, set_, seed=seed, duration_s=duration)
         out = output or default_rerun_path(log)
         check_rerun_output(log, out)
+        check_output_file(out, "-o", suffixes=(".mcap",), what="log")
         typer.echo(f"rerun of {log} (run {recipe.run_id}) -> {out}", err=True)
         _run_and_report(run, out, no_log=False, quiet=quiet)
 

@@ -154,6 +154,9 @@ def test_rerun_errors_are_one_line(workspace: Path) -> None:
         (("rerun", str(workspace / "missing.mcap")), "missing.mcap"),
         (("rerun", str(log), "--set", "neuron.w_z=1"), "neuron.w_z"),
         (("rerun", str(workspace / "experiments" / "single_joint.yaml")), "single_joint.yaml"),
+        (("rerun", str(workspace / "experiments")), "is a folder"),
+        (("rerun", str(log), "-o", str(workspace / "experiments")), "is a folder"),
+        (("rerun", str(log), "-o", str(log / "x.mcap")), "is a file"),
     ):
         proc = _cli(*args)
         assert proc.returncode == 2, (args, proc.stderr)
