@@ -175,14 +175,13 @@ def rerun(
 ) -> None:
     """Rebuild a run from what its log carries (experiment and model) and simulate it again."""
     with user_errors():
+        from musclerun.paths import check_input_file, check_output_file
         from musclerun.provenance import (
             check_rerun_output,
             default_rerun_path,
             read_recipe,
             rebuild,
         )
-
-        from musclerun.paths import check_input_file, check_output_file
 
         recipe = read_recipe(check_input_file(log))
         run = rebuild(recipe, set_, seed=seed, duration_s=duration)
