@@ -67,9 +67,16 @@ OUTSIDE = re.compile(r"(/tmp/|\.\./shared|GAIT_METRICS|FINDINGS\.md|STYLE\.md|/w
 
 
 def test_nothing_points_outside_the_repository() -> None:
-    files = subprocess.run(
-        ["git", "ls-files"], cwd=ROOT, capture_output=True, text=True, check=True
-    ).stdout.split()
+    listed = subprocess.run(["git", "ls-files"], cwd=ROOT, capture_output=True, text=True)
+    if listed.returncode == 0:
+        files = listed.stdout.split()
+    else:  # a copy of the tree without its .git (as make mutation makes)
+        skip = {".venv", "out", ".git", ".pytest_cache", ".mypy_cache", ".ruff_cache"}
+        files = [
+            p.relative_to(ROOT).as_posix()
+            for p in ROOT.rglob("*")
+            if p.is_file() and not skip & set(p.relative_to(ROOT).parts)
+        ]
     me = Path(__file__).relative_to(ROOT).as_posix()
     offenders = []
     for name in files:
