@@ -632,3 +632,15 @@ def test_low_sampling_rate_warns(tripod: Synthetic) -> None:
         )
     assert m["stride_metrics_reliable"] is False
     assert m["samples_per_stride"] == pytest.approx(100.0 / 15.0, rel=0.05)
+
+
+@pytest.mark.parametrize(("stance_samples", "period_samples"), [(60, 100), (50, 100), (83, 120)])
+def test_duty_factor_and_stride_period_are_exact(stance_samples: int, period_samples: int) -> None:
+    """A stance pattern of exactly k of every n samples: duty k/n, period n samples."""
+    dt = 0.01
+    n = 8 * period_samples
+    stance = (np.arange(n) % period_samples) < stance_samples
+    strides = gait.leg_strides(np.arange(n) * dt, stance)
+    np.testing.assert_allclose(strides.duty_factors, stance_samples / period_samples, rtol=1e-15)
+    np.testing.assert_allclose(strides.periods_s, period_samples * dt, rtol=1e-12)
+    assert strides.frequency_hz == pytest.approx(1.0 / (period_samples * dt), rel=1e-12)
