@@ -36,6 +36,7 @@ from musclerun.body import ModelSource
 from musclerun.config import Experiment, apply_sets, build_experiment, parse_set
 from musclerun.errors import ConfigError, LogFormatError
 from musclerun.expand import ResolvedRun, resolve
+from musclerun.runid import format_run_id
 
 EXPERIMENT_RECORD = "musclerun.experiment"
 MODEL_ATTACHMENT = "model.xml"
@@ -223,8 +224,6 @@ def rebuild(
 
 
 def _run_id(overrides: Mapping[str, Any]) -> str:
-    from musclerun.sweep import format_run_id
-
     return format_run_id(overrides)
 
 

@@ -119,6 +119,12 @@ from musclerun.errors import (
     PathError,
     SimulationUnstable,
 )
+from musclerun.runid import (
+    SIGNIFICANT_DIGITS,
+    UNSAFE_ID_CHARS,
+    format_run_id,
+    format_value,
+)
 
 __all__ = [
     "RunOutcome",
@@ -146,14 +152,11 @@ CONFIG_FILE = "config.yaml"
 RUN_FILE = "run.json"
 LOG_FILE = "log.mcap"
 STATUSES = ("completed", "failed", "unstable", "interrupted", "pending")
-SIGNIFICANT_DIGITS = 12
-MAX_RUN_ID_CHARS = 200
 # Metrics left out of summary.csv: they repeat other columns or name the output folder.
 SUMMARY_SKIP = frozenset({"log", "experiment", "run_status"})
 # Fields of an experiment that cannot make expand.resolve fail (used to resolve each distinct
 # model-dependent configuration once, not once per seed).
 _RESOLVE_IRRELEVANT = ("name", "description", "duration_s", "seed", "initial_state", "log")
-_UNSAFE_ID_CHARS = re.compile(r"[^A-Za-z0-9._=,+\-]")
 _HOPF_KEYS = {"neuron.a": "a", "neuron.tau_x_s": "tau_x_s", "neuron.tau_b_s": "tau_b_s"}
 
 
@@ -208,35 +211,6 @@ def _values(spec: SweepValues) -> list[Any]:
     if isinstance(spec, LinearRange):
         return [_tidy(v) for v in spec.values()]
     return list(spec)
-
-
-def format_value(value: Any) -> str:
-    """A value as written in run ids and summary.csv override columns (compact, stable)."""
-    if value is None:
-        return "null"
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, float):
-        return f"{value:.{SIGNIFICANT_DIGITS}g}"
-    if isinstance(value, int | str):
-        return str(value)
-    return json.dumps(value, separators=(",", ":"), sort_keys=True)
-
-
-def format_run_id(overrides: Mapping[str, Any]) -> str:
-    """The run id of a point: ``key=value`` pairs in the given key order, filesystem-safe.
-
-    ``{"coupling.alpha": 0.2, "seed": 3}`` -> ``coupling.alpha=0.2,seed=3``; no overrides ->
-    ``base``. Ids longer than 200 characters are cut and end in a hash of the full text.
-    """
-    if not overrides:
-        return "base"
-    text = ",".join(f"{k}={format_value(v)}" for k, v in overrides.items())
-    safe = _UNSAFE_ID_CHARS.sub("_", text)
-    if len(safe) > MAX_RUN_ID_CHARS:
-        digest = hashlib.sha1(text.encode()).hexdigest()[:10]
-        safe = f"{safe[: MAX_RUN_ID_CHARS - 11]}-{digest}"
-    return safe
 
 
 def _check_sweep_key(
@@ -1384,7 +1358,7 @@ def sweep_caption(out_dir: Path, base: Experiment | None, axes: Sequence[str]) -
 
 
 def _safe_name(text: str) -> str:
-    return _UNSAFE_ID_CHARS.sub("_", text)
+    return UNSAFE_ID_CHARS.sub("_", text)
 
 
 def plot_sweep(

@@ -24,6 +24,7 @@ import yaml
 from musclerun import sweep as sw
 from musclerun.config import load_experiment
 from musclerun.errors import ConfigError, PathError
+from musclerun.runid import MAX_RUN_ID_CHARS
 
 ROOT = Path(__file__).resolve().parents[1]
 EXPERIMENTS = ROOT / "experiments"
@@ -178,7 +179,7 @@ def test_run_ids_are_compact_and_filesystem_safe() -> None:
     assert sw.format_run_id({"name": "a b/c"}) == "name=a_b_c"
     assert sw.format_run_id({}) == "base"
     long = sw.format_run_id({f"k{i}": i for i in range(100)})
-    assert len(long) <= sw.MAX_RUN_ID_CHARS and long != sw.format_run_id({"k0": 1})
+    assert len(long) <= MAX_RUN_ID_CHARS and long != sw.format_run_id({"k0": 1})
 
 
 def test_unknown_sweep_key(tmp_path) -> None:
