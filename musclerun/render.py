@@ -448,22 +448,15 @@ def _nice_ceil(value: float) -> float:
 
 
 def _load_model(log: Log) -> Any:
-    import mujoco
+    """The model the run simulated: the log's ``model.xml`` with its ``assets/`` files."""
+    from musclerun.errors import ModelError
+    from musclerun.provenance import model_of
 
-    xml = log.attachments.get("model.xml")
-    if xml is None:
-        raise LogFormatError(
-            f"{log.path}: no model.xml attachment (not a musclerun log?); "
-            f"attachments: {sorted(log.attachments) or 'none'}"
-        )
+    source = model_of(log.attachments, log.path)
     try:
-        return mujoco.MjModel.from_xml_string(xml.decode())
-    except (ValueError, UnicodeDecodeError) as err:
-        msg = " ".join(str(err).split())
-        raise RenderError(
-            f"{log.path}: the attached model.xml does not compile on its own "
-            f"(files it refers to are not in the log): {msg}"
-        ) from None
+        return source.compile(f"{log.path}: model.xml")
+    except ModelError as err:
+        raise RenderError(str(err)) from None
 
 
 def _free_joint(model: Any) -> int | None:

@@ -243,3 +243,9 @@ def test_model_with_include_and_mesh_is_rebuilt_from_the_log(tmp_path: Path) -> 
     proc = _cli("rerun", "a.mcap", "-o", "b.mcap", "-q", cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     assert _messages(tmp_path / "a.mcap") == _messages(tmp_path / "b.mcap")
+    # the video is rebuilt from the same model, mesh included
+    proc = _cli("render", "a.mcap", "-o", "a.mp4", "--to", "0.2", "--fps", "10", "-q", cwd=tmp_path)
+    if proc.returncode != 0 and "OpenGL" in proc.stderr:
+        pytest.skip(f"no offscreen OpenGL: {proc.stderr.strip()}")
+    assert proc.returncode == 0, proc.stderr
+    assert (tmp_path / "a.mp4").stat().st_size > 1000
