@@ -25,6 +25,7 @@ from musclerun import sweep as sw
 from musclerun.config import load_experiment
 from musclerun.errors import ConfigError, PathError
 from musclerun.runid import MAX_RUN_ID_CHARS
+from musclerun.sweep import run as sweep_run
 
 ROOT = Path(__file__).resolve().parents[1]
 EXPERIMENTS = ROOT / "experiments"
@@ -332,7 +333,7 @@ def test_failing_run_does_not_stop_the_others(tmp_path) -> None:
 
 def test_run_task_records_errors_instead_of_raising(tmp_path) -> None:
     study = sw.expand_study(write_study(tmp_path, {"grid": {"neuron.w_s": [1.0]}}))
-    task = sw._task(study, study.runs[0], tmp_path / "out", analyze=True)
+    task = sweep_run._task(study, study.runs[0], tmp_path / "out", analyze=True)
     task["experiment"]["model"] = str(tmp_path / "missing.xml")
     record = sw.run_task(task)
     assert record["status"] == "failed" and "missing.xml" in record["error"]

@@ -1,0 +1,392 @@
+"""Running a study: resume, the executors, summary.csv, the folder check, interruption."""
+
+from __future__ import annotations
+
+import copy
+import csv
+import io
+import json
+import os
+import shlex
+import threading
+import time
+from collections.abc import Callable, Iterator, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from musclerun.config import (
+    load_yaml_text,
+)
+from musclerun.errors import (
+    MusclerunError,
+    PathError,
+)
+from musclerun.runid import (
+    format_value,
+)
+from musclerun.sweep.executors import _dask, _pool, _serial, _stop_on_signals
+from musclerun.sweep.layout import (
+    LOG_FILE,
+    RUN_FILE,
+    STATUSES,
+    SUMMARY_FILE,
+    SUMMARY_SKIP,
+    SWEEP_FILE,
+)
+from musclerun.sweep.study import RunSpec, Study, run_label
+from musclerun.sweep.task import _config_sha256, _write_text_atomic
+
+ProgressFn = Callable[["RunOutcome", int, int], None]
+
+
+# --------------------------------------------------------------------------------------------
+# the sweep
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class RunOutcome:
+    """One run's result as run_sweep reports it (the content of its run.json)."""
+
+    run_id: str
+    overrides: dict[str, Any]
+    status: str
+    error: str
+    wall_time_s: float
+    metrics: dict[str, Any]
+    run_dir: Path
+    skipped: bool = False
+
+    @classmethod
+    def from_record(cls, record: Mapping[str, Any], run_dir: Path, skipped: bool) -> RunOutcome:
+        return cls(
+            run_id=str(record["run_id"]),
+            overrides=dict(record.get("overrides", {})),
+            status=str(record.get("status", "failed")),
+            error=str(record.get("error", "")),
+            wall_time_s=float(record.get("wall_time_s", 0.0)),
+            metrics=dict(record.get("metrics") or {}),
+            run_dir=run_dir,
+            skipped=skipped,
+        )
+
+
+@dataclass
+class SweepResult:
+    """What run_sweep did.
+
+    Attributes:
+        out_dir: the output folder; summary_csv: its summary.csv.
+        runs: one outcome per run, in study order (skipped runs carry their earlier result).
+        skipped: how many runs were skipped because they had completed before (resume).
+        wall_time_s: wall-clock time of the whole call [s].
+        interrupted: the sweep was stopped by SIGINT/SIGTERM before every run finished.
+    """
+
+    out_dir: Path
+    summary_csv: Path
+    runs: list[RunOutcome]
+    skipped: int
+    wall_time_s: float
+    executor: str = ""
+    counts: dict[str, int] = field(default_factory=dict)
+    interrupted: bool = False
+
+    @property
+    def ok(self) -> bool:
+        """True when every run completed."""
+        return all(r.status == "completed" for r in self.runs)
+
+
+def _task(study: Study, spec: RunSpec, out_dir: Path, analyze: bool) -> dict[str, Any]:
+    exp_json = spec.experiment.model_dump(mode="json", exclude={"sweep"})
+    return {
+        "run_id": spec.run_id,
+        "overrides": copy.deepcopy(spec.overrides),
+        "experiment": exp_json,
+        "source": run_label(study.path, spec.run_id),
+        "study": str(study.path),
+        "run_dir": str(out_dir / spec.run_id),
+        "analyze": analyze,
+        "config_sha256": _config_sha256(exp_json, analyze),
+    }
+
+
+def _finished_record(run_dir: Path, sha256: str) -> dict[str, Any] | None:
+    """The run.json record of a completed run of this configuration with a readable log."""
+    from musclerun.record import log_summary
+
+    try:
+        record = json.loads((run_dir / RUN_FILE).read_text())
+    except (OSError, ValueError):
+        return None
+    if not isinstance(record, dict) or record.get("status") != "completed":
+        return None
+    if record.get("config_sha256") != sha256:
+        return None
+    try:
+        complete = bool(log_summary(run_dir / LOG_FILE)["complete"])
+    except (MusclerunError, OSError, ValueError):
+        return None
+    return record if complete else None
+
+
+def _flatten(metrics: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+    """Scalar metrics by dotted name; lists and matrices are left out."""
+    out: dict[str, Any] = {}
+    for key, value in metrics.items():
+        if not prefix and key in SUMMARY_SKIP:
+            continue
+        name = f"{prefix}{key}"
+        if isinstance(value, Mapping):
+            out.update(_flatten(value, f"{name}."))
+        elif not isinstance(value, list | tuple):
+            out[name] = value
+    return out
+
+
+def _cell(value: Any) -> str:
+    if value is None:
+        return ""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return repr(value)
+    if isinstance(value, int | str):
+        return str(value)
+    return json.dumps(value, separators=(",", ":"), sort_keys=True)
+
+
+def summary_rows(study: Study, outcomes: Mapping[str, RunOutcome]) -> list[dict[str, str]]:
+    """summary.csv as rows (column -> cell text), one per run in study order."""
+    fixed = ["run_id", *study.keys, "status", "error"]
+    flat: dict[str, dict[str, Any]] = {}
+    metric_names: dict[str, None] = {}
+    for spec in study.runs:
+        outcome = outcomes.get(spec.run_id)
+        flat[spec.run_id] = _flatten(outcome.metrics) if outcome is not None else {}
+        for name in flat[spec.run_id]:
+            metric_names.setdefault(name, None)
+    column_of = {m: (f"metrics.{m}" if m in fixed else m) for m in metric_names}
+    rows = []
+    for spec in study.runs:
+        outcome = outcomes.get(spec.run_id)
+        row = {"run_id": spec.run_id}
+        row.update({k: format_value(spec.overrides[k]) for k in study.keys})
+        row["status"] = outcome.status if outcome is not None else "pending"
+        row["error"] = " ".join(outcome.error.split()) if outcome is not None else ""
+        for m, col in column_of.items():
+            row[col] = _cell(flat[spec.run_id].get(m))
+        rows.append(row)
+    return rows
+
+
+def write_summary(study: Study, outcomes: Mapping[str, RunOutcome], path: Path) -> Path:
+    """Write summary.csv (atomically) and return its path."""
+    rows = summary_rows(study, outcomes)
+    buf = io.StringIO()
+    columns = list(rows[0]) if rows else ["run_id", "status", "error"]
+    writer = csv.DictWriter(buf, fieldnames=columns, lineterminator="\n")
+    writer.writeheader()
+    writer.writerows(rows)
+    _write_text_atomic(path, buf.getvalue())
+    return path
+
+
+def _sweep_yaml(study: Study) -> str:
+    sets = " ".join(f"--set {s}" for s in study.sets)
+    header = f"# study {study.name}: {study.path}{' ' + sets if sets else ''}; {len(study)} runs\n"
+    return header + yaml.safe_dump(study.definition, sort_keys=False)
+
+
+def _differences(old: Any, new: Any, prefix: str = "") -> list[str]:
+    """Dotted keys whose values differ between two nested mappings."""
+    if isinstance(old, dict) and isinstance(new, dict):
+        out: list[str] = []
+        for key in list(dict.fromkeys([*old, *new])):
+            if old.get(key) != new.get(key):
+                out += _differences(old.get(key), new.get(key), f"{prefix}{key}.")
+        return out
+    return [prefix.rstrip(".") or "the whole file"]
+
+
+def check_sweep_folder(out_dir: Path | str, study: Study, *, force: bool = False) -> None:
+    """Refuse to run a study into a folder that holds other things than this study's runs.
+
+    Refused (PathError) unless ``force``: a folder whose ``sweep.yaml`` holds another study
+    definition (other values, keys, model or sweep section: the runs would be mixed or
+    overwritten), and a non-empty folder without ``sweep.yaml`` (not a sweep's folder). A
+    path that exists as a file is always refused.
+    """
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise PathError(f"{out}: is a file; valid: a folder for the sweep's runs")
+    if force or not out.is_dir():
+        return
+    advice = "use a new folder (-o) or --force to run this sweep there"
+    marker = out / SWEEP_FILE
+    if not marker.is_file():
+        if any(out.iterdir()):
+            raise PathError(
+                f"{out}: the folder is not empty and holds no {SWEEP_FILE} (it is not a "
+                f"sweep's folder); {advice}"
+            )
+        return
+    try:
+        earlier = load_yaml_text(marker.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, yaml.YAMLError):
+        earlier = None
+    now = load_yaml_text(yaml.safe_dump(study.definition, sort_keys=False))
+    if earlier != now:
+        keys = _differences(earlier, now)
+        shown = ", ".join(keys[:4]) + (f" and {len(keys) - 4} more" if len(keys) > 4 else "")
+        raise PathError(
+            f"{out}: holds a sweep made with other settings (they differ in {shown}); "
+            f"{advice} (runs whose settings are equal are kept, the others run again)"
+        )
+
+
+def resume_command(study: Study, out_dir: Path | str) -> str:
+    """The command line that runs the rest of an interrupted study (shell-quoted)."""
+    args = ["musclerun", "sweep", str(study.path), "-o", str(out_dir)]
+    for assignment in study.sets:
+        args += ["--set", assignment]
+    return shlex.join(args)
+
+
+def interruption_line(result: SweepResult, study: Study) -> str:
+    """``interrupted: 7 of 25 runs finished; resume with: musclerun sweep FILE -o OUT``."""
+    finished = sum(r.status in ("completed", "failed", "unstable") for r in result.runs)
+    return (
+        f"interrupted: {finished} of {len(result.runs)} runs finished; resume with: "
+        f"{resume_command(study, result.out_dir)}"
+    )
+
+
+def run_sweep(
+    study: Study,
+    out_dir: Path | str,
+    *,
+    workers: int | None = None,
+    dask: str | None = None,
+    resume: bool = True,
+    progress: ProgressFn | None = None,
+    analyze: bool = True,
+    force: bool = False,
+) -> SweepResult:
+    """Run every run of a study, each into ``out_dir/<run_id>/``, and write summary.csv.
+
+    Args:
+        study: from :func:`expand_study`.
+        out_dir: output folder (created); layout in the module docstring.
+        workers: parallel processes (default ``os.cpu_count()``); 1 runs in this process.
+            With ``dask="local"`` the number of Dask workers.
+        dask: None for the local pool; ``"local"`` for a Dask LocalCluster; or the address of
+            a running Dask scheduler (``"tcp://host:8786"``).
+        resume: skip runs that completed before with the same configuration.
+        progress: called as ``progress(outcome, done, total)`` after each run (and for each
+            skipped run, with ``outcome.skipped``).
+        analyze: analyse each completed run (metrics in run.json and summary.csv).
+        force: run into a folder that holds another study or other files (see
+            :func:`check_sweep_folder`); runs whose settings are equal are still skipped.
+
+    Returns:
+        A :class:`SweepResult`. A failing run does not raise: its status and error are in
+        the result, its run.json and summary.csv. SIGINT/SIGTERM (Ctrl-C), or a run
+        interrupted by one, stops the sweep: runs not started are cancelled (``pending``),
+        running simulations stop and finish their logs (``interrupted``), ``result.interrupted``
+        is True; summary.csv is written in every case. A second signal stops at once.
+
+    Raises:
+        MusclerunError: ``workers`` < 1, or the Dask cluster cannot be started or reached.
+        PathError: ``out_dir`` is a file, or holds something else than this study (unless
+            ``force``).
+    """
+    t0 = time.perf_counter()
+    out = Path(out_dir)
+    n_workers = (os.cpu_count() or 1) if workers is None else int(workers)
+    if n_workers < 1:
+        raise MusclerunError(f"workers must be >= 1, got {workers}")
+    check_sweep_folder(out, study, force=force)
+    out.mkdir(parents=True, exist_ok=True)
+    _write_text_atomic(out / SWEEP_FILE, _sweep_yaml(study))
+    total = len(study)
+    outcomes: dict[str, RunOutcome] = {}
+    tasks: list[dict[str, Any]] = []
+    summary = out / SUMMARY_FILE
+    executor = "none (all skipped)"
+    with _stop_on_signals() as stop:
+        try:
+            for spec in study.runs:
+                if stop.is_set():
+                    break
+                task = _task(study, spec, out, analyze)
+                run_dir = Path(task["run_dir"])
+                record = _finished_record(run_dir, task["config_sha256"]) if resume else None
+                if record is None:
+                    tasks.append(task)
+                    continue
+                outcome = RunOutcome.from_record(record, run_dir, skipped=True)
+                outcomes[spec.run_id] = outcome
+                if progress is not None:
+                    progress(outcome, len(outcomes), total)
+            if tasks and not stop.is_set():
+                executor = _run_tasks(tasks, dask, n_workers, stop, out, outcomes, progress, total)
+        except KeyboardInterrupt:  # a second signal: stop now
+            stop.set()
+        finally:
+            write_summary(study, outcomes, summary)
+        interrupted = stop.is_set()
+    runs = [
+        outcomes.get(s.run_id)
+        or RunOutcome(s.run_id, dict(s.overrides), "pending", "", 0.0, {}, out / s.run_id)
+        for s in study.runs
+    ]
+    counts = {status: sum(r.status == status for r in runs) for status in STATUSES}
+    return SweepResult(
+        out_dir=out,
+        summary_csv=summary,
+        runs=runs,
+        skipped=sum(r.skipped for r in runs),
+        wall_time_s=time.perf_counter() - t0,
+        executor=executor,
+        counts={k: v for k, v in counts.items() if v},
+        interrupted=interrupted or counts["interrupted"] > 0,
+    )
+
+
+def _run_tasks(
+    tasks: list[dict[str, Any]],
+    dask: str | None,
+    n_workers: int,
+    stop: threading.Event,
+    out: Path,
+    outcomes: dict[str, RunOutcome],
+    progress: ProgressFn | None,
+    total: int,
+) -> str:
+    """Run the tasks on the chosen executor, adding to ``outcomes``; returns its name."""
+    stream: Iterator[dict[str, Any]]
+    if dask is not None:
+        executor, stream = f"dask {dask}", _dask(tasks, dask, n_workers, stop)
+    elif n_workers == 1 or len(tasks) <= 1:
+        executor, stream = "serial", _serial(tasks, stop)
+    else:
+        n = min(n_workers, len(tasks))
+        executor, stream = f"process pool ({n} workers)", _pool(tasks, n, stop)
+    try:
+        for record in stream:
+            outcome = RunOutcome.from_record(record, out / record["run_id"], skipped=False)
+            outcomes[outcome.run_id] = outcome
+            if progress is not None:
+                progress(outcome, len(outcomes), total)
+            if outcome.status == "interrupted":
+                stop.set()  # a run stopped by a signal stops the sweep
+    finally:
+        close = getattr(stream, "close", None)
+        if close is not None:
+            close()
+    return executor

@@ -1,0 +1,167 @@
+"""One run of a sweep: the worker function every executor calls with plain data."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import time
+import warnings
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from musclerun.config import (
+    Experiment,
+)
+from musclerun.errors import (
+    MusclerunError,
+    SimulationUnstable,
+)
+from musclerun.sweep.layout import CONFIG_FILE, LOG_FILE, RUN_FILE
+
+# --------------------------------------------------------------------------------------------
+# one run (the worker function)
+# --------------------------------------------------------------------------------------------
+
+
+def _config_sha256(experiment_json: Mapping[str, Any], analyze: bool) -> str:
+    """Hash of what determines a run's outputs: the experiment, the model file, analysis."""
+    h = hashlib.sha256()
+    h.update(json.dumps(experiment_json, sort_keys=True).encode())
+    model = Path(str(experiment_json["model"]))
+    try:
+        h.update(model.read_bytes())
+    except OSError:
+        h.update(b"<missing model>")
+    h.update(b"analyze" if analyze else b"no-analysis")
+    return h.hexdigest()
+
+
+def _write_text_atomic(path: Path, text: str) -> None:
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+def config_yaml(exp: Experiment, header: str = "") -> str:
+    """An experiment as a complete YAML file (every default explicit, no sweep)."""
+    body = yaml.safe_dump(exp.model_dump(mode="json", exclude={"sweep"}), sort_keys=False)
+    return header + body
+
+
+def _analyze(log_path: Path, run_dir: Path) -> dict[str, Any]:
+    """The run's metrics (musclerun.analysis, no figures); also writes its metrics.json."""
+    from musclerun.analysis import analyze_log
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return dict(analyze_log(log_path, run_dir, figures=False).metrics)
+
+
+def run_task(task: Mapping[str, Any]) -> dict[str, Any]:
+    """Run one point of a sweep: simulate, analyse, write config.yaml and run.json.
+
+    The worker function of every executor (top level and picklable; plain data in and out).
+
+    Args:
+        task: ``run_id``, ``overrides`` (dict), ``experiment`` (``Experiment.model_dump(
+            mode="json")``), ``source`` (how errors name the run), ``study`` (the study
+            file, for config.yaml's header), ``run_dir`` (str),
+            ``analyze`` (bool), ``config_sha256``.
+
+    Returns:
+        The run.json record. Never raises for a failing run: its status is ``failed``,
+        ``unstable`` or ``interrupted`` and ``error`` says why.
+    """
+    from musclerun.expand import resolve
+    from musclerun.simulate import simulate
+
+    run_dir = Path(task["run_dir"])
+    run_dir.mkdir(parents=True, exist_ok=True)
+    (run_dir / RUN_FILE).unlink(missing_ok=True)
+    log_path = run_dir / LOG_FILE
+    record: dict[str, Any] = {
+        "run_id": task["run_id"],
+        "overrides": task["overrides"],
+        "status": "failed",
+        "error": "",
+        "wall_time_s": 0.0,
+        "simulation": None,
+        "metrics": {},
+        "config_sha256": task["config_sha256"],
+        "log": LOG_FILE,
+    }
+    t0 = time.perf_counter()
+    try:
+        exp = Experiment.model_validate(task["experiment"])
+        header = f"# run {task['run_id']} of the study {task['study']}\n"
+        _write_text_atomic(run_dir / CONFIG_FILE, config_yaml(exp, header))
+        run = resolve(exp, task["source"])
+        run.run_id = task["run_id"]
+        run.overrides = dict(task["overrides"])
+        try:
+            result = simulate(run, log_path, log_enabled=True)
+            record["status"], record["error"] = result.status, result.message
+            record["simulation"] = {
+                "steps": result.steps,
+                "sim_time_s": result.sim_time_s,
+                "wall_time_s": result.wall_time_s,
+                "log_bytes": result.log_bytes,
+            }
+        except SimulationUnstable as err:
+            record["status"], record["error"] = "unstable", str(err)
+        if record["status"] == "completed" and task["analyze"]:
+            try:
+                record["metrics"] = _analyze(log_path, run_dir)
+            except Exception as err:  # noqa: BLE001 - any analysis failure fails this run only
+                record["status"] = "failed"
+                record["error"] = f"analysis failed: {_one_line(err)}"
+    except MusclerunError as err:
+        record["status"], record["error"] = "failed", _one_line(err)
+    except Exception as err:  # noqa: BLE001 - one failing run must not stop the sweep
+        record["status"], record["error"] = "failed", f"{type(err).__name__}: {_one_line(err)}"
+    record["wall_time_s"] = time.perf_counter() - t0
+    record = _jsonable(record)
+    _write_text_atomic(run_dir / RUN_FILE, json.dumps(record, indent=2, allow_nan=False) + "\n")
+    return record
+
+
+def _one_line(err: BaseException) -> str:
+    return " ".join(str(err).split())
+
+
+def _jsonable(value: Any) -> Any:
+    """Plain JSON: non-finite floats -> None, tuples -> lists, numpy scalars -> Python."""
+    if isinstance(value, Mapping):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def _failed_record(task: Mapping[str, Any], err: BaseException) -> dict[str, Any]:
+    """Record of a run whose worker died; written to run.json by the parent."""
+    record = {
+        "run_id": task["run_id"],
+        "overrides": task["overrides"],
+        "status": "failed",
+        "error": f"worker failed: {type(err).__name__}: {_one_line(err)}",
+        "wall_time_s": 0.0,
+        "simulation": None,
+        "metrics": {},
+        "config_sha256": task["config_sha256"],
+        "log": LOG_FILE,
+    }
+    run_dir = Path(task["run_dir"])
+    run_dir.mkdir(parents=True, exist_ok=True)
+    _write_text_atomic(run_dir / RUN_FILE, json.dumps(record, indent=2) + "\n")
+    return record
