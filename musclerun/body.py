@@ -14,6 +14,12 @@ Model conventions (see ``models/``):
   foot forward, protraction) on both sides of the body, and a touch sensor ``<leg>_foot``;
 - a robot with a free joint has a *torso*: the body of that joint.
 
+An experiment's ``body:`` section (:class:`~musclerun.config.BodyConfig`) replaces any of
+these conventions for a model of another make: muscles as tendon names or glob patterns
+(a muscle tendon without an actuator gets one, added with ``mujoco.MjSpec``:
+:func:`with_muscle_actuators`), legs by their joints (with a sign), foot (a touch sensor or
+a geom, whose contacts' normal forces are summed) and muscles by role, the torso by name.
+
 Muscle length range ``s_min``/``s_max``: every joint that moves a tendon is swept over its
 range with ``mj_fwdPosition`` (a grid over the joints the tendon spans, 41 points each)
 and the tendon length extremes are taken. This is kinematic only: gravity and contacts
@@ -22,7 +28,9 @@ play no part, unlike MuJoCo's simulation-based ``mj_setLengthRange``.
 
 from __future__ import annotations
 
+import fnmatch
 import itertools
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -30,6 +38,7 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
+from musclerun.config import BodyConfig
 from musclerun.errors import ModelError
 
 FloatArray = NDArray[np.float64]
@@ -123,6 +132,67 @@ def model_source(path: Path) -> ModelSource:
     return flat
 
 
+def _tendon_actuators(model: mujoco.MjModel) -> dict[int, int]:
+    """Tendon id -> the first actuator that drives that tendon."""
+    out: dict[int, int] = {}
+    for a in range(model.nu):
+        if model.actuator_trntype[a] == int(mujoco.mjtTrn.mjTRN_TENDON):
+            out.setdefault(int(model.actuator_trnid[a, 0]), a)
+    return out
+
+
+def muscle_tendons(model: mujoco.MjModel, patterns: Sequence[str], label: str) -> list[int]:
+    """Tendon ids of ``body.muscles`` (names or glob patterns, in order, no repeats)."""
+    names = [_name(model, mujoco.mjtObj.mjOBJ_TENDON, t) for t in range(model.ntendon)]
+    chosen: list[int] = []
+    for pattern in patterns:
+        hits = [t for t, n in enumerate(names) if fnmatch.fnmatchcase(n, pattern)]
+        if not hits:
+            raise ModelError(
+                f"{label}: body.muscles: no tendon matches '{pattern}'; tendons: "
+                f"{', '.join(names) or 'none'}"
+            )
+        chosen += [t for t in hits if t not in chosen]
+    return chosen
+
+
+def with_muscle_actuators(
+    source: ModelSource, patterns: Sequence[str] | None, label: Path | str
+) -> ModelSource:
+    """The model with musclerun's pull-only actuator on every muscle tendon that has none.
+
+    The actuators are added with ``mujoco.MjSpec`` (named after their tendon; gain, bias and
+    force range are set from the experiment when the run starts), and the model is written
+    out again: the result is what the run compiles and logs. Without missing actuators the
+    source is returned as it is.
+    """
+    if not patterns:
+        return source
+    model = source.compile(label)
+    tendons = muscle_tendons(model, patterns, str(label))
+    actuated = _tendon_actuators(model)
+    missing = [t for t in tendons if t not in actuated]
+    if not missing:
+        return source
+    spec = mujoco.MjSpec.from_string(source.xml, assets=source.assets or None)
+    taken = {_name(model, mujoco.mjtObj.mjOBJ_ACTUATOR, a) for a in range(model.nu)}
+    for t in missing:
+        tendon = _name(model, mujoco.mjtObj.mjOBJ_TENDON, t)
+        act = spec.add_actuator()
+        act.name = tendon if tendon not in taken else f"{tendon}_muscle"
+        act.trntype = mujoco.mjtTrn.mjTRN_TENDON
+        act.target = tendon
+        act.dyntype = mujoco.mjtDyn.mjDYN_NONE
+        act.gaintype = mujoco.mjtGain.mjGAIN_FIXED
+        act.biastype = mujoco.mjtBias.mjBIAS_AFFINE
+        act.ctrllimited = 0
+        act.forcelimited = 1
+        act.forcerange = [-1.0, 0.0]  # placeholders: configure_muscles sets the force law
+    built = ModelSource(str(spec.to_xml()), source.assets)
+    built.compile(label)
+    return built
+
+
 def _name(model: mujoco.MjModel, obj: mujoco.mjtObj, i: int) -> str:
     return mujoco.mj_id2name(model, obj, i) or ""
 
@@ -130,26 +200,42 @@ def _name(model: mujoco.MjModel, obj: mujoco.mjtObj, i: int) -> str:
 class Body:
     """A compiled MuJoCo model with its muscles, joints, legs and named readouts."""
 
-    def __init__(self, path: Path, source: ModelSource | None = None) -> None:
+    def __init__(
+        self, path: Path, source: ModelSource | None = None, config: BodyConfig | None = None
+    ) -> None:
         """Compile the model from ``source`` or, without it, from the file ``path``.
 
         ``source`` is the model a run simulates and logs (``model.xml`` and the assets of
-        its log): a rerun compiles exactly what the original run compiled. ``path`` names
-        the model in error messages.
+        its log): a rerun compiles exactly what the original run compiled. ``config`` (the
+        experiment's ``body:`` section) maps it onto muscles, legs and a torso; without it
+        the conventions of the module docstring apply. ``path`` names the model in error
+        messages.
         """
+        cfg = config if config is not None else BodyConfig()
         self.path = path
-        self.source = source if source is not None else model_source(path)
+        if source is None:
+            source = with_muscle_actuators(model_source(path), cfg.muscles, path)
+        self.source = source
         self.model = self.source.compile(path)
         self.data = mujoco.MjData(self.model)
         m = self.model
-        act_ids = [
-            i for i in range(m.nu) if m.actuator_trntype[i] == int(mujoco.mjtTrn.mjTRN_TENDON)
-        ]
-        if not act_ids:
-            raise ModelError(f"{path}: the model has no tendon actuators (muscles)")
-        self.actuator_ids = np.array(act_ids)
-        self.tendon_ids = np.array([m.actuator_trnid[i, 0] for i in act_ids])
-        self.muscle_names = [_name(m, mujoco.mjtObj.mjOBJ_ACTUATOR, i) for i in act_ids]
+        if cfg.muscles:
+            tendons = muscle_tendons(m, cfg.muscles, str(path))
+            actuators = _tendon_actuators(m)
+            if any(t not in actuators for t in tendons):
+                raise ModelError(f"{path}: body.muscles: a muscle tendon has no actuator")
+            self.tendon_ids = np.array(tendons, dtype=int)
+            self.actuator_ids = np.array([actuators[t] for t in tendons], dtype=int)
+            self.muscle_names = [_name(m, mujoco.mjtObj.mjOBJ_TENDON, t) for t in tendons]
+        else:
+            act_ids = [
+                i for i in range(m.nu) if m.actuator_trntype[i] == int(mujoco.mjtTrn.mjTRN_TENDON)
+            ]
+            if not act_ids:
+                raise ModelError(f"{path}: the model has no tendon actuators (muscles)")
+            self.actuator_ids = np.array(act_ids)
+            self.tendon_ids = np.array([m.actuator_trnid[i, 0] for i in act_ids])
+            self.muscle_names = [_name(m, mujoco.mjtObj.mjOBJ_ACTUATOR, i) for i in act_ids]
         hinge_types = (int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE))
         self.joint_ids = np.array(
             [j for j in range(m.njnt) if m.jnt_type[j] in hinge_types], dtype=int
@@ -160,16 +246,109 @@ class Body:
         free = [j for j in range(m.njnt) if m.jnt_type[j] == int(mujoco.mjtJoint.mjJNT_FREE)]
         self.free_qpos: int | None = int(m.jnt_qposadr[free[0]]) if free else None
         self.torso_id: int | None = int(m.jnt_bodyid[free[0]]) if free else None
+        self._torso_by_frame = False  # True: the torso is not the free joint's body
+        if cfg.torso is not None:
+            tid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, cfg.torso)
+            if tid < 0:
+                bodies = [_name(m, mujoco.mjtObj.mjOBJ_BODY, b) for b in range(1, m.nbody)]
+                raise ModelError(
+                    f"{path}: body.torso: no body '{cfg.torso}'; bodies: {', '.join(bodies)}"
+                )
+            self._torso_by_frame = tid != self.torso_id
+            self.torso_id = tid
         self.torso_name = (
             _name(m, mujoco.mjtObj.mjOBJ_BODY, self.torso_id) if self.torso_id is not None else None
         )
-        self.legs = self._find_legs()
-        by_name = dict(zip(self.joint_names, self.joint_qpos, strict=True))
-        self.lift_qpos = np.array([by_name[f"{leg}_lift"] for leg in self.legs], dtype=int)
-        self.swing_qpos = np.array([by_name[f"{leg}_swing"] for leg in self.legs], dtype=int)
-        self.foot_names, self.foot_sensor_adr = self._find_feet()
+        self.leg_muscles: dict[str, dict[str, str]] = {}
+        if cfg.legs is not None:
+            self._map_legs(cfg)
+        else:
+            self.legs = self._find_legs()
+            by_name = dict(zip(self.joint_names, self.joint_qpos, strict=True))
+            self.lift_qpos = np.array([by_name[f"{leg}_lift"] for leg in self.legs], dtype=int)
+            self.swing_qpos = np.array([by_name[f"{leg}_swing"] for leg in self.legs], dtype=int)
+            self.lift_sign: FloatArray | None = None
+            self.swing_sign: FloatArray | None = None
+            self.foot_names, self.foot_sensor_adr = self._find_feet()
+            self.foot_geoms: list[tuple[int, int]] = []
         self.mass_kg = float(np.sum(m.body_mass))
-        self.body_length_m = self._custom_number("body_length_m")
+        self.body_length_m = (
+            float(cfg.body_length_m)
+            if cfg.body_length_m is not None
+            else self._custom_number("body_length_m")
+        )
+        if not np.isfinite(self.body_length_m) and self.torso_id is not None:
+            self.body_length_m = self._torso_length_x()
+
+    def _map_legs(self, cfg: BodyConfig) -> None:
+        """Legs, their joints (with signs), feet and muscles from ``body.legs``."""
+        m, path = self.model, self.path
+        assert cfg.legs is not None
+        qpos_of = dict(zip(self.joint_names, self.joint_qpos, strict=True))
+        self.legs = list(cfg.legs)
+        lift: list[int] = []
+        swing: list[int] = []
+        lift_sign: list[float] = []
+        swing_sign: list[float] = []
+        names, adr = [], []
+        self.foot_geoms = []
+        for leg, spec in cfg.legs.items():
+            for role, ref, qs, signs in (
+                ("protraction", spec.protraction, swing, swing_sign),
+                ("lift", spec.lift, lift, lift_sign),
+            ):
+                joint, sign = (ref, 1) if isinstance(ref, str) else (ref.joint, ref.sign)
+                if joint not in qpos_of:
+                    raise ModelError(
+                        f"{path}: body.legs.{leg}.{role}: no hinge or slide joint '{joint}'; "
+                        f"joints: {', '.join(self.joint_names)}"
+                    )
+                qs.append(int(qpos_of[joint]))
+                signs.append(float(sign))
+            if spec.foot is not None:
+                sid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, spec.foot)
+                gid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, spec.foot)
+                if sid >= 0 and m.sensor_type[sid] == int(mujoco.mjtSensor.mjSENS_TOUCH):
+                    names.append(leg)
+                    adr.append(int(m.sensor_adr[sid]))
+                elif gid >= 0:
+                    self.foot_geoms.append((len(names), gid))
+                    names.append(leg)
+                    adr.append(-1)
+                else:
+                    geoms = [_name(m, mujoco.mjtObj.mjOBJ_GEOM, g) for g in range(m.ngeom)]
+                    raise ModelError(
+                        f"{path}: body.legs.{leg}.foot: no touch sensor or geom '{spec.foot}'; "
+                        f"geoms: {', '.join(g for g in geoms if g)}"
+                    )
+            for role, muscle in spec.muscles.items():
+                if muscle not in self.muscle_names:
+                    raise ModelError(
+                        f"{path}: body.legs.{leg}.muscles.{role}: '{muscle}' is not a muscle; "
+                        f"muscles: {', '.join(self.muscle_names)}"
+                    )
+            self.leg_muscles[leg] = dict(spec.muscles)
+        self.lift_qpos = np.array(lift, dtype=int)
+        self.swing_qpos = np.array(swing, dtype=int)
+        self.lift_sign = None if all(v == 1.0 for v in lift_sign) else np.array(lift_sign)
+        self.swing_sign = None if all(v == 1.0 for v in swing_sign) else np.array(swing_sign)
+        self.foot_names = names
+        self.foot_sensor_adr = np.array(adr, dtype=int)
+
+    def leg_muscle(self, leg: str, role: str) -> str:
+        """The muscle of ``leg`` with ``role`` (e.g. ``up``): from ``body.legs`` or
+        ``<leg>_<role>`` by the conventions."""
+        return self.leg_muscles.get(leg, {}).get(role, f"{leg}_{role}")
+
+    def _torso_length_x(self) -> float:
+        """Extent of the torso's geoms along its x axis [m] (axis-aligned boxes)."""
+        m = self.model
+        geoms = [g for g in range(m.ngeom) if m.geom_bodyid[g] == self.torso_id]
+        if not geoms:
+            return float("nan")
+        lo = min(m.geom_pos[g][0] + m.geom_aabb[g][0] - m.geom_aabb[g][3] for g in geoms)
+        hi = max(m.geom_pos[g][0] + m.geom_aabb[g][0] + m.geom_aabb[g][3] for g in geoms)
+        return float(hi - lo)
 
     def _custom_number(self, name: str) -> float:
         """A ``<custom><numeric name=... data=.../>`` value of the model, NaN when absent."""
@@ -328,11 +507,15 @@ class Body:
 
     def torso_position(self) -> FloatArray:
         """Torso position in the world [m], shape (3,)."""
+        if self._torso_by_frame:
+            return np.asarray(self.data.xpos[self.torso_id])
         assert self.free_qpos is not None
         return np.asarray(self.data.qpos[self.free_qpos : self.free_qpos + 3])
 
     def torso_quat(self) -> FloatArray:
         """Torso orientation quaternion (w, x, y, z), shape (4,)."""
+        if self._torso_by_frame:
+            return np.asarray(self.data.xquat[self.torso_id])
         assert self.free_qpos is not None
         return np.asarray(self.data.qpos[self.free_qpos + 3 : self.free_qpos + 7])
 
@@ -342,16 +525,37 @@ class Body:
         return float(self.data.xmat[self.torso_id][8])
 
     def foot_forces(self) -> FloatArray:
-        """Foot normal contact forces [N] (touch sensors), shape (n_feet,)."""
-        return np.asarray(self.data.sensordata[self.foot_sensor_adr])
+        """Foot normal contact forces [N] (touch sensors, or a foot geom's contacts),
+        shape (n_feet,)."""
+        if not self.foot_geoms:
+            return np.asarray(self.data.sensordata[self.foot_sensor_adr])
+        forces = np.zeros(len(self.foot_names))
+        touch = self.foot_sensor_adr >= 0
+        forces[touch] = self.data.sensordata[self.foot_sensor_adr[touch]]
+        for i, geom in self.foot_geoms:
+            forces[i] = self._geom_normal_force(geom)
+        return forces
+
+    def _geom_normal_force(self, geom: int) -> float:
+        """Sum of the normal forces of the contacts a geom is in [N]."""
+        m, d = self.model, self.data
+        total, f6 = 0.0, np.zeros(6)
+        for i in range(d.ncon):
+            c = d.contact[i]
+            if c.geom1 == geom or c.geom2 == geom:
+                mujoco.mj_contactForce(m, d, i, f6)
+                total += float(f6[0])
+        return total
 
     def protraction(self) -> FloatArray:
         """Leg swing angles [rad], positive = foot forward, shape (n_legs,)."""
-        return np.asarray(self.data.qpos[self.swing_qpos])
+        q = np.asarray(self.data.qpos[self.swing_qpos])
+        return q if self.swing_sign is None else q * self.swing_sign
 
     def lift(self) -> FloatArray:
         """Leg lift angles [rad], positive = foot up, shape (n_legs,)."""
-        return np.asarray(self.data.qpos[self.lift_qpos])
+        q = np.asarray(self.data.qpos[self.lift_qpos])
+        return q if self.lift_sign is None else q * self.lift_sign
 
     def warning_count(self) -> int:
         """Total number of MuJoCo warnings raised so far (cheap; for the step loop)."""

@@ -263,6 +263,62 @@ class SweepConfig(Strict):
     )
 
 
+class JointRef(Strict):
+    """A joint and the sign that makes its angle read as the leg quantity (+1 or -1)."""
+
+    joint: str = Field(..., min_length=1, description="joint name in the model")
+    sign: Integer = Field(1, description="+1, or -1 when positive joint angles mean backward/down")
+
+    @model_validator(mode="after")
+    def _unit_sign(self) -> JointRef:
+        if self.sign not in (1, -1):
+            raise ValueError(f"sign must be 1 or -1, got {self.sign}")
+        return self
+
+
+class LegConfig(Strict):
+    """One leg of a body: its two joints, its foot and its muscles by role."""
+
+    protraction: str | JointRef = Field(
+        ..., description="fore-aft joint (positive = foot forward), or {joint, sign}"
+    )
+    lift: str | JointRef = Field(
+        ..., description="up-down joint (positive = foot up), or {joint, sign}"
+    )
+    foot: str | None = Field(
+        None, description="a touch sensor, or a geom whose contact normal force is the load"
+    )
+    muscles: dict[str, str] = Field(
+        default_factory=dict,
+        description="role -> muscle tendon, e.g. {up: lf_up}; couplings name muscles by role",
+    )
+
+
+class BodyConfig(Strict):
+    """How a model maps onto muscles, legs and a torso (every key optional).
+
+    Without a key the model's conventions apply: muscles are the tendons that have an
+    actuator, legs are found by their ``<leg>_lift``/``<leg>_swing`` joints and
+    ``<leg>_foot`` touch sensors, the torso is the body of the free joint.
+    """
+
+    torso: str | None = Field(None, description="torso body; default: the free joint's body")
+    muscles: list[str] | None = Field(
+        None,
+        description="muscle tendons: names or glob patterns (in muscle order); a tendon without "
+        "an actuator gets musclerun's pull-only actuator; default: every actuated tendon",
+    )
+    legs: dict[str, LegConfig] | None = Field(
+        None, description="leg name -> its joints, foot and muscles; default: by the conventions"
+    )
+    body_length_m: Number | None = Field(
+        None,
+        gt=0,
+        description="for speeds in body lengths/s; default: the model's numeric "
+        "body_length_m, else the torso's extent along x [m]",
+    )
+
+
 class Experiment(Strict):
     """One experiment file: a robot model, controller parameters, a duration, a log."""
 
@@ -278,6 +334,9 @@ class Experiment(Strict):
         "default: timestep_s",
     )
     seed: Integer = Field(0, ge=0, description="seed of the random initial state")
+    body: BodyConfig = Field(
+        default_factory=lambda: BodyConfig(), description="muscles, legs and torso of the model"
+    )
     neuron: NeuronConfig = Field(default_factory=lambda: NeuronConfig())
     muscle: MuscleConfig = Field(default_factory=lambda: MuscleConfig())
     coupling: CouplingConfig = Field(default_factory=lambda: CouplingConfig())

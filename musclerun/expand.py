@@ -7,6 +7,7 @@ and the field.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -113,7 +114,16 @@ def muscle_setup(
     return MuscleSetup(K_s_N=K, gamma_N_s_per_m=gamma, F_max_N=F), m_eff
 
 
-def mixing_matrix(exp: Experiment, names: list[str], source: str) -> FloatArray:
+def _conventional_leg_muscle(leg: str, role: str) -> str:
+    return f"{leg}_{role}"
+
+
+def mixing_matrix(
+    exp: Experiment,
+    names: list[str],
+    source: str,
+    leg_muscle: Callable[[str, str], str] = _conventional_leg_muscle,
+) -> FloatArray:
     """The force-mediated coupling matrix W (n, n); every row a convex combination.
 
     Off-diagonal weights: alpha from each muscle to the next one in its circle, beta from
@@ -129,7 +139,7 @@ def mixing_matrix(exp: Experiment, names: list[str], source: str) -> FloatArray:
         return names.index(name)
 
     circles = [list(circle) for circle in c.circles]
-    circles += [[f"{leg}_{m}" for m in c.leg_circle] for leg in c.legs]
+    circles += [[leg_muscle(leg, m) for m in c.leg_circle] for leg in c.legs]
     for k, circle in enumerate(circles):
         for i, muscle in enumerate(circle):
             nxt = circle[(i + 1) % len(circle)]
@@ -140,7 +150,8 @@ def mixing_matrix(exp: Experiment, names: list[str], source: str) -> FloatArray:
         pairs = list(g.pairs) + ([(b, a) for a, b in g.pairs] if g.both_ways else [])
         for tgt_leg, src_leg in pairs:
             where = f"coupling.groups[{g.name}]"
-            off[idx(f"{tgt_leg}_{g.target}", where), idx(f"{src_leg}_{g.source}", where)] += g.beta
+            target = idx(leg_muscle(tgt_leg, g.target), where)
+            off[target, idx(leg_muscle(src_leg, g.source), where)] += g.beta
     for k, e in enumerate(c.extra):
         where = f"coupling.extra[{k}]"
         off[idx(e.target, where), idx(e.source, where)] += e.weight
@@ -172,14 +183,14 @@ def resolve(
     """
     source = str(source)
     try:
-        body = Body(exp.model, model)
+        body = Body(exp.model, model, exp.body)
     except ModelError as err:
         raise ConfigError(f"{source}: model: {err}") from None
     names = body.muscle_names
     neuron = neuron_params(exp, names, source)
     s_min, s_max = body.length_range()
     setup, m_eff = muscle_setup(exp, body, s_max - s_min, source)
-    mixing = mixing_matrix(exp, names, source)
+    mixing = mixing_matrix(exp, names, source, body.leg_muscle)
     rng = np.random.default_rng(exp.seed)
     x0 = _draw(exp.initial_state.x, len(names), rng)
     b0 = _draw(exp.initial_state.b, len(names), rng)
