@@ -7,8 +7,12 @@ metrics path does not pay for matplotlib).
 
 Robot kind (from the topics of the log):
 
-- ``hexapod``: ``/legs`` holds the six legs L1..R3, or the log has ``/body``; needs
-  ``/legs``, ``/body``, ``/contacts`` and ``/muscles``.
+- ``hexapod``: ``/legs`` holds the six legs L1..R3; needs ``/legs``, ``/body``,
+  ``/contacts`` and ``/muscles``.
+- ``walker``: ``/legs`` with other leg names and ``/body`` (a free-standing robot with any
+  legs, e.g. a quadruped LF, RF, LH, RH); needs the topics of the hexapod. Its metrics are
+  the hexapod's for its legs (named as in ``/legs``), without the tripod metrics
+  (``gait.TRIPOD_METRIC_KEYS``).
 - ``leg``: ``/legs`` without ``/body`` (a leg on a stand); needs ``/legs``, ``/neurons``,
   ``/muscles``.
 - ``joint``: everything else; needs ``/joints``, ``/neurons``, ``/muscles``.
@@ -53,14 +57,16 @@ __all__ = [
     "default_out_dir",
     "detect_kind",
     "format_table",
+    "leg_order",
     "loop_direction",
 ]
 
 FloatArray = npt.NDArray[np.float64]
 
-KINDS: tuple[str, ...] = ("hexapod", "leg", "joint")
+KINDS: tuple[str, ...] = ("hexapod", "walker", "leg", "joint")
 REQUIRED_TOPICS: dict[str, tuple[str, ...]] = {
     "hexapod": ("/legs", "/body", "/contacts", "/muscles"),
+    "walker": ("/legs", "/body", "/contacts", "/muscles"),
     "leg": ("/legs", "/neurons", "/muscles"),
     "joint": ("/joints", "/neurons", "/muscles"),
 }
@@ -152,6 +158,9 @@ MUSCLE_KEYS: tuple[str, ...] = (
 # The keys of metrics.json per kind (docs/metrics.md defines each).
 METRIC_KEYS: dict[str, tuple[str, ...]] = {
     "hexapod": COMMON_KEYS + GAIT_KEYS + ("mass_kg", "body_length_m"),
+    "walker": COMMON_KEYS
+    + tuple(k for k in GAIT_KEYS if k not in gait.TRIPOD_METRIC_KEYS)
+    + ("mass_kg", "body_length_m"),
     "leg": COMMON_KEYS
     + (
         "legs",
@@ -187,7 +196,7 @@ class AnalysisResult:
     """What :func:`analyze_log` produced.
 
     Attributes:
-        kind: ``"hexapod"``, ``"leg"`` or ``"joint"``.
+        kind: ``"hexapod"``, ``"walker"``, ``"leg"`` or ``"joint"``.
         metrics: the JSON-serialisable metrics (the content of ``metrics.json``).
         figures: paths of the written figure files (empty with ``figures=False``).
         metrics_path: the written ``metrics.json``.
@@ -215,10 +224,22 @@ def detect_kind(log: Log) -> str:
     """The robot kind of a log from its topics (see the module docstring)."""
     legs = log.streams.get("/legs")
     if legs is not None:
-        if "/body" in log.streams or sorted(legs.names) == sorted(gait.LEGS):
+        if sorted(legs.names) == sorted(gait.LEGS):
             return "hexapod"
+        if "/body" in log.streams:
+            return "walker"
         return "leg"
     return "joint"
+
+
+def leg_order(names: Sequence[str]) -> tuple[str, ...]:
+    """The analysed order of the legs of a log: the role order of its leg count's gait
+    templates (``gait.LEGS``, ``gait.QUADRUPED_LEGS``) when the names are exactly those,
+    else the order of the log's ``/legs`` names."""
+    for tset in gait.TEMPLATE_SETS.values():
+        if sorted(names) == sorted(tset.roles):
+            return tset.roles
+    return tuple(names)
 
 
 def _require(log: Log, kind: str) -> None:
@@ -463,8 +484,9 @@ def _leg_metrics(
 
 @dataclass
 class _Hexapod:
-    """The arrays of a hexapod log in ``gait.LEGS`` order (also what the figures need)."""
+    """The arrays of a hexapod or walker log in :func:`leg_order` (what the figures need)."""
 
+    legs: tuple[str, ...]
     time_s: FloatArray
     protraction_rad: FloatArray
     lift_rad: FloatArray
@@ -479,9 +501,10 @@ def _hexapod(
 ) -> tuple[dict[str, Any], _Hexapod]:
     legs, contacts = streams["/legs"], streams["/contacts"]
     body, muscles = streams["/body"], streams["/muscles"]
-    prot = _columns(log.path, legs, "protraction", gait.LEGS)
-    lift = _columns(log.path, legs, "lift", gait.LEGS)
-    force = _columns(log.path, contacts, "normal_force", gait.LEGS)
+    order = leg_order(legs.names)
+    prot = _columns(log.path, legs, "protraction", order)
+    lift = _columns(log.path, legs, "lift", order)
+    force = _columns(log.path, contacts, "normal_force", order)
     mass = _metadata_float(log, "musclerun.body", "mass_kg")
     length = _metadata_float(log, "musclerun.body", "body_length_m")
     if not (mass > 0 and length > 0):
@@ -494,7 +517,7 @@ def _hexapod(
         min_oscillation_amplitude_rad=math.radians(MIN_SUSTAINED_AMPLITUDE_DEG),
     )
     try:
-        ga = gait.analyse_hexapod(
+        ga = gait.analyse_gait(
             t,
             prot,
             lift,
@@ -508,12 +531,13 @@ def _hexapod(
             start_s=start,
             end_s=end,
             settings=settings,
+            legs=order,
         )
     except ValueError as e:
         raise AnalysisError(f"{log.path}: {e}") from None
     metrics = dict(ga.metrics)
     metrics.update({"mass_kg": mass, "body_length_m": length})
-    return metrics, _Hexapod(t, prot, lift, force, mass, length, ga)
+    return metrics, _Hexapod(order, t, prot, lift, force, mass, length, ga)
 
 
 # --------------------------------------------------------------------------------------------
@@ -525,7 +549,7 @@ def _topics_for(kind: str, log: Log) -> tuple[str, ...]:
     topics = REQUIRED_TOPICS[kind]
     if kind == "leg":
         topics = (*topics, "/joints") if "/joints" in log.streams else topics
-    if kind == "hexapod" and "/neurons" in log.streams:
+    if kind in ("hexapod", "walker") and "/neurons" in log.streams:
         topics = (*topics, "/neurons")
     return topics
 
@@ -586,7 +610,7 @@ def analyze_log(
         "window_s": [float(tw[0]), float(tw[-1])],
     }
     hexapod: _Hexapod | None = None
-    if kind == "hexapod":
+    if kind in ("hexapod", "walker"):
         specific, hexapod = _hexapod(log, streams, t, start, end)
     elif kind == "leg":
         specific = _leg_metrics(streams, t, window)
@@ -623,13 +647,13 @@ def _figures(
 
     title = metrics.get("experiment") or Path(str(metrics["log"])).stem
     written: list[Path] = []
-    if kind == "hexapod":
+    if kind in ("hexapod", "walker"):
         assert hexapod is not None
         ga = hexapod.analysis
         written += plots.leg_angles(
             t,
             hexapod.protraction_rad,
-            gait.LEGS,
+            hexapod.legs,
             out / "fig_leg_angles",
             window=window,
             title=title,
@@ -642,12 +666,14 @@ def _figures(
         written += plots.limit_cycles(
             hexapod.protraction_rad,
             hexapod.lift_rad,
-            gait.LEGS,
+            hexapod.legs,
             window,
             out / "fig_limit_cycles",
             title=title,
             formats=formats,
         )
+        if kind == "walker":
+            return written
         written += plots.r_tri(
             ga,
             out / "fig_r_tri",
@@ -748,7 +774,9 @@ def _antagonist_lines(m: Mapping[str, Any]) -> list[str]:
 def _gait_line(m: Mapping[str, Any]) -> str:
     label = m.get("gait_label")
     distance = _f(m.get("template_distance_rad"), ".2f")
-    if label == gait.UNCLASSIFIED:
+    if label == gait.UNCLASSIFIED and m.get("nearest_template") is None:
+        detail = f"no gait templates for {len(m.get('legs') or [])} legs"
+    elif label == gait.UNCLASSIFIED:
         detail = (
             f"nearest {m.get('nearest_template')} at {distance} rad > "
             f"{_f(m.get('template_label_max_distance_rad'), '.2f')} rad"
@@ -766,18 +794,23 @@ def _hexapod_table(m: Mapping[str, Any]) -> list[str]:
     unreliable = m.get("stride_metrics_reliable") is False
     notes = m.get("stride_metrics_notes") or []
     lines = [f"WARNING: {note}" for note in notes] if unreliable else []
-    lines += [
-        _gait_line(m),
-        f"R_tri {_f(m.get('r_tri'))}   R_A {_f(m.get('r_a'))}   R_B {_f(m.get('r_b'))}"
-        f"   tripod phase {_f(m.get('tripod_phase_deg'), '.1f')} deg (ideal 180)"
-        + (" [UNRELIABLE]" if unreliable else ""),
-        f"TCS mean {_f(m.get('tcs_mean'))} over {_f(m.get('tcs_steps'), 'd')} steps, "
-        f"{_f(m.get('tcs_qualifying_steps'), 'd')} qualifying (t2 > 0)",
-    ]
-    classes = m.get("gait_class_fraction") or {}
-    lines.append("gait classes: " + "  ".join(f"{k} {_f(v, '.2f')}" for k, v in classes.items()))
-    lines.append("leg   stride[Hz]  duty   phase vs L1[deg]   PLV")
-    for leg in m.get("legs") or gait.LEGS:
+    lines.append(_gait_line(m))
+    if "r_tri" in m:
+        lines += [
+            f"R_tri {_f(m.get('r_tri'))}   R_A {_f(m.get('r_a'))}   R_B {_f(m.get('r_b'))}"
+            f"   tripod phase {_f(m.get('tripod_phase_deg'), '.1f')} deg (ideal 180)"
+            + (" [UNRELIABLE]" if unreliable else ""),
+            f"TCS mean {_f(m.get('tcs_mean'))} over {_f(m.get('tcs_steps'), 'd')} steps, "
+            f"{_f(m.get('tcs_qualifying_steps'), 'd')} qualifying (t2 > 0)",
+        ]
+    if "gait_class_fraction" in m:
+        classes = m.get("gait_class_fraction") or {}
+        lines.append(
+            "gait classes: " + "  ".join(f"{k} {_f(v, '.2f')}" for k, v in classes.items())
+        )
+    legs = m.get("legs") or gait.LEGS
+    lines.append(f"leg   stride[Hz]  duty   phase vs {legs[0]}[deg]   PLV")
+    for leg in legs:
         lines.append(
             f"{leg:4s}  {_f(m['stride_frequency_hz'].get(leg), '10.3f')}  "
             f"{_f(m['duty_factor'].get(leg), '4.2f')}   "
@@ -835,10 +868,17 @@ def format_table(metrics: Mapping[str, Any], kind: str | None = None) -> str:
 
     Args:
         metrics: a metrics dict from :func:`analyze_log` (or ``metrics.json``).
-        kind: ``"hexapod"``, ``"leg"`` or ``"joint"``; default ``metrics["kind"]``.
+        kind: ``"hexapod"``, ``"walker"``, ``"leg"`` or ``"joint"``; default
+            ``metrics["kind"]``.
     """
     k = str(metrics.get("kind")) if kind is None else kind
     if k not in KINDS:
         raise ValueError(f"kind must be one of {list(KINDS)}, got {k!r}")
-    body = {"hexapod": _hexapod_table, "leg": _leg_table, "joint": _joint_table}[k](metrics)
+    tables = {
+        "hexapod": _hexapod_table,
+        "walker": _hexapod_table,
+        "leg": _leg_table,
+        "joint": _joint_table,
+    }
+    body = tables[k](metrics)
     return "\n".join(_header(metrics, k) + body)

@@ -1,11 +1,16 @@
-"""Gait metrics of the hexapod on plain numpy arrays (definitions: ``docs/metrics.md``).
+"""Gait metrics of a legged robot on plain numpy arrays (definitions: ``docs/metrics.md``).
 
 No file I/O, no plotting, no mujoco import: the analysis layer extracts the arrays from a log
 and passes them in. Conventions used throughout:
 
-- Legs are always in the order ``LEGS = ("L1", "L2", "L3", "R1", "R2", "R3")``; a per-leg
-  array has its legs on the last axis, shape ``(n, 6)``. Tripod A = {L1, R2, L3}, tripod
-  B = {R1, L2, R3}.
+- A per-leg array has its legs on the last axis, shape ``(n, legs)``, in the order of the
+  ``legs`` names given to :func:`analyse_gait` (default the hexapod's
+  ``LEGS = ("L1", "L2", "L3", "R1", "R2", "R3")``). Relative phases are taken against the
+  first leg. The tripod metrics (R_tri, TCS, per-sample gait classes) exist only for the
+  hexapod's six legs in ``LEGS`` order: tripod A = {L1, R2, L3}, tripod B = {R1, L2, R3}.
+- Gait templates are per leg count (``TEMPLATE_SETS``), with the legs in the set's role
+  order: the hexapod's ``LEGS``; a quadruped's ``QUADRUPED_LEGS = ("LF", "RF", "LH", "RH")``
+  (left fore, right fore, left hind, right hind). Other leg counts have no templates.
 - ``time_s`` is the sample time [s], shape ``(n,)``, strictly increasing and (nearly)
   uniformly sampled.
 - Stance is ``True`` while the foot carries load; swing is ``~stance``. A touchdown is the
@@ -59,12 +64,48 @@ TEMPLATES: dict[str, tuple[float, ...]] = {
     "tetrapod": (0.0, 1 / 3, 2 / 3, 2 / 3, 0.0, 1 / 3),
     "wave": (0.0, 1 / 6, 2 / 6, 3 / 6, 4 / 6, 5 / 6),
 }
+QUADRUPED_LEGS: tuple[str, ...] = ("LF", "RF", "LH", "RH")
+# Hildebrand's symmetrical gaits (1965, 1977) and the bound and pronk: phase offsets relative
+# to LF [cycles], legs in QUADRUPED_LEGS order; positive = the leg leads LF, as in TEMPLATES.
+# The walk is the lateral-sequence walk: touchdowns LH, LF, RH, RF a quarter cycle apart, i.e.
+# in Hildebrand's footfall timing (fraction of the stride after LF's touchdown) LF 0, RF 1/2,
+# LH 3/4, RH 1/4; as leads over LF that is LF 0, RF 1/2, LH 1/4, RH 3/4. The other four are
+# the same in both conventions.
+QUADRUPED_TEMPLATES: dict[str, tuple[float, ...]] = {
+    "walk": (0.0, 1 / 2, 1 / 4, 3 / 4),
+    "trot": (0.0, 1 / 2, 1 / 2, 0.0),
+    "pace": (0.0, 1 / 2, 0.0, 1 / 2),
+    "bound": (0.0, 0.0, 1 / 2, 1 / 2),
+    "pronk": (0.0, 0.0, 0.0, 0.0),
+}
 
 GRAVITY_M_PER_S2 = 9.81
 TWO_PI = 2.0 * math.pi
 UNCLASSIFIED = "unclassified"  # gait label when no template is near enough
 
 _LEG_INDEX = {leg: i for i, leg in enumerate(LEGS)}
+
+
+@dataclass(frozen=True)
+class TemplateSet:
+    """The gait templates of one leg count.
+
+    Attributes:
+        roles: the leg roles in template order (the hexapod's or the quadruped's leg names).
+        templates: {name: phase offsets relative to the first leg [cycles], in role order}.
+        mirror: the left-right mirror image as a permutation of the roles: leg j of the
+            mirror image is leg ``mirror[j]`` of the original.
+    """
+
+    roles: tuple[str, ...]
+    templates: dict[str, tuple[float, ...]]
+    mirror: tuple[int, ...]
+
+
+HEXAPOD_TEMPLATE_SET = TemplateSet(LEGS, TEMPLATES, (3, 4, 5, 0, 1, 2))
+QUADRUPED_TEMPLATE_SET = TemplateSet(QUADRUPED_LEGS, QUADRUPED_TEMPLATES, (1, 0, 3, 2))
+# Gait templates per leg count; other leg counts have none (their label is "unclassified").
+TEMPLATE_SETS: dict[int, TemplateSet] = {6: HEXAPOD_TEMPLATE_SET, 4: QUADRUPED_TEMPLATE_SET}
 
 
 # --------------------------------------------------------------------------------------------
@@ -74,11 +115,11 @@ _LEG_INDEX = {leg: i for i, leg in enumerate(LEGS)}
 
 @dataclass(frozen=True)
 class GaitSettings:
-    """Tuning of :func:`analyse_hexapod` (every default is written here, once).
+    """Tuning of :func:`analyse_gait` (every default is written here, once).
 
     Attributes:
         contact_threshold_fraction: default contact threshold as a fraction of the body
-            weight per leg: ``threshold_N = fraction * mass_kg * g / 6`` (5 % by default).
+            weight per leg: ``threshold_N = fraction * mass_kg * g / legs`` (5 % by default).
         min_phase_s: debouncing [s]: no stance or swing phase shorter than this survives
             (rounded to samples, at least 1 sample; 0.03 s = 3 samples at 100 Hz).
         lift_low_fraction: lift fallback, Schmitt "foot down" level as a fraction of each
@@ -236,16 +277,18 @@ class GaitAnalysis:
     Attributes:
         time_s: sample times [s], shape (n,).
         window: True inside the analysed window, shape (n,).
-        stance: stance (True) per leg, shape (n, 6).
+        stance: stance (True) per leg, shape (n, legs).
         phase_rad: unwrapped event phase per leg [rad], NaN outside first/last touchdown,
-            shape (n, 6).
+            shape (n, legs).
         analytic_phase_rad: unwrapped Hilbert phase of the protraction per leg [rad], NaN at
-            the trimmed ends (or everywhere if the stride frequency is unknown), shape (n, 6).
+            the trimmed ends (or everywhere if the stride frequency is unknown), shape
+            (n, legs).
         r_tri_series: R_tri in a sliding window (over the whole run, NaN where no phase is
-            defined), shape (n,).
+            defined; all NaN unless the legs are the hexapod's ``LEGS``), shape (n,).
         touchdown_idx: per leg, the touchdown sample indices.
         liftoff_idx: per leg, the lift-off sample indices.
         metrics: the JSON-serialisable metrics dict (see :func:`hexapod_metrics`).
+        legs: the leg names, in the order of the per-leg columns.
     """
 
     time_s: FloatArray
@@ -257,6 +300,7 @@ class GaitAnalysis:
     touchdown_idx: list[IntArray]
     liftoff_idx: list[IntArray]
     metrics: dict[str, Any] = field(default_factory=dict)
+    legs: tuple[str, ...] = LEGS
 
 
 # --------------------------------------------------------------------------------------------
@@ -858,10 +902,14 @@ def gait_class_fractions(stance: npt.ArrayLike) -> dict[str, float]:
     return {c: float(counts[i] / s.shape[0]) for i, c in enumerate(GAIT_CLASSES)}
 
 
-def mirror_offsets(offsets_cycles: Sequence[float]) -> tuple[float, ...]:
-    """Left-right mirror image of template offsets [cycles], re-referenced to L1, in [0, 1)."""
+def mirror_offsets(
+    offsets_cycles: Sequence[float], templates: TemplateSet | None = None
+) -> tuple[float, ...]:
+    """Left-right mirror image of template offsets [cycles], re-referenced to the first leg,
+    in [0, 1); ``templates`` gives the mirror permutation (default the hexapod's)."""
+    tset = HEXAPOD_TEMPLATE_SET if templates is None else templates
     o = np.asarray(offsets_cycles, dtype=float)
-    swapped = np.concatenate((o[3:], o[:3]))
+    swapped = o[list(tset.mirror)]
     return tuple(float(x) for x in np.mod(swapped - swapped[0], 1.0))
 
 
@@ -869,89 +917,102 @@ def template_distance(rel_phase_rad: npt.ArrayLike, offsets_cycles: Sequence[flo
     """RMS circular difference [rad] between measured phases and a template, after the best
     common phase shift.
 
-    ``d = min_c sqrt(mean_j wrap(phi_j - 2 pi o_j - c)^2)`` over all six legs: a gait pattern
-    is defined up to a common phase, so no leg (the reference leg L1 included) weighs more
+    ``d = min_c sqrt(mean_j wrap(phi_j - 2 pi o_j - c)^2)`` over all legs: a gait pattern
+    is defined up to a common phase, so no leg (the reference leg included) weighs more
     than another. The minimising shift is found exactly: it is the arithmetic mean of the
-    residuals unwrapped at one of the six gaps between them. 0 = identical.
+    residuals unwrapped at one of the gaps between them. 0 = identical.
 
     Args:
-        rel_phase_rad: measured mean phase of each leg relative to L1 [rad], shape (6,).
-        offsets_cycles: template offsets relative to L1 [cycles], shape (6,).
+        rel_phase_rad: measured mean phase of each leg relative to the first [rad], shape
+            (legs,).
+        offsets_cycles: template offsets relative to the first leg [cycles], shape (legs,).
 
     Returns:
         The distance [rad]; NaN if any measured phase is NaN.
     """
     phi = np.asarray(rel_phase_rad, dtype=float)
     o = np.asarray(offsets_cycles, dtype=float)
-    if phi.shape != (N_LEGS,) or o.shape != (N_LEGS,):
-        raise ValueError(f"template_distance needs two arrays of shape ({N_LEGS},)")
+    if phi.ndim != 1 or phi.size == 0 or o.shape != phi.shape:
+        raise ValueError(
+            f"template_distance needs two 1-D arrays of one shape, got {phi.shape}, {o.shape}"
+        )
     if not np.isfinite(phi).all():
         return math.nan
     residual = wrap(phi - TWO_PI * o)
     ordered = np.sort(residual)
     best = math.inf
-    for k in range(N_LEGS):
+    for k in range(phi.size):
         shift = float(np.mean(np.concatenate([ordered[k:], ordered[:k] + TWO_PI])))
         best = min(best, float(np.sqrt(np.mean(wrap(residual - shift) ** 2))))
     return best
 
 
-def _template_variants(name: str, mirror: bool) -> list[tuple[float, ...]]:
-    offsets = TEMPLATES[name]
-    return [offsets, mirror_offsets(offsets)] if mirror else [offsets]
+def _template_variants(name: str, mirror: bool, tset: TemplateSet) -> list[tuple[float, ...]]:
+    offsets = tset.templates[name]
+    return [offsets, mirror_offsets(offsets, tset)] if mirror else [offsets]
 
 
-def template_separation(mirror: bool = GaitSettings.mirror_templates) -> float:
+def template_separation(
+    mirror: bool = GaitSettings.mirror_templates, templates: TemplateSet | None = None
+) -> float:
     """Distance [rad] between the two nearest different templates (:func:`template_distance`).
 
-    With mirror images (each template stands for itself and its mirror image) this is the
-    distance between the tripod and the tetrapod, and between the tetrapod and the wave:
-    1.003 rad; without mirroring the same.
+    Hexapod (the default ``templates``): with mirror images (each template stands for itself
+    and its mirror image) this is the distance between the tripod and the tetrapod, and
+    between the tetrapod and the wave: 1.003 rad; without mirroring the same. Quadruped:
+    the walk and the trot (and the walk and the pace) are pi/4 = 0.785 rad apart.
     """
+    tset = HEXAPOD_TEMPLATE_SET if templates is None else templates
     best = math.inf
-    for a, b in itertools.combinations(TEMPLATES, 2):
-        for va in _template_variants(a, mirror):
-            for vb in _template_variants(b, mirror):
+    for a, b in itertools.combinations(tset.templates, 2):
+        for va in _template_variants(a, mirror, tset):
+            for vb in _template_variants(b, mirror, tset):
                 best = min(best, template_distance(TWO_PI * np.asarray(va), vb))
     return best
 
 
-def label_max_distance(settings: GaitSettings | None = None) -> float:
+def label_max_distance(
+    settings: GaitSettings | None = None, templates: TemplateSet | None = None
+) -> float:
     """Largest template distance [rad] that still gives a gait label:
     ``settings.label_separation_fraction * template_separation(settings.mirror_templates)``
-    (0.50 rad with the defaults)."""
+    (hexapod 0.50 rad, quadruped 0.39 rad with the defaults)."""
     cfg = GaitSettings() if settings is None else settings
-    return cfg.label_separation_fraction * template_separation(cfg.mirror_templates)
+    return cfg.label_separation_fraction * template_separation(cfg.mirror_templates, templates)
 
 
 def nearest_template(
     rel_phase_rad: npt.ArrayLike,
     mirror: bool = GaitSettings.mirror_templates,
     max_distance_rad: float | None = None,
+    templates: TemplateSet | None = None,
 ) -> tuple[str, float, dict[str, float]]:
-    """Gait label from the nearest template to the measured phases vs L1.
+    """Gait label from the nearest template to the measured phases vs the first leg.
 
     Args:
-        rel_phase_rad: measured mean phase of each leg relative to L1 [rad], shape (6,).
+        rel_phase_rad: measured mean phase of each leg relative to the first [rad], shape
+            (legs,), legs in the role order of ``templates``.
         mirror: a template's distance is the smaller of the template and its mirror image.
         max_distance_rad: farther than this from the nearest template, the label is
             ``"unclassified"``; None: :func:`label_max_distance` of the default settings
             (half the distance between the two nearest templates, 0.50 rad).
+        templates: the template set (default the hexapod's).
 
     Returns:
         (label, distance_rad, {template: distance_rad}) with the distance to the nearest
         template (also when unclassified); label 'none' and NaN distances if any measured
         phase is undefined. Use :func:`nearest_template_name` for the nearest template's name.
     """
+    tset = HEXAPOD_TEMPLATE_SET if templates is None else templates
     distances: dict[str, float] = {}
-    for name in TEMPLATES:
-        variants = _template_variants(name, mirror)
+    for name in tset.templates:
+        variants = _template_variants(name, mirror, tset)
         distances[name] = min(template_distance(rel_phase_rad, v) for v in variants)
     if not all(math.isfinite(d) for d in distances.values()):
-        return "none", math.nan, {name: math.nan for name in TEMPLATES}
+        return "none", math.nan, {name: math.nan for name in tset.templates}
     nearest = min(distances, key=lambda name: distances[name])
     limit = (
-        label_max_distance(GaitSettings(mirror_templates=mirror))
+        label_max_distance(GaitSettings(mirror_templates=mirror), tset)
         if max_distance_rad is None
         else max_distance_rad
     )
@@ -1291,8 +1352,8 @@ def relative_phase(
 # --------------------------------------------------------------------------------------------
 
 
-def _per_leg(values: Sequence[float] | FloatArray) -> dict[str, float]:
-    return {leg: float(v) for leg, v in zip(LEGS, values, strict=True)}
+def _per_leg(legs: Sequence[str], values: Sequence[float] | FloatArray) -> dict[str, float]:
+    return {leg: float(v) for leg, v in zip(legs, values, strict=True)}
 
 
 def protraction_frequency(
@@ -1350,6 +1411,19 @@ def _stride_reliability(
     return _Reliability(strides, per_stride, not notes, notes)
 
 
+TRIPOD_METRIC_KEYS: tuple[str, ...] = (
+    "r_tri",
+    "r_a",
+    "r_b",
+    "tripod_phase_deg",
+    "r_tri_analytic",
+    "tcs_mean",
+    "tcs_steps",
+    "tcs_qualifying_steps",
+    "gait_class_fraction",
+)  # only for the hexapod's six legs (legs == LEGS)
+
+
 def analyse_hexapod(
     time_s: npt.ArrayLike,
     protraction_rad: npt.ArrayLike,
@@ -1366,15 +1440,67 @@ def analyse_hexapod(
     contact_threshold_N: float | None = None,
     settings: GaitSettings | None = None,
 ) -> GaitAnalysis:
-    """All gait metrics of one hexapod run plus the arrays behind them.
+    """All gait metrics of one hexapod run (legs in ``LEGS`` order) plus the arrays behind
+    them: :func:`analyse_gait` with ``legs=LEGS``.
 
     Same arguments as :func:`hexapod_metrics`; the metrics dict is ``result.metrics``.
     """
+    return analyse_gait(
+        time_s,
+        protraction_rad,
+        lift_rad,
+        contact_force_N,
+        body_position_m,
+        body_quat_wxyz,
+        force_N,
+        velocity_m_per_s,
+        mass_kg,
+        body_length_m,
+        start_s=start_s,
+        end_s=end_s,
+        contact_threshold_N=contact_threshold_N,
+        settings=settings,
+        legs=LEGS,
+    )
+
+
+def analyse_gait(
+    time_s: npt.ArrayLike,
+    protraction_rad: npt.ArrayLike,
+    lift_rad: npt.ArrayLike,
+    contact_force_N: npt.ArrayLike | None,
+    body_position_m: npt.ArrayLike | None,
+    body_quat_wxyz: npt.ArrayLike | None,
+    force_N: npt.ArrayLike | None,
+    velocity_m_per_s: npt.ArrayLike | None,
+    mass_kg: float,
+    body_length_m: float,
+    start_s: float | None = None,
+    end_s: float | None = None,
+    contact_threshold_N: float | None = None,
+    settings: GaitSettings | None = None,
+    legs: Sequence[str] = LEGS,
+) -> GaitAnalysis:
+    """All gait metrics of one run of a robot with any legs, plus the arrays behind them.
+
+    Same arguments as :func:`hexapod_metrics`, with per-leg arrays of shape (n, len(legs))
+    in the order of ``legs`` (the leg names, at least one). Relative phases are taken
+    against the first leg. The tripod metrics (``TRIPOD_METRIC_KEYS``) are computed only
+    when ``legs`` is the hexapod's ``LEGS``; otherwise those keys are absent. The gait label
+    uses the template set of the leg count (``TEMPLATE_SETS``, legs in its role order);
+    without one it is ``"unclassified"`` when every phase is defined (``"none"``
+    otherwise), with no template distances.
+    """
     cfg = GaitSettings() if settings is None else settings
+    legs = tuple(str(leg) for leg in legs)
+    n_legs = len(legs)
+    if n_legs == 0 or len(set(legs)) != n_legs:
+        raise ValueError(f"legs must be one or more distinct names, got {list(legs)}")
+    hexapod = legs == LEGS
     t = _check_time(time_s)
     n = t.size
-    prot = _check_shape("protraction_rad", protraction_rad, n, N_LEGS)
-    lift = _check_shape("lift_rad", lift_rad, n, N_LEGS)
+    prot = _check_shape("protraction_rad", protraction_rad, n, n_legs)
+    lift = _check_shape("lift_rad", lift_rad, n, n_legs)
     if mass_kg <= 0 or body_length_m <= 0:
         raise ValueError(
             f"mass_kg and body_length_m must be > 0, got {mass_kg} kg and {body_length_m} m"
@@ -1388,7 +1514,7 @@ def analyse_hexapod(
     f_prot = protraction_frequency(t[i0:i1], prot[i0:i1], cfg.min_oscillation_amplitude_rad)
     f_rhythm = f_prot
     moving = any(
-        _half_range(prot[i0:i1, j]) > cfg.min_oscillation_amplitude_rad for j in range(N_LEGS)
+        _half_range(prot[i0:i1, j]) > cfg.min_oscillation_amplitude_rad for j in range(n_legs)
     )
     if not math.isfinite(f_rhythm) and moving:
         f_rhythm = protraction_frequency(t, prot, cfg.min_oscillation_amplitude_rad)
@@ -1398,11 +1524,11 @@ def analyse_hexapod(
     threshold: float | None = None
     min_swing_s: float | None = None
     if contact_force_N is not None:
-        contacts = _check_shape("contact_force_N", contact_force_N, n, N_LEGS)
+        contacts = _check_shape("contact_force_N", contact_force_N, n, n_legs)
         threshold = (
             float(contact_threshold_N)
             if contact_threshold_N is not None
-            else cfg.contact_threshold_fraction * mass_kg * cfg.gravity_m_per_s2 / N_LEGS
+            else cfg.contact_threshold_fraction * mass_kg * cfg.gravity_m_per_s2 / n_legs
         )
         min_gap: int | None = None
         if cfg.min_swing_stride_fraction is not None and math.isfinite(stride_period):
@@ -1417,31 +1543,55 @@ def analyse_hexapod(
             lift, cfg.lift_low_fraction, cfg.lift_high_fraction, cfg.min_lift_hysteresis_rad
         )
         raw = stance_from_lift(lift, low, high)
-        stance = np.stack([debounce(raw[:, j], min_samples) for j in range(N_LEGS)], axis=1)
+        stance = np.stack([debounce(raw[:, j], min_samples) for j in range(n_legs)], axis=1)
         source = "lift"
 
     # events, strides, phases
     td_idx, lo_idx = events(stance)
     phase = event_phase(t, [t[i] for i in td_idx])
-    strides = [leg_strides(t, stance[:, j], i0, i1) for j in range(N_LEGS)]
+    strides = [leg_strides(t, stance[:, j], i0, i1) for j in range(n_legs)]
     freqs = np.array([s.frequency_hz for s in strides])
     f_stride = float(np.median(freqs[np.isfinite(freqs)])) if np.any(np.isfinite(freqs)) else 0.0
     a_phase = analytic_phase(t, prot, f_stride if f_stride > 0 else math.nan)
 
     w_phase = phase[i0:i1]
-    order = tripod_order(w_phase)
-    order_analytic = tripod_order(a_phase[i0:i1])
+    defined = np.all(np.isfinite(w_phase), axis=1)
+    defined_fraction = float(np.mean(defined)) if defined.size else 0.0
     mean_rel, plv = relative_phase_matrix(w_phase)
-    max_distance = label_max_distance(cfg)
-    label, distance, distances = nearest_template(mean_rel[0], cfg.mirror_templates, max_distance)
-    tcs = tripod_coordination_strength(t, stance, float(t[i0]), float(t[i1 - 1]))
-    classes = gait_class_fractions(stance[i0:i1])
+    tset = TEMPLATE_SETS.get(n_legs)
+    distances: dict[str, float]
+    if tset is not None:
+        max_distance = label_max_distance(cfg, tset)
+        label, distance, distances = nearest_template(
+            mean_rel[0], cfg.mirror_templates, max_distance, tset
+        )
+    else:
+        max_distance, distance, distances = math.nan, math.nan, {}
+        label = UNCLASSIFIED if np.all(np.isfinite(mean_rel[0])) else "none"
+    tripod: dict[str, Any] = {}
+    if hexapod:
+        order = tripod_order(w_phase)
+        order_analytic = tripod_order(a_phase[i0:i1])
+        tcs = tripod_coordination_strength(t, stance, float(t[i0]), float(t[i1 - 1]))
+        tripod = {
+            "r_tri": order.r_tri,
+            "r_a": order.r_a,
+            "r_b": order.r_b,
+            "tripod_phase_deg": _deg_0_360(order.tripod_phase_rad),
+            "r_tri_analytic": (
+                order_analytic.r_tri if order_analytic.defined_fraction > 0 else None
+            ),
+            "tcs_mean": tcs.mean,
+            "tcs_steps": tcs.steps,
+            "tcs_qualifying_steps": tcs.qualifying_steps,
+            "gait_class_fraction": gait_class_fractions(stance[i0:i1]),
+        }
     rel = _stride_reliability(float(t[i1 - 1] - t[i0]), dt, stride_period, cfg)
     for note in rel.notes if rel.reliable is False else []:
         warnings.warn(note, GaitReliabilityWarning, stacklevel=2)
 
     metrics: dict[str, Any] = {
-        "legs": list(LEGS),
+        "legs": list(legs),
         "window_s": [float(t[i0]), float(t[i1 - 1])],
         "stance_source": source,
         "contact_threshold_N": threshold,
@@ -1453,27 +1603,20 @@ def analyse_hexapod(
         "samples_per_stride": rel.samples_per_stride,
         "stride_metrics_reliable": rel.reliable,
         "stride_metrics_notes": rel.notes,
-        "phase_defined_fraction": order.defined_fraction,
-        "r_tri": order.r_tri,
-        "r_a": order.r_a,
-        "r_b": order.r_b,
-        "tripod_phase_deg": _deg_0_360(order.tripod_phase_rad),
-        "r_tri_analytic": order_analytic.r_tri if order_analytic.defined_fraction > 0 else None,
-        "tcs_mean": tcs.mean,
-        "tcs_steps": tcs.steps,
-        "tcs_qualifying_steps": tcs.qualifying_steps,
+        "phase_defined_fraction": defined_fraction,
+        **{k: tripod[k] for k in TRIPOD_METRIC_KEYS[:8] if hexapod},
         "gait_label": label,
         "nearest_template": nearest_template_name(distances),
         "template_distance_rad": distance,
         "template_label_max_distance_rad": max_distance,
         "template_distances_rad": distances,
-        "gait_class_fraction": classes,
-        "stride_frequency_hz": _per_leg(freqs),
-        "stride_count": {leg: int(s.periods_s.size) for leg, s in zip(LEGS, strides, strict=True)},
-        "duty_factor": _per_leg([s.duty_factor_median for s in strides]),
-        "duty_factor_mean": _per_leg([s.duty_factor_mean for s in strides]),
-        "relative_phase_deg": _per_leg([_deg_0_360(x) for x in mean_rel[0]]),
-        "plv": _per_leg(plv[0]),
+        **({"gait_class_fraction": tripod["gait_class_fraction"]} if hexapod else {}),
+        "stride_frequency_hz": _per_leg(legs, freqs),
+        "stride_count": {leg: int(s.periods_s.size) for leg, s in zip(legs, strides, strict=True)},
+        "duty_factor": _per_leg(legs, [s.duty_factor_median for s in strides]),
+        "duty_factor_mean": _per_leg(legs, [s.duty_factor_mean for s in strides]),
+        "relative_phase_deg": _per_leg(legs, [_deg_0_360(x) for x in mean_rel[0]]),
+        "plv": _per_leg(legs, plv[0]),
         "relative_phase_matrix_deg": [[_deg_0_360(x) for x in row] for row in mean_rel],
         "plv_matrix": plv,
     }
@@ -1518,10 +1661,13 @@ def analyse_hexapod(
         stance=stance,
         phase_rad=phase,
         analytic_phase_rad=a_phase,
-        r_tri_series=r_tri_series(t, phase, cfg.r_tri_window_s),
+        r_tri_series=(
+            r_tri_series(t, phase, cfg.r_tri_window_s) if hexapod else np.full(n, np.nan)
+        ),
         touchdown_idx=td_idx,
         liftoff_idx=lo_idx,
         metrics=to_jsonable(metrics),
+        legs=legs,
     )
 
 
@@ -1556,7 +1702,8 @@ def hexapod_metrics(
         mass_kg: body mass [kg]. body_length_m: body length [m].
         start_s, end_s: analysed window [s]; default: the last two thirds of the run.
         contact_threshold_N: stance threshold [N]; default ``settings.contact_threshold_fraction
-            * mass_kg * g / 6`` (5 % of the body weight per leg).
+            * mass_kg * g / 6`` (5 % of the body weight per leg; :func:`analyse_gait`
+            divides by its number of legs).
         settings: tuning (:class:`GaitSettings`).
 
     Returns:
@@ -1611,4 +1758,41 @@ def hexapod_metrics(
         end_s=end_s,
         contact_threshold_N=contact_threshold_N,
         settings=settings,
+    ).metrics
+
+
+def gait_metrics(
+    time_s: npt.ArrayLike,
+    protraction_rad: npt.ArrayLike,
+    lift_rad: npt.ArrayLike,
+    contact_force_N: npt.ArrayLike | None,
+    body_position_m: npt.ArrayLike | None,
+    body_quat_wxyz: npt.ArrayLike | None,
+    force_N: npt.ArrayLike | None,
+    velocity_m_per_s: npt.ArrayLike | None,
+    mass_kg: float,
+    body_length_m: float,
+    start_s: float | None = None,
+    end_s: float | None = None,
+    contact_threshold_N: float | None = None,
+    settings: GaitSettings | None = None,
+    legs: Sequence[str] = LEGS,
+) -> dict[str, Any]:
+    """Gait metrics of a run of a robot with the legs ``legs`` (:func:`analyse_gait`)."""
+    return analyse_gait(
+        time_s,
+        protraction_rad,
+        lift_rad,
+        contact_force_N,
+        body_position_m,
+        body_quat_wxyz,
+        force_N,
+        velocity_m_per_s,
+        mass_kg,
+        body_length_m,
+        start_s=start_s,
+        end_s=end_s,
+        contact_threshold_N=contact_threshold_N,
+        settings=settings,
+        legs=legs,
     ).metrics

@@ -80,6 +80,13 @@ def _colour(name: str, i: int) -> str:
     return LEG_COLOURS.get(name, _TAB10[i % len(_TAB10)])
 
 
+def _grid(n: int) -> tuple[int, int]:
+    """(rows, columns) of a panel grid for n legs: one row up to three, else two rows (the
+    hexapod's 2 x 3: left legs on top, right legs below)."""
+    rows = 1 if n <= 3 else 2
+    return rows, max(1, math.ceil(n / rows))
+
+
 def _figure() -> Figure:
     fig = Figure(figsize=FIGSIZE_IN, dpi=DPI, layout="constrained")
     FigureCanvasAgg(fig)
@@ -142,7 +149,8 @@ def leg_angles(
     Args:
         time_s: sample times [s], shape (n,).
         protraction_rad: protraction angle [rad] (positive = foot forward), shape (n, legs).
-        legs: leg names, shape (legs,); names starting with "L" go to the left panel.
+        legs: leg names, shape (legs,); names starting with "L" go to the left panel, "R"
+            to the right one (one panel for all legs when a name starts with neither).
         stem: output path without suffix.
         window: analysed window mask, shape (n,) (default: everything).
         span_s: show the last ``span_s`` seconds of the window (None: the whole window).
@@ -151,8 +159,10 @@ def leg_angles(
     p = np.asarray(protraction_rad, dtype=float)
     show = _span(t, None if window is None else np.asarray(window, dtype=bool), span_s)
     fig = _figure()
-    axes = fig.subplots(2, 1, sharex=True, sharey=True)
-    sides = (("left legs", "L"), ("right legs", "R"))
+    sides: tuple[tuple[str, str], ...] = (("left legs", "L"), ("right legs", "R"))
+    if not all(leg.startswith(("L", "R")) for leg in legs):
+        sides = (("legs", ""),)
+    axes = fig.subplots(len(sides), 1, sharex=True, sharey=True, squeeze=False)[:, 0]
     for ax, (label, side) in zip(axes, sides, strict=True):
         for j, leg in enumerate(legs):
             if not leg.startswith(side):
@@ -179,13 +189,15 @@ def footfall(
     title: str = "",
     formats: Sequence[str] = ("png",),
 ) -> list[Path]:
-    """Footfall (gait) diagram: one row per leg L1..L3, R1..R3, a bar wherever it is in stance.
+    """Footfall (gait) diagram: one row per leg (``analysis.legs``), a bar wherever it is in
+    stance.
 
-    Bars are coloured by tripod (A = {L1, R2, L3}, B = {R1, L2, R3}); the title gives the
-    time span shown and the analysed window it is taken from.
+    Hexapod (legs L1..R3): bars coloured by tripod (A = {L1, R2, L3}, B = {R1, L2, R3});
+    other legs: one colour per leg. The title gives the time span shown and the analysed
+    window it is taken from.
 
     Args:
-        analysis: the gait analysis (``stance`` (n, 6), ``time_s``, ``window``).
+        analysis: the gait analysis (``stance`` (n, legs), ``legs``, ``time_s``, ``window``).
         span_s: show the last ``span_s`` seconds of the window (None: the whole window).
     """
     t = analysis.time_s
@@ -194,32 +206,38 @@ def footfall(
     dt = float(np.median(np.diff(t)))
     fig = _figure()
     ax = fig.subplots()
-    for row, leg in enumerate(gait.LEGS):
+    legs = tuple(analysis.legs)
+    hexapod = legs == gait.LEGS
+    for row, leg in enumerate(legs):
         s = analysis.stance[idx, row]
         edges = np.flatnonzero(np.diff(np.concatenate(([0], s.astype(np.int8), [0]))))
         bars = [
             (float(t[idx[a]]), float(t[idx[b - 1]] - t[idx[a]] + dt))
             for a, b in zip(edges[::2], edges[1::2], strict=True)
         ]
-        tripod = "A" if leg in gait.TRIPOD_A else "B"
-        ax.broken_barh(bars, (row - 0.35, 0.7), facecolors=TRIPOD_COLOURS[tripod])
-    ax.set_yticks(range(len(gait.LEGS)), list(gait.LEGS))
-    ax.set_ylim(len(gait.LEGS) - 0.5, -0.5)
+        if hexapod:
+            colour = TRIPOD_COLOURS["A" if leg in gait.TRIPOD_A else "B"]
+        else:
+            colour = _colour(leg, row)
+        ax.broken_barh(bars, (row - 0.35, 0.7), facecolors=colour)
+    ax.set_yticks(range(len(legs)), list(legs))
+    ax.set_ylim(len(legs) - 0.5, -0.5)
     ax.set_xlim(float(t[idx[0]]), float(t[idx[-1]] + dt))
     ax.set_xlabel("time [s]")
     ax.set_ylabel("leg")
-    handles = [
-        Patch(color=TRIPOD_COLOURS[k], label=f"stance, tripod {k} ({', '.join(legs)})")
-        for k, legs in (("A", gait.TRIPOD_A), ("B", gait.TRIPOD_B))
-    ]
-    ax.legend(
-        handles=handles,
-        loc="upper center",
-        bbox_to_anchor=(0.5, -0.13),
-        ncol=2,
-        fontsize=8,
-        frameon=False,
-    )
+    if hexapod:
+        handles = [
+            Patch(color=TRIPOD_COLOURS[k], label=f"stance, tripod {k} ({', '.join(tri)})")
+            for k, tri in (("A", gait.TRIPOD_A), ("B", gait.TRIPOD_B))
+        ]
+        ax.legend(
+            handles=handles,
+            loc="upper center",
+            bbox_to_anchor=(0.5, -0.13),
+            ncol=2,
+            fontsize=8,
+            frameon=False,
+        )
     ax.grid(axis="x", alpha=0.3)
     w = np.flatnonzero(analysis.window)
     shown = f"{float(t[idx[0]]):.1f}-{float(t[idx[-1]] + dt):.1f} s"
@@ -239,25 +257,30 @@ def relative_phase(
     title: str = "",
     formats: Sequence[str] = ("png",),
 ) -> list[Path]:
-    """Polar histograms of each leg's phase relative to L1 over the window, with the mean.
+    """Polar histograms of each leg's phase relative to the first leg over the window.
 
-    phi_j(t) = wrap(theta_j - theta_L1) (lead of leg j over L1, event phase); the arrow is
-    the circular mean with length = PLV (radial axis normalised to the fullest bin = 1), the
-    dashed line the ideal tripod offset.
+    One panel per leg of ``analysis.legs``; phi_j(t) = wrap(theta_j - theta_ref) (lead of
+    leg j over the first leg, L1 for the hexapod; event phase); the arrow is the circular
+    mean with length = PLV (radial axis normalised to the fullest bin = 1); for the hexapod
+    a dashed line marks the ideal tripod offset.
     """
     th = analysis.phase_rad[analysis.window]
-    ref = gait.LEGS.index("L1")
+    legs = tuple(analysis.legs)
+    hexapod = legs == gait.LEGS
+    ref = 0
     fig = _figure()
-    axes = fig.subplots(2, 3, subplot_kw={"projection": "polar"})
+    rows, cols = _grid(len(legs))
+    axes = fig.subplots(rows, cols, subplot_kw={"projection": "polar"}, squeeze=False)
     edges = np.linspace(0.0, 2 * math.pi, bins + 1)
     width = 2 * math.pi / bins
-    for j, leg in enumerate(gait.LEGS):
+    for j, leg in enumerate(legs):
         ax: PolarAxes = axes.flat[j]
         phi = np.mod(th[:, j] - th[:, ref], 2 * math.pi)
         phi = phi[np.isfinite(phi)]
         c = _colour(leg, j)
-        ideal = 2 * math.pi * gait.TEMPLATES["tripod"][j]
-        ax.plot([ideal, ideal], [0.0, 1.1], ls="--", color="0.4", lw=0.9)
+        if hexapod:
+            ideal = 2 * math.pi * gait.TEMPLATES["tripod"][j]
+            ax.plot([ideal, ideal], [0.0, 1.1], ls="--", color="0.4", lw=0.9)
         if phi.size:
             counts, _ = np.histogram(phi, bins=edges)
             ax.bar(
@@ -284,7 +307,10 @@ def relative_phase(
         ax.set_ylim(0.0, 1.1)
         ax.set_yticks([0.5, 1.0], ["", ""])
         ax.set_xticks(np.radians([0, 90, 180, 270]), ["0°", "90°", "180°", "270°"], fontsize=7)
-    _suptitle(fig, "phase lead over L1 [deg] (arrow: mean, length PLV; dashed: tripod)", title)
+    for ax in axes.flat[len(legs) :]:
+        ax.set_visible(False)
+    what = f"phase lead over {legs[0]} [deg] (arrow: mean, length PLV"
+    _suptitle(fig, what + ("; dashed: tripod)" if hexapod else ")"), title)
     return _save(fig, stem, formats)
 
 
@@ -300,7 +326,8 @@ def limit_cycles(
 ) -> list[Path]:
     """Per-leg limit-cycle portrait: lift [rad] against protraction [rad] in the window.
 
-    2 x 3 panels (top row the left legs, bottom row the right legs, as in ``legs`` order
+    One panel per leg in ``legs`` order: one row for up to three legs, else two rows (the
+    hexapod's 2 x 3: top row the left legs, bottom row the right legs, in ``legs`` order
     L1 L2 L3 R1 R2 R3); arrowheads along the last cycle show the direction of travel, the
     dot marks the last sample.
 
@@ -311,8 +338,9 @@ def limit_cycles(
     q = np.asarray(lift_rad, dtype=float)
     w = np.asarray(window, dtype=bool)
     fig = _figure()
-    axes = fig.subplots(2, 3, sharex=True, sharey=True)
-    for j, leg in enumerate(legs[:6]):
+    rows, cols = _grid(len(legs))
+    axes = fig.subplots(rows, cols, sharex=True, sharey=True, squeeze=False)
+    for j, leg in enumerate(legs):
         ax: Axes = axes.flat[j]
         c = _colour(leg, j)
         ax.plot(p[w, j], q[w, j], color=c, lw=0.7, alpha=0.8)
@@ -324,6 +352,8 @@ def limit_cycles(
         ax.set_xlabel("protraction [rad]")
     for ax in axes[:, 0]:
         ax.set_ylabel("lift [rad]")
+    for ax in axes.flat[len(legs) :]:
+        ax.set_visible(False)
     _suptitle(fig, "leg limit cycles in the window (lift vs protraction; arrows: direction)", title)
     return _save(fig, stem, formats)
 

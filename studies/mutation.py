@@ -197,8 +197,8 @@ MUTATIONS: tuple[Mutation, ...] = (
     M(
         "protraction-reads-lift",
         "musclerun/body.py",
-        "return np.asarray(self.data.qpos[self.swing_qpos])",
-        "return np.asarray(self.data.qpos[self.lift_qpos])",
+        "q = np.asarray(self.data.qpos[self.swing_qpos])",
+        "q = np.asarray(self.data.qpos[self.lift_qpos])",
         "the protraction readout returns the lift angle",
     ),
     # ------------------------------------------------------------ the step loop and the log

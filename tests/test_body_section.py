@@ -163,3 +163,23 @@ def test_a_built_model_reruns_identically(logs, tmp_path: Path) -> None:
     for topic in ("/neurons", "/muscles", "/legs", "/contacts", "/body"):
         for name, values in bug.stream(topic).fields.items():
             np.testing.assert_array_equal(rerun.stream(topic).fields[name], values)
+
+
+def test_the_renamed_robot_is_analysed_under_its_own_names(tmp_path: Path) -> None:
+    """Gait analysis of the body-section robot: its legs by their names, the gait of the
+    hexapod (the six legs in role order L1..R3 are fl, ml, hl, fr, mr, hr)."""
+    from musclerun.analysis import analyze_log
+
+    exp = experiment(tmp_path, 15.0)
+    simulate(load_run(exp), tmp_path / "bug.mcap")
+    hexapod = ROOT / "experiments" / "hexapod_tripod.yaml"
+    simulate(load_run(hexapod, ["duration_s=15"]), tmp_path / "hexapod.mcap")
+    bug = analyze_log(tmp_path / "bug.mcap", tmp_path / "a", figures=False).metrics
+    ref = analyze_log(tmp_path / "hexapod.mcap", tmp_path / "b", figures=False).metrics
+    assert bug["legs"] == list(LEGS.values())
+    assert bug["gait_label"] == ref["gait_label"] == "tripod"
+    for old, new in LEGS.items():
+        lead = (bug["relative_phase_deg"][new] - ref["relative_phase_deg"][old] + 180) % 360
+        assert abs(lead - 180) < 2.0, (new, bug["relative_phase_deg"][new])
+        assert bug["duty_factor"][new] == pytest.approx(ref["duty_factor"][old], abs=0.02)
+    assert bug["forward_speed_m_per_s"] == pytest.approx(ref["forward_speed_m_per_s"], rel=0.02)

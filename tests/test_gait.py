@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from musclerun import gait
-from musclerun.gait import LEGS, TEMPLATES
+from musclerun.gait import LEGS, QUADRUPED_LEGS, QUADRUPED_TEMPLATES, TEMPLATES
 
 FS_HZ = 100.0
 MASS_KG = 0.6
@@ -22,7 +22,7 @@ SPEED_M_PER_S = 0.07
 
 @dataclass
 class Synthetic:
-    """Consistent synthetic signals of a hexapod walking a template gait."""
+    """Consistent synthetic signals of legs walking a template gait (the hexapod by default)."""
 
     time_s: np.ndarray
     protraction_rad: np.ndarray
@@ -33,10 +33,12 @@ class Synthetic:
     body_quat_wxyz: np.ndarray
     force_N: np.ndarray
     velocity_m_per_s: np.ndarray
+    legs: tuple[str, ...] = LEGS
 
     def metrics(self, **kwargs: Any) -> dict[str, Any]:
-        """hexapod_metrics of these signals; keyword arguments override or add."""
-        return gait.hexapod_metrics(
+        """gait_metrics of these signals and legs; keyword arguments override or add."""
+        kwargs.setdefault("legs", self.legs)
+        return gait.gait_metrics(
             self.time_s,
             self.protraction_rad,
             self.lift_rad,
@@ -60,8 +62,11 @@ def synthetic_gait(
     period_jitter: float = 0.05,
     leg_jitter_s: float = 0.006,
     seed: int = 0,
+    legs: tuple[str, ...] | None = None,
 ) -> Synthetic:
-    """Legs stepping a template: leg j touches down at cycle k - offset_j (it leads L1).
+    """Legs stepping a template: leg j touches down at cycle k - offset_j (it leads the first
+    leg). One leg per offset; ``legs`` names them (default the hexapod's ``LEGS``, or
+    ``QUADRUPED_LEGS`` for four offsets, else ``P1``, ``P2``, ...).
 
     Timing jitter: every stride period of the common rhythm is drawn independently
     (relative std ``period_jitter``), and every touchdown and lift-off of every leg is
@@ -76,9 +81,14 @@ def synthetic_gait(
     cycles = np.arange(n_cycles + 1) - 3.0
     cycle_time = np.concatenate(([0.0], np.cumsum(periods))) - 3.0 / freq_hz
     amp_p, amp_l = 0.35, 0.3
-    prot = np.zeros((t.size, 6))
-    lift = np.zeros((t.size, 6))
-    stance = np.zeros((t.size, 6), dtype=bool)
+    n_legs = len(offsets_cycles)
+    if legs is None:
+        defaults = {6: LEGS, 4: QUADRUPED_LEGS}
+        legs = defaults.get(n_legs, tuple(f"P{j + 1}" for j in range(n_legs)))
+    assert len(legs) == n_legs
+    prot = np.zeros((t.size, n_legs))
+    lift = np.zeros((t.size, n_legs))
+    stance = np.zeros((t.size, n_legs), dtype=bool)
     for j, o in enumerate(offsets_cycles):
         k = np.arange(-2, n_cycles - 5)
         td = np.interp(np.round(k - o, 12), cycles, cycle_time)
@@ -106,7 +116,7 @@ def synthetic_gait(
     phase = 2 * np.pi * freq_hz * t[:, None] + np.linspace(0, 2 * np.pi, 24)[None, :]
     force = -np.ones((t.size, 24))
     velocity = 0.01 * np.cos(phase)
-    return Synthetic(t, prot, lift, contact, stance, pos, quat, force, velocity)
+    return Synthetic(t, prot, lift, contact, stance, pos, quat, force, velocity, tuple(legs))
 
 
 def circ_diff_deg(a: float, b: float) -> float:
@@ -644,3 +654,126 @@ def test_duty_factor_and_stride_period_are_exact(stance_samples: int, period_sam
     np.testing.assert_allclose(strides.duty_factors, stance_samples / period_samples, rtol=1e-15)
     np.testing.assert_allclose(strides.periods_s, period_samples * dt, rtol=1e-12)
     assert strides.frequency_hz == pytest.approx(1.0 / (period_samples * dt), rel=1e-12)
+
+
+# ---------------------------------------------------------------------- other leg counts
+
+# duty factors of the synthetic quadruped gaits (Hildebrand: walks > 0.5, running gaits <= 0.5)
+QUADRUPED_DUTY = {"walk": 0.75, "trot": 0.5, "pace": 0.5, "bound": 0.4, "pronk": 0.4}
+# far from every quadruped template (1.18 rad, the farthest pattern on a 1/8-cycle grid, vs
+# the 0.39 rad label radius): fore legs in phase, hind legs leading by 1/8 and 5/8 of a cycle
+FAR_FROM_QUADRUPED_TEMPLATES = (0.0, 0.0, 1 / 8, 5 / 8)
+
+
+def test_quadruped_templates_are_hildebrand_gaits_and_their_own_nearest() -> None:
+    tset = gait.TEMPLATE_SETS[4]
+    assert tset.roles == QUADRUPED_LEGS == ("LF", "RF", "LH", "RH")
+    assert set(QUADRUPED_TEMPLATES) == {"walk", "trot", "pace", "bound", "pronk"}
+    # footfall timing (fraction of the stride after LF's touchdown) = -lead: the walk is the
+    # lateral sequence LH, LF, RH, RF at quarter cycles (Hildebrand: LF 0, RF 1/2, LH 3/4,
+    # RH 1/4); the trot pairs the diagonals, the pace the lateral legs, the bound fore and hind
+    timing = {
+        name: {leg: -o % 1.0 for leg, o in zip(QUADRUPED_LEGS, offsets, strict=True)}
+        for name, offsets in QUADRUPED_TEMPLATES.items()
+    }
+    assert timing["walk"] == pytest.approx({"LF": 0.0, "RF": 0.5, "LH": 0.75, "RH": 0.25})
+    walk = timing["walk"]
+    sequence = [walk[leg] for leg in ("LH", "LF", "RH", "RF")]
+    assert np.mod(np.diff(sequence), 1.0) == pytest.approx([0.25, 0.25, 0.25])
+    assert timing["trot"] == pytest.approx({"LF": 0.0, "RF": 0.5, "LH": 0.5, "RH": 0.0})
+    assert timing["pace"] == pytest.approx({"LF": 0.0, "RF": 0.5, "LH": 0.0, "RH": 0.5})
+    assert timing["bound"] == pytest.approx({"LF": 0.0, "RF": 0.0, "LH": 0.5, "RH": 0.5})
+    assert timing["pronk"] == pytest.approx({leg: 0.0 for leg in QUADRUPED_LEGS})
+    for name, offsets in QUADRUPED_TEMPLATES.items():
+        label, distance, distances = gait.nearest_template(
+            2 * np.pi * np.array(offsets), templates=tset
+        )
+        assert label == name and distance == pytest.approx(0.0, abs=1e-12)
+        assert set(distances) == set(QUADRUPED_TEMPLATES)
+        assert gait.mirror_offsets(offsets, tset) == pytest.approx(offsets)
+    # the walk and the trot (and the walk and the pace) are the nearest: a quarter cycle on
+    # two of four legs, pi/4 RMS after the best shift
+    assert gait.template_separation(templates=tset) == pytest.approx(math.pi / 4)
+    assert gait.label_max_distance(templates=tset) == pytest.approx(math.pi / 8)
+    # the hexapod's radius is unchanged
+    assert gait.label_max_distance() == pytest.approx(0.5 * 1.0026, abs=1e-3)
+
+
+@pytest.mark.parametrize("name", sorted(QUADRUPED_TEMPLATES))
+def test_synthetic_quadruped_gaits_are_labelled(name: str) -> None:
+    offsets = QUADRUPED_TEMPLATES[name]
+    syn = synthetic_gait(offsets, QUADRUPED_DUTY[name], seed=3)
+    m = syn.metrics()
+    assert m["legs"] == list(QUADRUPED_LEGS)
+    assert m["gait_label"] == name and m["nearest_template"] == name
+    assert m["template_distance_rad"] < 0.15
+    assert set(m["template_distances_rad"]) == set(QUADRUPED_TEMPLATES)
+    assert m["template_label_max_distance_rad"] == pytest.approx(math.pi / 8)
+    for leg, o in zip(QUADRUPED_LEGS, offsets, strict=True):
+        assert circ_diff_deg(m["relative_phase_deg"][leg], 360.0 * o) < 10.0, leg
+        assert m["duty_factor"][leg] == pytest.approx(QUADRUPED_DUTY[name], abs=0.04), leg
+        assert m["stride_frequency_hz"][leg] == pytest.approx(1.5, rel=0.05), leg
+        assert m["plv"][leg] > 0.9
+    if name == "walk":  # the touchdowns follow each other LH, LF, RH, RF
+        t = syn.time_s
+        td = {
+            leg: t[np.flatnonzero(~syn.stance[:-1, j] & syn.stance[1:, j]) + 1]
+            for j, leg in enumerate(QUADRUPED_LEGS)
+        }
+        period = 1.0 / 1.5
+        for leg, after_lf in (("RF", 0.5), ("LH", 0.75), ("RH", 0.25)):
+            later = [td[leg][td[leg] > t0][0] - t0 for t0 in td["LF"][5:-5]]
+            assert float(np.median(later)) / period == pytest.approx(after_lf, abs=0.06), leg
+    assert np.array(m["plv_matrix"]).shape == (4, 4)
+    assert np.array(m["relative_phase_matrix_deg"]).shape == (4, 4)
+    # 5 % of the body weight per leg: four legs
+    assert m["contact_threshold_N"] == pytest.approx(0.05 * MASS_KG * G / 4)
+    assert not set(gait.TRIPOD_METRIC_KEYS) & set(m)
+    assert m["forward_speed_m_per_s"] == pytest.approx(SPEED_M_PER_S, rel=0.01)
+    assert m["cost_of_transport"] is not None
+    json.dumps(m, allow_nan=False)
+
+
+def test_quadruped_far_from_every_template_is_unclassified() -> None:
+    tset = gait.TEMPLATE_SETS[4]
+    far = 2 * np.pi * np.array(FAR_FROM_QUADRUPED_TEMPLATES)
+    _, distance, _ = gait.nearest_template(far, templates=tset)
+    assert distance == pytest.approx(3 * math.pi / 8)
+    assert distance > 2 * gait.label_max_distance(templates=tset)
+    m = synthetic_gait(FAR_FROM_QUADRUPED_TEMPLATES, 0.5, seed=4).metrics()
+    assert m["gait_label"] == gait.UNCLASSIFIED
+    assert m["nearest_template"] in QUADRUPED_TEMPLATES
+    assert m["template_distance_rad"] > m["template_label_max_distance_rad"]
+
+
+def test_leg_counts_without_templates_are_unclassified_or_none() -> None:
+    offsets = (0.0, 1 / 3, 2 / 3)
+    syn = synthetic_gait(offsets, 0.6, seed=5)
+    m = syn.metrics()
+    assert m["legs"] == ["P1", "P2", "P3"]
+    assert m["gait_label"] == gait.UNCLASSIFIED
+    assert m["nearest_template"] is None and m["template_distance_rad"] is None
+    assert m["template_distances_rad"] == {}
+    assert m["template_label_max_distance_rad"] is None
+    for leg, o in zip(m["legs"], offsets, strict=True):
+        assert circ_diff_deg(m["relative_phase_deg"][leg], 360.0 * o) < 10.0, leg
+    assert not set(gait.TRIPOD_METRIC_KEYS) & set(m)
+    # one leg that never steps: no phase, label "none"
+    force = syn.contact_force_N.copy()
+    force[:, 2] = 1.0
+    m = syn.metrics(contact_force_N=force)
+    assert m["gait_label"] == "none" and m["relative_phase_deg"]["P3"] is None
+
+
+def test_tripod_metrics_need_the_hexapod_legs_in_order(tripod: Synthetic) -> None:
+    m = tripod.metrics()
+    assert set(gait.TRIPOD_METRIC_KEYS) <= set(m)
+    renamed = tripod.metrics(legs=("A1", "A2", "A3", "B1", "B2", "B3"))
+    assert not set(gait.TRIPOD_METRIC_KEYS) & set(renamed)
+    # six legs in role order: the hexapod templates still apply
+    assert renamed["gait_label"] == "tripod"
+    assert renamed["relative_phase_deg"]["B1"] == pytest.approx(m["relative_phase_deg"]["R1"])
+    with pytest.raises(ValueError, match="distinct"):
+        tripod.metrics(legs=("L1", "L1", "L3", "R1", "R2", "R3"))
+    with pytest.raises(ValueError, match="shape"):
+        tripod.metrics(legs=QUADRUPED_LEGS)

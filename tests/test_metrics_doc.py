@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from quadruped_model import simulate_quadruped
 
 from musclerun.analysis import METRIC_KEYS, analyze_log
 from musclerun.config import load_experiment
@@ -23,6 +24,7 @@ RUNS = {
     "leg": ("single_leg", ["duration_s=4"]),
     "hexapod": ("hexapod_tripod", ["duration_s=6"]),
 }
+WALKER_DURATION_S = 6.0  # the four-legged test model (tests/quadruped_model.py)
 
 
 def documented_keys() -> set[str]:
@@ -56,6 +58,10 @@ def metrics_by_kind(tmp_path_factory: pytest.TempPathFactory) -> dict[str, dict[
         result = analyze_log(log, figures=False, write=False)
         assert result.kind == kind
         out[kind] = result.metrics
+    log = simulate_quadruped(tmp_path_factory.mktemp("walker"), WALKER_DURATION_S)
+    result = analyze_log(log, figures=False, write=False)
+    assert result.kind == "walker"
+    out["walker"] = result.metrics
     return out
 
 
@@ -86,3 +92,16 @@ def test_nested_fixed_names_are_found() -> None:
         "gait_class_fraction",
         "gait_class_fraction.tripod",
     }
+
+
+def test_hexapod_only_keys_are_listed_and_absent_for_a_walker(metrics_by_kind) -> None:
+    """The doc's list of hexapod-only keys is the code's, and a walker writes none of them."""
+    from musclerun import gait
+
+    match = re.search(r"Hexapod only:\n(.*?)\(`gait\.TRIPOD_METRIC_KEYS`\)", DOC.read_text(), re.S)
+    assert match, "docs/metrics.md lacks the list of hexapod-only keys"
+    listed = re.findall(r"`([a-z_]+)`", match.group(1))
+    assert listed == list(gait.TRIPOD_METRIC_KEYS)
+    assert set(listed) <= set(metrics_by_kind["hexapod"])
+    assert not set(listed) & set(metrics_by_kind["walker"])
+    assert set(metrics_by_kind["hexapod"]) - set(metrics_by_kind["walker"]) == set(listed)

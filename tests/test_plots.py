@@ -121,6 +121,8 @@ def captured(monkeypatch: pytest.MonkeyPatch) -> list:
                 {
                     "texts": [t.get_text() for t in ax.texts],
                     "title": ax.get_title(),
+                    "visible": ax.get_visible(),
+                    "yticklabels": [t.get_text() for t in ax.get_yticklabels()],
                     "xlabel": ax.get_xlabel(),
                     "ylabel": ax.get_ylabel(),
                     "lines": len(ax.lines),
@@ -221,8 +223,54 @@ def test_loops_show_their_direction_and_the_footfall_its_window(tmp_path, captur
     for figure in captured:
         for ax in figure:
             assert ax["texts"].count("") == plots.ARROWS  # the arrowheads (empty annotations)
-    analysis = SimpleNamespace(time_s=t, window=window, stance=np.sin(2 * np.pi * p) > 0)
+    analysis = SimpleNamespace(
+        time_s=t, window=window, stance=np.sin(2 * np.pi * p) > 0, legs=gait.LEGS
+    )
     plots.footfall(analysis, tmp_path / "ff", span_s=4.0)
     ff = captured[-1][0]
     assert "6.0-10.0 s" in captured[-1][0]["suptitle"]
     assert "last 4 s of the analysed window 3.0-10.0 s" in ff["xlabel"]
+
+
+def _synthetic_legs(legs: tuple[str, ...]):
+    """A GaitAnalysis-like record of legs stepping at 1 Hz, leg j a fraction j/len later."""
+    from types import SimpleNamespace
+
+    t = np.arange(0.0, 10.0, 0.01)
+    lag = np.arange(len(legs)) / len(legs)
+    cycle = t[:, None] - lag[None, :]
+    stance = np.mod(cycle, 1.0) < 0.6
+    phase = 2 * np.pi * cycle
+    p = 0.4 * np.cos(2 * np.pi * cycle)
+    lift = 0.3 * np.sin(2 * np.pi * cycle)
+    window = t >= 3.0
+    analysis = SimpleNamespace(time_s=t, window=window, stance=stance, phase_rad=phase, legs=legs)
+    return analysis, p, lift
+
+
+@pytest.mark.parametrize(
+    "legs", [("LF", "RF", "LH", "RH"), ("P1", "P2", "P3", "P4", "P5"), gait.LEGS]
+)
+def test_leg_figures_have_one_panel_or_row_per_leg(tmp_path, captured, legs) -> None:
+    analysis, p, lift = _synthetic_legs(legs)
+    hexapod = legs == gait.LEGS
+    written = plots.footfall(analysis, tmp_path / "ff")
+    written += plots.relative_phase(analysis, tmp_path / "rp")
+    written += plots.limit_cycles(p, lift, legs, analysis.window, tmp_path / "lc")
+    written += plots.leg_angles(analysis.time_s, p, legs, tmp_path / "la")
+    for path in written:
+        _check_png(path)
+    footfall, phases, cycles, angles = captured
+    assert footfall[0]["yticklabels"] == list(legs)
+    assert bool(footfall[0]["legend"]) == hexapod  # the tripod colours only for the hexapod
+    for figure in (phases, cycles):
+        shown = [ax for ax in figure if ax["visible"]]
+        assert len(shown) == len(legs)
+    assert [ax["title"].split(":")[0] for ax in phases[: len(legs)]] == list(legs)
+    assert [ax["title"] for ax in cycles[: len(legs)]] == list(legs)
+    assert f"phase lead over {legs[0]}" in phases[0]["suptitle"]
+    assert ("tripod" in phases[0]["suptitle"]) == hexapod
+    # every leg is drawn in the angle panels: left and right, or one panel for other names
+    drawn = [name for ax in angles for name in ax["legend"]]
+    assert sorted(drawn) == sorted(legs)
+    assert len(angles) == (2 if all(leg[0] in "LR" for leg in legs) else 1)
