@@ -5,7 +5,7 @@ PY := $(VENV)/bin/python
 MR := $(VENV)/bin/musclerun
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: venv test test-fast lint format reproduce-figure figures results mutation bench study-single-joint study-hexapod clean
+.PHONY: venv test test-fast lint format reproduce-figure figure-arm figures results mutation bench study-single-joint study-hexapod clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -50,8 +50,13 @@ study-hexapod: $(STAMP)
 	$(MR) plot-sweep out/study_hexapod_coupling --x coupling.groups.ipsilateral.beta \
 		--y coupling.groups.contralateral.beta --metric r_tri -o figures/regime_hexapod
 
+## figure-arm: the legless body (experiments/arm.yaml): joint angles, activities, portraits
+figure-arm: $(STAMP)
+	$(MR) simulate experiments/arm.yaml -o out/arm.mcap -q
+	$(MR) analyze out/arm.mcap -o figures/arm
+
 ## figures: every committed figure from fresh runs (the paper's figure, video, regime maps)
-figures: reproduce-figure study-single-joint study-hexapod
+figures: reproduce-figure figure-arm study-single-joint study-hexapod
 
 ## results: the README's results tables and headline numbers from fresh runs
 results: $(STAMP)

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from musclerun.body import Body
+from musclerun.config import BodyConfig
 
 MODELS = sorted((Path(__file__).resolve().parents[1] / "models").glob("*.xml"))
 NAMED = [
@@ -47,7 +48,9 @@ def test_everything_is_named(path: Path) -> None:
 
 @pytest.mark.parametrize("path", MODELS, ids=lambda p: p.stem)
 def test_muscles_are_pull_only_tendon_actuators(path: Path) -> None:
-    body = Body(path)
+    """Every tendon of a bundled model is a muscle (models/arm.xml gets its actuators from
+    musclerun, the others carry their own)."""
+    body = Body(path, config=BodyConfig(muscles=["*"]))
     m = body.model
     for a, t in zip(body.actuator_ids, body.tendon_ids, strict=True):
         assert m.actuator_forcerange[a, 1] == 0.0 and m.actuator_forcerange[a, 0] < 0
