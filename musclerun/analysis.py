@@ -101,7 +101,7 @@ COMMON_KEYS: tuple[str, ...] = (
     "sample_rate_hz",
     "window_s",
 )
-GAIT_KEYS: tuple[str, ...] = (  # the keys of gait.hexapod_metrics, window_s aside
+GAIT_KEYS: tuple[str, ...] = (  # the keys of gait.analyse_gait, window_s aside
     "legs",
     "stance_source",
     "contact_threshold_N",

@@ -188,9 +188,7 @@ def with_muscle_actuators(
         act.ctrllimited = 0
         act.forcelimited = 1
         act.forcerange = [-1.0, 0.0]  # placeholders: configure_muscles sets the force law
-    built = ModelSource(str(spec.to_xml()), source.assets)
-    built.compile(label)
-    return built
+    return ModelSource(str(spec.to_xml()), source.assets)
 
 
 def _name(model: mujoco.MjModel, obj: mujoco.mjtObj, i: int) -> str:

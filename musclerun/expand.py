@@ -114,21 +114,15 @@ def muscle_setup(
     return MuscleSetup(K_s_N=K, gamma_N_s_per_m=gamma, F_max_N=F), m_eff
 
 
-def _conventional_leg_muscle(leg: str, role: str) -> str:
-    return f"{leg}_{role}"
-
-
 def mixing_matrix(
-    exp: Experiment,
-    names: list[str],
-    source: str,
-    leg_muscle: Callable[[str, str], str] = _conventional_leg_muscle,
+    exp: Experiment, names: list[str], source: str, leg_muscle: Callable[[str, str], str]
 ) -> FloatArray:
     """The force-mediated coupling matrix W (n, n); every row a convex combination.
 
     Off-diagonal weights: alpha from each muscle to the next one in its circle, beta from
     each group's (target leg, target muscle) to (source leg, source neuron), and the extra
-    couplings. The self weight W_ii = 1 - sum of the others must be >= 0.
+    couplings. The self weight W_ii = 1 - sum of the others must be >= 0. ``leg_muscle(leg,
+    role)`` names a leg's muscle by its role (:meth:`musclerun.body.Body.leg_muscle`).
     """
     c = exp.coupling
     n = len(names)

@@ -287,7 +287,7 @@ class GaitAnalysis:
             defined; all NaN unless the legs are the hexapod's ``LEGS``), shape (n,).
         touchdown_idx: per leg, the touchdown sample indices.
         liftoff_idx: per leg, the lift-off sample indices.
-        metrics: the JSON-serialisable metrics dict (see :func:`hexapod_metrics`).
+        metrics: the JSON-serialisable metrics dict (see :func:`analyse_gait`).
         legs: the leg names, in the order of the per-leg columns.
     """
 
@@ -1424,46 +1424,6 @@ TRIPOD_METRIC_KEYS: tuple[str, ...] = (
 )  # only for the hexapod's six legs (legs == LEGS)
 
 
-def analyse_hexapod(
-    time_s: npt.ArrayLike,
-    protraction_rad: npt.ArrayLike,
-    lift_rad: npt.ArrayLike,
-    contact_force_N: npt.ArrayLike | None,
-    body_position_m: npt.ArrayLike | None,
-    body_quat_wxyz: npt.ArrayLike | None,
-    force_N: npt.ArrayLike | None,
-    velocity_m_per_s: npt.ArrayLike | None,
-    mass_kg: float,
-    body_length_m: float,
-    start_s: float | None = None,
-    end_s: float | None = None,
-    contact_threshold_N: float | None = None,
-    settings: GaitSettings | None = None,
-) -> GaitAnalysis:
-    """All gait metrics of one hexapod run (legs in ``LEGS`` order) plus the arrays behind
-    them: :func:`analyse_gait` with ``legs=LEGS``.
-
-    Same arguments as :func:`hexapod_metrics`; the metrics dict is ``result.metrics``.
-    """
-    return analyse_gait(
-        time_s,
-        protraction_rad,
-        lift_rad,
-        contact_force_N,
-        body_position_m,
-        body_quat_wxyz,
-        force_N,
-        velocity_m_per_s,
-        mass_kg,
-        body_length_m,
-        start_s=start_s,
-        end_s=end_s,
-        contact_threshold_N=contact_threshold_N,
-        settings=settings,
-        legs=LEGS,
-    )
-
-
 def analyse_gait(
     time_s: npt.ArrayLike,
     protraction_rad: npt.ArrayLike,
@@ -1481,15 +1441,71 @@ def analyse_gait(
     settings: GaitSettings | None = None,
     legs: Sequence[str] = LEGS,
 ) -> GaitAnalysis:
-    """All gait metrics of one run of a robot with any legs, plus the arrays behind them.
+    """All gait metrics of one run of a robot with any legs, plus the arrays behind them
+    (the metrics dict is ``result.metrics``; every key is defined in ``docs/metrics.md``).
 
-    Same arguments as :func:`hexapod_metrics`, with per-leg arrays of shape (n, len(legs))
-    in the order of ``legs`` (the leg names, at least one). Relative phases are taken
+    Per-leg arrays have the shape (n, len(legs)), in the order of ``legs`` (the leg names,
+    at least one; default the hexapod's ``LEGS``). Relative phases are taken
     against the first leg. The tripod metrics (``TRIPOD_METRIC_KEYS``) are computed only
     when ``legs`` is the hexapod's ``LEGS``; otherwise those keys are absent. The gait label
     uses the template set of the leg count (``TEMPLATE_SETS``, legs in its role order);
     without one it is ``"unclassified"`` when every phase is defined (``"none"``
     otherwise), with no template distances.
+
+    Args:
+        time_s: sample times [s], shape (n,), uniformly sampled (typically 100 Hz).
+        protraction_rad: protraction angle per leg [rad], positive = foot forward, (n, len(legs)).
+        lift_rad: lift angle per leg [rad], positive = foot raised, (n, len(legs)).
+        contact_force_N: foot normal contact force [N], (n, len(legs)); None = stance from the lift
+            angle (Schmitt trigger, see :class:`GaitSettings`).
+        body_position_m: torso position [m], (n, 3), z up; None = no body metrics.
+        body_quat_wxyz: torso orientation (w, x, y, z), (n, 4); forward is local +x.
+        force_N: muscle forces [N], negative = pulling, (n, m); None = no work metrics.
+        velocity_m_per_s: muscle length rates ds/dt [m/s], (n, m).
+        mass_kg: body mass [kg]. body_length_m: body length [m].
+        start_s, end_s: analysed window [s]; default: the last two thirds of the run.
+        contact_threshold_N: stance threshold [N]; default ``settings.contact_threshold_fraction
+            * mass_kg * g / 6`` (5 % of the body weight per leg; :func:`analyse_gait`
+            divides by its number of legs).
+        settings: tuning (:class:`GaitSettings`).
+        legs: the leg names, in the order of the per-leg columns.
+
+    Returns:
+        A dict (NaN -> None; legs in ``legs`` order; ``{leg: ...}`` dicts keyed by leg name):
+
+        - ``legs``: the leg order; ``window_s``: [first, last] sample time of the window [s];
+          ``stance_source``: 'contacts' or 'lift'; ``contact_threshold_N`` (None for lift);
+          ``min_phase_samples``: shortest stance (lift: also swing) [samples];
+          ``min_swing_s``: contact gaps shorter than this are inside a stance [s] (None:
+          symmetric debouncing); ``protraction_frequency_hz``: median protraction
+          frequency in the window [Hz]; ``stride_period_s``: the stride period these use [s];
+          ``window_strides``, ``samples_per_stride``, ``stride_metrics_reliable``,
+          ``stride_metrics_notes``: whether window and log rate support stride metrics
+          (a :class:`GaitReliabilityWarning` is emitted when not);
+          ``phase_defined_fraction``: window fraction with all six event phases defined.
+        - ``r_tri``, ``r_a``, ``r_b``: order parameters [0, 1] from the event phase (0 if the
+          phase is never defined); ``tripod_phase_deg``: mean arg Z_A - arg Z_B in
+          [0, 360), ideal 180; ``r_tri_analytic``: R_tri from the Hilbert phase (check).
+        - ``tcs_mean`` [0, 1], ``tcs_steps``, ``tcs_qualifying_steps`` (t2 > 0): see
+          :func:`tripod_coordination_strength`.
+        - ``gait_label``: 'tripod', 'tetrapod', 'wave', 'unclassified' (farther than
+          ``template_label_max_distance_rad`` from every template) or 'none' (a phase
+          undefined); ``nearest_template``; ``template_distance_rad``: RMS circular distance
+          to it; ``template_distances_rad``: {template: distance} (see
+          :func:`template_distance`).
+        - ``gait_class_fraction``: {tripod, tetrapod, grounded, airborne, other} fractions.
+        - ``stride_frequency_hz``, ``stride_count``, ``duty_factor`` (median per stride),
+          ``duty_factor_mean``: {leg: ...}.
+        - ``relative_phase_deg``: {leg: circular mean phase lead over L1 in [0, 360)};
+          ``plv``: {leg: PLV vs L1}; ``relative_phase_matrix_deg``: 6x6, row i column j =
+          lead of j over i; ``plv_matrix``: 6x6.
+        - ``forward_distance_m``, ``forward_speed_m_per_s``,
+          ``forward_speed_body_lengths_per_s``, ``lateral_drift_m`` (positive = left),
+          ``heading_drift_deg_per_s`` (positive = turning left), ``heading_change_deg``: see
+          :func:`body_motion`.
+        - ``muscle_work_J``: positive muscle work in the window (:func:`muscle_positive_work`);
+          ``min_travel_m``: shortest forward distance with a cost of transport [m];
+          ``cost_of_transport``: work / (mass g |forward distance|), None below it.
     """
     cfg = GaitSettings() if settings is None else settings
     legs = tuple(str(leg) for leg in legs)
@@ -1669,130 +1685,3 @@ def analyse_gait(
         metrics=to_jsonable(metrics),
         legs=legs,
     )
-
-
-def hexapod_metrics(
-    time_s: npt.ArrayLike,
-    protraction_rad: npt.ArrayLike,
-    lift_rad: npt.ArrayLike,
-    contact_force_N: npt.ArrayLike | None,
-    body_position_m: npt.ArrayLike | None,
-    body_quat_wxyz: npt.ArrayLike | None,
-    force_N: npt.ArrayLike | None,
-    velocity_m_per_s: npt.ArrayLike | None,
-    mass_kg: float,
-    body_length_m: float,
-    start_s: float | None = None,
-    end_s: float | None = None,
-    contact_threshold_N: float | None = None,
-    settings: GaitSettings | None = None,
-) -> dict[str, Any]:
-    """Gait metrics of one hexapod run as a plain JSON-serialisable dict.
-
-    Args:
-        time_s: sample times [s], shape (n,), uniformly sampled (typically 100 Hz).
-        protraction_rad: protraction angle per leg [rad], positive = foot forward, (n, 6).
-        lift_rad: lift angle per leg [rad], positive = foot raised, (n, 6).
-        contact_force_N: foot normal contact force [N], (n, 6); None = stance from the lift
-            angle (Schmitt trigger, see :class:`GaitSettings`).
-        body_position_m: torso position [m], (n, 3), z up; None = no body metrics.
-        body_quat_wxyz: torso orientation (w, x, y, z), (n, 4); forward is local +x.
-        force_N: muscle forces [N], negative = pulling, (n, m); None = no work metrics.
-        velocity_m_per_s: muscle length rates ds/dt [m/s], (n, m).
-        mass_kg: body mass [kg]. body_length_m: body length [m].
-        start_s, end_s: analysed window [s]; default: the last two thirds of the run.
-        contact_threshold_N: stance threshold [N]; default ``settings.contact_threshold_fraction
-            * mass_kg * g / 6`` (5 % of the body weight per leg; :func:`analyse_gait`
-            divides by its number of legs).
-        settings: tuning (:class:`GaitSettings`).
-
-    Returns:
-        A dict (NaN -> None; legs in ``LEGS`` order; ``{leg: ...}`` dicts keyed by leg name):
-
-        - ``legs``: the leg order; ``window_s``: [first, last] sample time of the window [s];
-          ``stance_source``: 'contacts' or 'lift'; ``contact_threshold_N`` (None for lift);
-          ``min_phase_samples``: shortest stance (lift: also swing) [samples];
-          ``min_swing_s``: contact gaps shorter than this are inside a stance [s] (None:
-          symmetric debouncing); ``protraction_frequency_hz``: median protraction
-          frequency in the window [Hz]; ``stride_period_s``: the stride period these use [s];
-          ``window_strides``, ``samples_per_stride``, ``stride_metrics_reliable``,
-          ``stride_metrics_notes``: whether window and log rate support stride metrics
-          (a :class:`GaitReliabilityWarning` is emitted when not);
-          ``phase_defined_fraction``: window fraction with all six event phases defined.
-        - ``r_tri``, ``r_a``, ``r_b``: order parameters [0, 1] from the event phase (0 if the
-          phase is never defined); ``tripod_phase_deg``: mean arg Z_A - arg Z_B in
-          [0, 360), ideal 180; ``r_tri_analytic``: R_tri from the Hilbert phase (check).
-        - ``tcs_mean`` [0, 1], ``tcs_steps``, ``tcs_qualifying_steps`` (t2 > 0): see
-          :func:`tripod_coordination_strength`.
-        - ``gait_label``: 'tripod', 'tetrapod', 'wave', 'unclassified' (farther than
-          ``template_label_max_distance_rad`` from every template) or 'none' (a phase
-          undefined); ``nearest_template``; ``template_distance_rad``: RMS circular distance
-          to it; ``template_distances_rad``: {template: distance} (see
-          :func:`template_distance`).
-        - ``gait_class_fraction``: {tripod, tetrapod, grounded, airborne, other} fractions.
-        - ``stride_frequency_hz``, ``stride_count``, ``duty_factor`` (median per stride),
-          ``duty_factor_mean``: {leg: ...}.
-        - ``relative_phase_deg``: {leg: circular mean phase lead over L1 in [0, 360)};
-          ``plv``: {leg: PLV vs L1}; ``relative_phase_matrix_deg``: 6x6, row i column j =
-          lead of j over i; ``plv_matrix``: 6x6.
-        - ``forward_distance_m``, ``forward_speed_m_per_s``,
-          ``forward_speed_body_lengths_per_s``, ``lateral_drift_m`` (positive = left),
-          ``heading_drift_deg_per_s`` (positive = turning left), ``heading_change_deg``: see
-          :func:`body_motion`.
-        - ``muscle_work_J``: positive muscle work in the window (:func:`muscle_positive_work`);
-          ``min_travel_m``: shortest forward distance with a cost of transport [m];
-          ``cost_of_transport``: work / (mass g |forward distance|), None below it.
-    """
-    return analyse_hexapod(
-        time_s,
-        protraction_rad,
-        lift_rad,
-        contact_force_N,
-        body_position_m,
-        body_quat_wxyz,
-        force_N,
-        velocity_m_per_s,
-        mass_kg,
-        body_length_m,
-        start_s=start_s,
-        end_s=end_s,
-        contact_threshold_N=contact_threshold_N,
-        settings=settings,
-    ).metrics
-
-
-def gait_metrics(
-    time_s: npt.ArrayLike,
-    protraction_rad: npt.ArrayLike,
-    lift_rad: npt.ArrayLike,
-    contact_force_N: npt.ArrayLike | None,
-    body_position_m: npt.ArrayLike | None,
-    body_quat_wxyz: npt.ArrayLike | None,
-    force_N: npt.ArrayLike | None,
-    velocity_m_per_s: npt.ArrayLike | None,
-    mass_kg: float,
-    body_length_m: float,
-    start_s: float | None = None,
-    end_s: float | None = None,
-    contact_threshold_N: float | None = None,
-    settings: GaitSettings | None = None,
-    legs: Sequence[str] = LEGS,
-) -> dict[str, Any]:
-    """Gait metrics of a run of a robot with the legs ``legs`` (:func:`analyse_gait`)."""
-    return analyse_gait(
-        time_s,
-        protraction_rad,
-        lift_rad,
-        contact_force_N,
-        body_position_m,
-        body_quat_wxyz,
-        force_N,
-        velocity_m_per_s,
-        mass_kg,
-        body_length_m,
-        start_s=start_s,
-        end_s=end_s,
-        contact_threshold_N=contact_threshold_N,
-        settings=settings,
-        legs=legs,
-    ).metrics

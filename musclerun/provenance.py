@@ -84,7 +84,7 @@ def load_run(
         )
     run = resolve(exp, path)
     run.overrides = overrides_of(sets, seed=seed, duration_s=duration_s)
-    run.run_id = _run_id(run.overrides)
+    run.run_id = format_run_id(run.overrides)
     return run
 
 
@@ -219,12 +219,8 @@ def rebuild(
     exp = build_experiment(data, label, Path.cwd())
     run = resolve(exp, label, model=recipe.model)
     run.overrides = {**recipe.overrides, **new}
-    run.run_id = _run_id(run.overrides)
+    run.run_id = format_run_id(run.overrides)
     return run
-
-
-def _run_id(overrides: Mapping[str, Any]) -> str:
-    return format_run_id(overrides)
 
 
 def default_rerun_path(log_path: Path) -> Path:

@@ -12,14 +12,11 @@ from __future__ import annotations
 
 import json
 import platform
-import signal
-import threading
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from types import FrameType
 
 import mujoco
 import numpy as np
@@ -28,6 +25,7 @@ import musclerun
 from musclerun.body import Body
 from musclerun.errors import SimulationUnstable
 from musclerun.expand import ResolvedRun
+from musclerun.interrupt import stop_on_signals
 from musclerun.neuron import NeuronController
 from musclerun.provenance import EXPERIMENT_RECORD, attachments, experiment_record
 from musclerun.record import LogWriter, StreamSpec
@@ -193,25 +191,6 @@ class _Sampler:
             w.write("/contacts", t, (body.foot_forces(),))
 
 
-@contextmanager
-def _stop_on_signals() -> Iterator[threading.Event]:
-    """An event set by SIGINT/SIGTERM while the block runs (main thread only)."""
-    stop = threading.Event()
-    if threading.current_thread() is not threading.main_thread():
-        yield stop
-        return
-
-    def handler(signum: int, frame: FrameType | None) -> None:
-        stop.set()
-
-    old = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
-    try:
-        yield stop
-    finally:
-        for s, h in old.items():
-            signal.signal(s, h)
-
-
 def simulate(
     run: ResolvedRun,
     log_path: Path | None = None,
@@ -248,7 +227,7 @@ def simulate(
     t0 = time.perf_counter()
     error: SimulationUnstable | None = None
     try:
-        with _stop_on_signals() as stop, _capture_mujoco_warnings() as mj_warnings:
+        with stop_on_signals() as stop, _capture_mujoco_warnings() as mj_warnings:
             for k in range(n_control):
                 mujoco.mj_step1(m, d)
                 if scene is not None and k % scene.every == 0:

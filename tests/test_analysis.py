@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from contact_events import touchdowns_from_contacts
 
 from musclerun import analysis, gait
 from musclerun.analysis import (
@@ -69,23 +70,6 @@ def _circular_diff_deg(a: float, b: float) -> float:
     return abs((a - b + 180.0) % 360.0 - 180.0)
 
 
-def _touchdowns_from_contacts(
-    time_s: np.ndarray, force_N: np.ndarray, threshold_N: float, min_swing_s: float
-) -> np.ndarray:
-    """Touchdown times: the force rises above the threshold after at least min_swing_s
-    below it (so the bounces of a landing foot, and brief unloading in stance, are not
-    steps)."""
-    on = force_N > threshold_N
-    rise = np.flatnonzero(~on[:-1] & on[1:]) + 1
-    fall = np.flatnonzero(on[:-1] & ~on[1:]) + 1
-    out = []
-    for r in rise:
-        before = fall[fall < r]
-        if before.size and time_s[r] - time_s[before[-1]] >= min_swing_s:
-            out.append(time_s[r])
-    return np.asarray(out)
-
-
 def test_hexapod_phases_agree_with_touchdowns_from_contact_forces(hexapod_log, hexapod) -> None:
     """The event-phase relative phases and stride frequencies match a step-by-step count.
 
@@ -99,7 +83,7 @@ def test_hexapod_phases_agree_with_touchdowns_from_contact_forces(hexapod_log, h
     force = contacts.fields["normal_force"][:, [contacts.names.index(g) for g in gait.LEGS]]
     start, end = hexapod["window_s"]
     tds = [
-        _touchdowns_from_contacts(t, force[:, j], hexapod["contact_threshold_N"], 0.2)
+        touchdowns_from_contacts(t, force[:, j], hexapod["contact_threshold_N"], 0.2)
         for j in range(6)
     ]
     tds = [td[(td >= start) & (td <= end)] for td in tds]

@@ -7,11 +7,11 @@ import signal
 import subprocess
 import sys
 import textwrap
-import time
 from pathlib import Path
 
 import numpy as np
 import pytest
+from test_simulate import _long_run_writing
 
 from musclerun.provenance import load_run
 from musclerun.record import LogRecoveryWarning, read_log
@@ -90,17 +90,7 @@ def test_a_killed_log_of_a_few_messages_recovers(tmp_path: Path, count: int) -> 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
 def test_an_interrupted_simulate_exits_130_with_a_finished_log(tmp_path: Path, sig) -> None:
     out = tmp_path / "run.mcap"
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "musclerun.cli", "simulate", str(SINGLE_JOINT), "-o", str(out)]
-        + ["--duration", "2000", "-q"],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
-    deadline = time.time() + 60
-    while not out.exists() or out.stat().st_size < 20_000:
-        assert time.time() < deadline and proc.poll() is None
-        time.sleep(0.1)
+    proc = _long_run_writing(out, SINGLE_JOINT, 20_000)
     os.kill(proc.pid, sig)
     stdout, stderr = proc.communicate(timeout=60)
     assert proc.returncode == 130, stderr

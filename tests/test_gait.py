@@ -36,9 +36,9 @@ class Synthetic:
     legs: tuple[str, ...] = LEGS
 
     def metrics(self, **kwargs: Any) -> dict[str, Any]:
-        """gait_metrics of these signals and legs; keyword arguments override or add."""
+        """analyse_gait's metrics of these signals and legs; keyword arguments override or add."""
         kwargs.setdefault("legs", self.legs)
-        return gait.gait_metrics(
+        return gait.analyse_gait(
             self.time_s,
             self.protraction_rad,
             self.lift_rad,
@@ -50,7 +50,7 @@ class Synthetic:
             MASS_KG,
             BODY_LENGTH_M,
             **kwargs,
-        )
+        ).metrics
 
 
 def synthetic_gait(
@@ -265,7 +265,7 @@ def test_body_speed_and_work_in_synthetic_run(tripod_metrics: dict) -> None:
 
 
 def test_analysis_arrays_have_documented_shapes(tripod: Synthetic) -> None:
-    a = gait.analyse_hexapod(
+    a = gait.analyse_gait(
         tripod.time_s,
         tripod.protraction_rad,
         tripod.lift_rad,
@@ -300,7 +300,8 @@ def test_standing_robot_does_not_crash(with_contacts: bool) -> None:
     quat = np.tile([1.0, 0.0, 0.0, 0.0], (n, 1))
     force = np.full((n, 24), -0.5)
     vel = np.zeros((n, 24))
-    m = gait.hexapod_metrics(t, prot, lift, contact, pos, quat, force, vel, MASS_KG, BODY_LENGTH_M)
+    m = gait.analyse_gait(t, prot, lift, contact, pos, quat, force, vel, MASS_KG, BODY_LENGTH_M)
+    m = m.metrics
     json.dumps(m, allow_nan=False)
     assert m["gait_label"] == "none"
     assert m["template_distance_rad"] is None
@@ -628,7 +629,7 @@ def test_low_sampling_rate_warns(tripod: Synthetic) -> None:
     """At 10 Hz a 1.5 Hz stride has 6.7 samples (< 15)."""
     k = slice(None, None, 10)
     with pytest.warns(gait.GaitReliabilityWarning, match="samples per stride"):
-        m = gait.hexapod_metrics(
+        m = gait.analyse_gait(
             tripod.time_s[k],
             tripod.protraction_rad[k],
             tripod.lift_rad[k],
@@ -639,7 +640,7 @@ def test_low_sampling_rate_warns(tripod: Synthetic) -> None:
             tripod.velocity_m_per_s[k],
             MASS_KG,
             BODY_LENGTH_M,
-        )
+        ).metrics
     assert m["stride_metrics_reliable"] is False
     assert m["samples_per_stride"] == pytest.approx(100.0 / 15.0, rel=0.05)
 

@@ -63,7 +63,11 @@ def test_readme_results_are_what_the_code_computes() -> None:
         assert abs(float(onset) - float(estimate)) <= 0.1 + 1e-9, line
 
 
-OUTSIDE = re.compile(r"(/tmp/|\.\./shared|GAIT_METRICS|FINDINGS\.md|STYLE\.md|/work/)")
+# What a pointer out of the repository looks like: a temporary or machine path, or the
+# notes kept beside the project. Spelled in parts so that this line is not one itself.
+_OUTSIDE_PARTS = (("/", "tmp/"), ("../", "shared"), ("GAIT_", "METRICS"), ("FINDINGS", ".md"),
+                  ("STYLE", ".md"), ("/", "work/"))  # fmt: skip
+OUTSIDE = re.compile("|".join(re.escape(a + b) for a, b in _OUTSIDE_PARTS))
 
 
 def test_nothing_points_outside_the_repository() -> None:

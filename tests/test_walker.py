@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from contact_events import touchdowns_from_contacts
 from quadruped_model import SIX_LEG_RENAME, simulate_quadruped, simulate_renamed_hexapod
 
 from musclerun import gait
@@ -38,22 +39,6 @@ def quadruped(quadruped_log: Path, tmp_path_factory: pytest.TempPathFactory):
 
 def _circular_diff_deg(a: float, b: float) -> float:
     return abs((a - b + 180.0) % 360.0 - 180.0)
-
-
-def _touchdowns_from_contacts(
-    time_s: np.ndarray, force_N: np.ndarray, threshold_N: float, min_swing_s: float
-) -> np.ndarray:
-    """Touchdown times: the force rises above the threshold after at least min_swing_s
-    below it."""
-    on = force_N > threshold_N
-    rise = np.flatnonzero(~on[:-1] & on[1:]) + 1
-    fall = np.flatnonzero(on[:-1] & ~on[1:]) + 1
-    out = []
-    for r in rise:
-        before = fall[fall < r]
-        if before.size and time_s[r] - time_s[before[-1]] >= min_swing_s - 1e-9:
-            out.append(time_s[r])
-    return np.asarray(out)
 
 
 def test_the_model_has_the_renamed_legs(quadruped_log: Path) -> None:
@@ -94,7 +79,7 @@ def test_walker_phases_agree_with_touchdowns_from_contact_forces(quadruped_log, 
     tds = {}
     for leg in m["legs"]:
         force = contacts.fields["normal_force"][:, contacts.names.index(leg)]
-        td = _touchdowns_from_contacts(t, force, m["contact_threshold_N"], m["min_swing_s"])
+        td = touchdowns_from_contacts(t, force, m["contact_threshold_N"], m["min_swing_s"])
         tds[leg] = td[(td >= start) & (td <= end)]
     ref = tds["LF"]
     assert ref.size >= 5

@@ -24,10 +24,11 @@ from musclerun.errors import (
     MusclerunError,
     PathError,
 )
+from musclerun.interrupt import stop_on_signals
 from musclerun.runid import (
     format_value,
 )
-from musclerun.sweep.executors import _dask, _pool, _serial, _stop_on_signals
+from musclerun.sweep.executors import _dask, _pool, _serial
 from musclerun.sweep.layout import (
     LOG_FILE,
     RUN_FILE,
@@ -318,7 +319,7 @@ def run_sweep(
     tasks: list[dict[str, Any]] = []
     summary = out / SUMMARY_FILE
     executor = "none (all skipped)"
-    with _stop_on_signals() as stop:
+    with stop_on_signals(second_raises=True) as stop:
         try:
             for spec in study.runs:
                 if stop.is_set():
