@@ -498,8 +498,10 @@ def _wait_for_a_completed_run(out: Path, proc: subprocess.Popen[str]) -> None:
 
 @pytest.mark.parametrize("workers", ["1", "2"], ids=["serial", "pool"])
 def test_ctrl_c_says_what_finished_and_how_to_resume(tmp_path, workers) -> None:
+    # one short run that finishes first, then runs that cannot all finish before the signal
     values = [0.5, 0.6, 0.7, 0.8, 0.9, 1.0]
-    path = write_study(tmp_path, {"grid": {"neuron.w_s": values}}, duration_s=40.0)
+    durations = [0.5, 60.0, 60.0, 60.0, 60.0, 60.0]
+    path = write_study(tmp_path, {"zip": {"neuron.w_s": values, "duration_s": durations}})
     out = tmp_path / "out"
     proc = _sweep_cli(str(path), "-o", str(out), "-q", "--workers", workers)
     _wait_for_a_completed_run(out, proc)
