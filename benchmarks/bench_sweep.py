@@ -95,7 +95,8 @@ def batched_stepping(
     """
     from mujoco.batch import Batch
 
-    from musclerun.simulate import _open_log  # the log layout of simulate(), reused
+    from musclerun.simulate import _open_log  # the log of simulate(), reused
+    from musclerun.streams import topics, write_topics
 
     r0 = runs[0]
     exp = r0.experiment
@@ -130,6 +131,7 @@ def batched_stepping(
         [] if log_dir is None else [_open_log(r, log_dir / f"{i}.mcap") for i, r in enumerate(runs)]
     )
     body = r0.body
+    layout = topics(body)
     qpos, qvel, time_s = batch.bind("qpos"), batch.bind("qvel"), batch.bind("time")
     tendon_velocity = batch.bind("ten_velocity")
     force, sensors = batch.bind("actuator_force"), batch.bind("sensordata")
@@ -154,15 +156,24 @@ def batched_stepping(
             muscle_force = force[:, acts]
             feet = sensors[:, body.foot_sensor_adr]
             for i, w in enumerate(writers):
-                t = int(t_ns[i])
-                w.write("/neurons", t, (x[i], b[i], y[i]))
-                w.write(
-                    "/muscles", t, (length[i], s_rel[i], target[i], velocity[i], muscle_force[i])
-                )
-                w.write("/joints", t, (q[i, body.joint_qpos], v[i, body.joint_dof]))
-                w.write("/legs", t, (q[i, body.swing_qpos], q[i, body.lift_qpos]))
-                w.write("/body", t, (q[i, fq : fq + 3], q[i, fq + 3 : fq + 7]))
-                w.write("/contacts", t, (feet[i],))
+                sample = {
+                    "x": x[i],
+                    "b": b[i],
+                    "y": y[i],
+                    "length": length[i],
+                    "length_rel": s_rel[i],
+                    "target": target[i],
+                    "velocity": velocity[i],
+                    "force": muscle_force[i],
+                    "joint_position": q[i, body.joint_qpos],
+                    "joint_velocity": v[i, body.joint_dof],
+                    "protraction": q[i, body.swing_qpos],
+                    "lift": q[i, body.lift_qpos],
+                    "torso_position": q[i, fq : fq + 3],
+                    "torso_quat": q[i, fq + 3 : fq + 7],
+                    "foot_force": feet[i],
+                }
+                write_topics(w, layout, int(t_ns[i]), sample)
     for w in writers:
         w.add_metadata("musclerun.run", {"status": "completed", "message": ""})
         w.close()

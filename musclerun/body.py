@@ -98,7 +98,15 @@ def _asset_files(spec: mujoco.MjSpec, model_dir: Path) -> dict[str, bytes]:
 
 
 def model_source(path: Path) -> ModelSource:
-    """The model a run simulates and logs: the file as written, or flattened when it includes.
+    """The model a run simulates and logs: the file as written, or flattened when it includes
+    (:func:`load_model` without the compiled model)."""
+    return load_model(path)[0]
+
+
+def load_model(path: Path) -> tuple[ModelSource, mujoco.MjModel]:
+    """The model a run simulates and logs, and the model compiled from it.
+
+    The source is the file as written, or flattened when it includes.
 
     A model that compiles from its own text (with the asset files it names) is used as
     written: no float is rounded. A model that ``<include>``s other files is flattened by
@@ -120,16 +128,14 @@ def model_source(path: Path) -> ModelSource:
     assets = _asset_files(spec, path.resolve().parent)
     as_written = ModelSource(text, assets)
     try:
-        as_written.compile(path)
-        return as_written
+        return as_written, as_written.compile(path)
     except ModelError as err:
         first = err
     try:
         flat = ModelSource(str(spec.to_xml()), assets)
-        flat.compile(path)
+        return flat, flat.compile(path)
     except (ValueError, ModelError):
         raise first from None
-    return flat
 
 
 def _tendon_actuators(model: mujoco.MjModel) -> dict[int, int]:
@@ -157,23 +163,22 @@ def muscle_tendons(model: mujoco.MjModel, patterns: Sequence[str], label: str) -
 
 
 def with_muscle_actuators(
-    source: ModelSource, patterns: Sequence[str] | None, label: Path | str
-) -> ModelSource:
+    source: ModelSource, model: mujoco.MjModel, patterns: Sequence[str] | None, label: Path | str
+) -> tuple[ModelSource, mujoco.MjModel]:
     """The model with musclerun's pull-only actuator on every muscle tendon that has none.
 
-    The actuators are added with ``mujoco.MjSpec`` (named after their tendon; gain, bias and
-    force range are set from the experiment when the run starts), and the model is written
-    out again: the result is what the run compiles and logs. Without missing actuators the
-    source is returned as it is.
+    ``model`` is ``source`` compiled. The actuators are added with ``mujoco.MjSpec`` (named
+    after their tendon; gain, bias and force range are set from the experiment when the run
+    starts), and the model is written out again: the result, and its compiled model, is what
+    the run simulates and logs. Without missing actuators both are returned as they are.
     """
     if not patterns:
-        return source
-    model = source.compile(label)
+        return source, model
     tendons = muscle_tendons(model, patterns, str(label))
     actuated = _tendon_actuators(model)
     missing = [t for t in tendons if t not in actuated]
     if not missing:
-        return source
+        return source, model
     spec = mujoco.MjSpec.from_string(source.xml, assets=source.assets or None)
     taken = {_name(model, mujoco.mjtObj.mjOBJ_ACTUATOR, a) for a in range(model.nu)}
     for t in missing:
@@ -188,7 +193,8 @@ def with_muscle_actuators(
         act.ctrllimited = 0
         act.forcelimited = 1
         act.forcerange = [-1.0, 0.0]  # placeholders: configure_muscles sets the force law
-    return ModelSource(str(spec.to_xml()), source.assets)
+    built = ModelSource(str(spec.to_xml()), source.assets)
+    return built, built.compile(label)
 
 
 def _name(model: mujoco.MjModel, obj: mujoco.mjtObj, i: int) -> str:
@@ -212,9 +218,10 @@ class Body:
         cfg = config if config is not None else BodyConfig()
         self.path = path
         if source is None:
-            source = with_muscle_actuators(model_source(path), cfg.muscles, path)
-        self.source = source
-        self.model = self.source.compile(path)
+            source, model = with_muscle_actuators(*load_model(path), cfg.muscles, path)
+        else:
+            model = source.compile(path)
+        self.source, self.model = source, model
         self.data = mujoco.MjData(self.model)
         m = self.model
         if cfg.muscles:
@@ -243,7 +250,8 @@ class Body:
         self.joint_dof = m.jnt_dofadr[self.joint_ids]
         free = [j for j in range(m.njnt) if m.jnt_type[j] == int(mujoco.mjtJoint.mjJNT_FREE)]
         self.free_qpos: int | None = int(m.jnt_qposadr[free[0]]) if free else None
-        self.torso_id: int | None = int(m.jnt_bodyid[free[0]]) if free else None
+        self.root_id: int | None = int(m.jnt_bodyid[free[0]]) if free else None  # free body
+        self.torso_id: int | None = self.root_id
         self._torso_by_frame = False  # True: the torso is not the free joint's body
         if cfg.torso is not None:
             tid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, cfg.torso)
@@ -554,6 +562,45 @@ class Body:
         """Leg lift angles [rad], positive = foot up, shape (n_legs,)."""
         q = np.asarray(self.data.qpos[self.lift_qpos])
         return q if self.lift_sign is None else q * self.lift_sign
+
+    def set_pose(
+        self,
+        joint_positions: FloatArray | None = None,
+        torso_position: FloatArray | None = None,
+        torso_quat: FloatArray | None = None,
+    ) -> None:
+        """Set the positions of the state from logged readouts: the inverse of
+        :meth:`joint_positions`, :meth:`torso_position` and :meth:`torso_quat` (either may be
+        None: left as they are). A torso that is not the free joint's body is placed by
+        moving the free body so that the torso's frame is the given one. Velocities are not
+        touched; run ``mj_fwdPosition`` (or ``mj_kinematics``) afterwards.
+        """
+        d = self.data
+        if joint_positions is not None:
+            d.qpos[self.joint_qpos] = joint_positions
+        if torso_position is None or torso_quat is None or self.free_qpos is None:
+            return
+        q = self.free_qpos
+        if not self._torso_by_frame:
+            d.qpos[q : q + 3] = torso_position
+            d.qpos[q + 3 : q + 7] = torso_quat
+            return
+        d.qpos[q : q + 3] = 0.0  # free body at the origin: the torso's frame relative to it
+        d.qpos[q + 3 : q + 7] = (1.0, 0.0, 0.0, 0.0)
+        mujoco.mj_kinematics(self.model, d)
+        rel_pos = np.array(d.xpos[self.torso_id])
+        rel_inv = np.empty(4)
+        mujoco.mju_negQuat(rel_inv, np.array(d.xquat[self.torso_id]))
+        root_quat, offset = np.empty(4), np.empty(3)
+        mujoco.mju_mulQuat(root_quat, np.asarray(torso_quat, dtype=float), rel_inv)
+        mujoco.mju_rotVecQuat(offset, rel_pos, root_quat)
+        d.qpos[q : q + 3] = np.asarray(torso_position, dtype=float) - offset
+        d.qpos[q + 3 : q + 7] = root_quat
+
+    def muscle_tendon_ids(self, names: Sequence[str]) -> list[int | None]:
+        """The tendon id of each named muscle (None for a name that is not a muscle)."""
+        index = {n: i for i, n in enumerate(self.muscle_names)}
+        return [None if n not in index else int(self.tendon_ids[index[n]]) for n in names]
 
     def warning_count(self) -> int:
         """Total number of MuJoCo warnings raised so far (cheap; for the step loop)."""

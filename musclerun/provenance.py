@@ -32,8 +32,8 @@ from typing import Any
 
 import yaml
 
-from musclerun.body import ModelSource
-from musclerun.config import Experiment, apply_sets, build_experiment, parse_set
+from musclerun.body import Body, ModelSource
+from musclerun.config import BodyConfig, Experiment, apply_sets, build_experiment, parse_set
 from musclerun.errors import ConfigError, LogFormatError
 from musclerun.expand import ResolvedRun, resolve
 from musclerun.runid import format_run_id
@@ -163,6 +163,26 @@ def model_of(attached: Mapping[str, bytes], label: Path | str) -> ModelSource:
         return ModelSource(xml.decode("utf-8"), assets_of(attached))
     except UnicodeDecodeError as err:
         raise LogFormatError(f"{label}: '{MODEL_ATTACHMENT}' is not UTF-8 text ({err})") from None
+
+
+def body_of(
+    log_path: Path | str, metadata: Mapping[str, Mapping[str, str]], attached: Mapping[str, bytes]
+) -> Body:
+    """The body a log's run simulated: its ``model.xml`` (and assets) mapped by the logged
+    experiment's ``body:`` section (the model's conventions for a log without one)."""
+    label = Path(f"{log_path}: {MODEL_ATTACHMENT}")
+    source = model_of(attached, log_path)
+    section: Any = None
+    record = metadata.get(EXPERIMENT_RECORD) or {}
+    if "json" in record:
+        try:
+            section = json.loads(record["json"]).get("body")
+        except json.JSONDecodeError as err:
+            raise LogFormatError(
+                f"{log_path}: damaged '{EXPERIMENT_RECORD}' record ({err})"
+            ) from None
+    config = BodyConfig.model_validate(section) if section else None
+    return Body(label, source, config)
 
 
 def read_recipe(log_path: Path | str) -> Recipe:

@@ -447,24 +447,16 @@ def _nice_ceil(value: float) -> float:
     return next(n * scale for n in _NICE if n * scale >= value * (1 - 1e-12))
 
 
-def _load_model(log: Log) -> Any:
-    """The model the run simulated: the log's ``model.xml`` with its ``assets/`` files."""
+def _load_body(log: Log) -> Any:
+    """The body the run simulated (:func:`musclerun.provenance.body_of`): the log's
+    ``model.xml`` with its ``assets/`` files, mapped by the logged ``body:`` section."""
     from musclerun.errors import ModelError
-    from musclerun.provenance import model_of
+    from musclerun.provenance import body_of
 
-    source = model_of(log.attachments, log.path)
     try:
-        return source.compile(f"{log.path}: model.xml")
+        return body_of(log.path, log.metadata, log.attachments)
     except ModelError as err:
         raise RenderError(str(err)) from None
-
-
-def _free_joint(model: Any) -> int | None:
-    """The id of the model's first free joint (the torso's), or None."""
-    import mujoco
-
-    free = int(mujoco.mjtJoint.mjJNT_FREE)
-    return next((j for j in range(model.njnt) if int(model.jnt_type[j]) == free), None)
 
 
 def _camera(model: Any, data: Any, name: str | None, log_path: Path, framing: _Framing) -> Any:
@@ -550,13 +542,13 @@ class _Framing:
     moving_side: FloatArray | None = None  # horizontal direction, fixed parts -> moving ones
 
 
-def _framing(model: Any, data: Any, poser: _Poser, samples: npt.NDArray[np.intp]) -> _Framing:
+def _framing(poser: _Poser, samples: npt.NDArray[np.intp]) -> _Framing:
     """Measure the robot's extent: every geom not fixed to the world (the floor and scene
     decorations are), bounding spheres included, posed at the sample indices ``samples``."""
     import mujoco
 
-    free = _free_joint(model)
-    torso = None if free is None else int(model.jnt_bodyid[free])
+    model, data = poser.model, poser.data
+    torso = poser.body.root_id
     robot = np.flatnonzero(np.asarray(model.geom_bodyid) != 0)
     if robot.size == 0:  # nothing moves: frame every geom
         robot = np.arange(model.ngeom)
@@ -565,7 +557,7 @@ def _framing(model: Any, data: Any, poser: _Poser, samples: npt.NDArray[np.intp]
     hi = np.full(3, -np.inf)
     heights = []
     for i in samples:
-        poser.pose(data, int(i))
+        poser.pose(int(i))
         pos = np.asarray(data.geom_xpos)[robot]
         if torso is not None:
             heights.append(float(data.subtree_com[torso][2]))
@@ -658,37 +650,28 @@ def _size_to_robot(
 
 
 class _Poser:
-    """Writes a logged sample into ``data.qpos`` and the muscle colours into the model."""
+    """Sets a logged sample on the body (:meth:`~musclerun.body.Body.set_pose`) and the
+    muscle colours in its model."""
 
-    def __init__(self, model: Any, replay: _Replay, log_path: Path) -> None:
+    def __init__(self, body: Any, replay: _Replay, log_path: Path) -> None:
         import mujoco
 
-        self.model, self.replay = model, replay
-        free = _free_joint(model)
-        self.free_qpos = None if free is None else int(model.jnt_qposadr[free])
-        adr = []
-        for name in replay.joint_names:
-            j = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
-            if j < 0:
-                raise LogFormatError(f"{log_path}: /joints names joint {name!r}, not in model.xml")
-            adr.append(int(model.jnt_qposadr[j]))
-        self.joint_qpos = np.array(adr, dtype=int)
-        tendons = []
-        for name in replay.muscle_names:
-            a = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, name)
-            if a >= 0 and int(model.actuator_trntype[a]) == int(mujoco.mjtTrn.mjTRN_TENDON):
-                tendons.append(int(model.actuator_trnid[a, 0]))
-            else:
-                tendons.append(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_TENDON, name))
-        self.tendon_mask = np.array([t >= 0 for t in tendons], dtype=bool)
-        self.tendon_ids = np.array([t for t in tendons if t >= 0], dtype=int)
+        self.body, self.model, self.data, self.replay = body, body.model, body.data, replay
+        model = body.model
+        if replay.joint_pos is not None and list(replay.joint_names) != list(body.joint_names):
+            raise LogFormatError(
+                f"{log_path}: /joints names {list(replay.joint_names)}, but model.xml has the "
+                f"joints {list(body.joint_names)}"
+            )
+        tendons = body.muscle_tendon_ids(replay.muscle_names)
+        self.tendon_mask = np.array([t is not None for t in tendons], dtype=bool)
+        self.tendon_ids = np.array([t for t in tendons if t is not None], dtype=int)
         if len(self.tendon_ids):
             model.tendon_matid[self.tendon_ids] = -1  # colour by rgba, not by a material
         self.slack = np.array(SLACK_RGBA)
         self.pull = np.array(PULL_RGBA)
         # directional lights of the world follow the torso (see the module docstring)
         directional = int(mujoco.mjtLightType.mjLIGHT_DIRECTIONAL)
-        self.torso = None if free is None else int(model.jnt_bodyid[free])
         self.sun_ids = np.array(
             [
                 i
@@ -698,23 +681,23 @@ class _Poser:
             dtype=int,
         )
 
-    def pose(self, data: Any, i: int) -> None:
+    def pose(self, i: int) -> None:
         """Set sample ``i`` (positions, orientation, muscle colours); then mj_fwdPosition."""
         import mujoco
 
-        r = self.replay
-        if self.free_qpos is not None and r.body_pos is not None and r.body_quat is not None:
-            q = self.free_qpos
-            data.qpos[q : q + 3] = r.body_pos[i]
-            data.qpos[q + 3 : q + 7] = r.body_quat[i]
-        if r.joint_pos is not None and len(self.joint_qpos):
-            data.qpos[self.joint_qpos] = r.joint_pos[i]
+        r, data = self.replay, self.data
+        self.body.set_pose(
+            None if r.joint_pos is None else r.joint_pos[i],
+            None if r.body_pos is None else r.body_pos[i],
+            None if r.body_quat is None else r.body_quat[i],
+        )
         if r.activity is not None and len(self.tendon_ids):
             a = r.activity[i][self.tendon_mask][:, None]
             self.model.tendon_rgba[self.tendon_ids] = (1.0 - a) * self.slack + a * self.pull
         mujoco.mj_fwdPosition(self.model, data)
-        if self.torso is not None and len(self.sun_ids):
-            data.light_xpos[self.sun_ids, :2] = data.xpos[self.torso, :2]
+        root = self.body.root_id
+        if root is not None and len(self.sun_ids):
+            data.light_xpos[self.sun_ids, :2] = data.xpos[root, :2]
 
 
 def _render(
@@ -739,11 +722,11 @@ def _render(
     replay = _replay(log)
     times, idx = frame_indices(replay.time_s, fps, start_s, end_s)
     replay = _force_scale(replay, idx)
-    model = _load_model(log)
-    poser = _Poser(model, replay, log.path)
-    data = mujoco.MjData(model)
+    body = _load_body(log)
+    poser = _Poser(body, replay, log.path)
+    model, data = body.model, body.data
     samples = idx[np.linspace(0, len(idx) - 1, min(len(idx), EXTENT_SAMPLES)).astype(int)]
-    framing = _framing(model, data, poser, samples)
+    framing = _framing(poser, samples)
     cam = _camera(model, data, camera, log.path, framing)
     width, height = int(size[0]), int(size[1])
     _size_to_robot(model, framing, poser.tendon_ids, cam, width / height)
@@ -784,7 +767,7 @@ def _render(
     try:
         writer.send(None)  # start ffmpeg
         for k, i in enumerate(idx):
-            poser.pose(data, int(i))
+            poser.pose(int(i))
             renderer.update_scene(data, camera=cam, scene_option=option)
             frame = overlay.draw(renderer.render(), float(replay.time_s[int(i)]))
             writer.send(frame)

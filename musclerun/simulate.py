@@ -28,8 +28,9 @@ from musclerun.expand import ResolvedRun
 from musclerun.interrupt import stop_on_signals
 from musclerun.neuron import NeuronController
 from musclerun.provenance import EXPERIMENT_RECORD, attachments, experiment_record
-from musclerun.record import LogWriter, StreamSpec
+from musclerun.record import LogWriter
 from musclerun.scene import open_scene
+from musclerun.streams import Sampler, stream_specs
 
 CHECK_INTERVAL_S = 0.05  # how often the state is checked for NaN and MuJoCo warnings [s]
 
@@ -57,65 +58,6 @@ def default_log_path(run: ResolvedRun) -> Path:
     return exp.log.path if exp.log.path is not None else Path("out") / f"{exp.name}.mcap"
 
 
-def stream_specs(run: ResolvedRun) -> list[StreamSpec]:
-    """The log's topics for this robot (the log format, documented in the README)."""
-    body = run.body
-    n, nj = len(body.muscle_names), len(body.joint_names)
-    names = tuple(body.muscle_names)
-    specs = [
-        StreamSpec("/neurons", "musclerun/msg/Neurons", (("x", n), ("b", n), ("y", n)), names),
-        StreamSpec(
-            "/muscles",
-            "musclerun/msg/Muscles",
-            tuple((f, n) for f in ("length", "length_rel", "target", "velocity", "force")),
-            names,
-            {"length": "m", "length_rel": "1", "target": "m", "velocity": "m/s", "force": "N"},
-        ),
-    ]
-    if nj:
-        specs.append(
-            StreamSpec(
-                "/joints",
-                "musclerun/msg/Joints",
-                (("position", nj), ("velocity", nj)),
-                tuple(body.joint_names),
-                {"position": "rad", "velocity": "rad/s"},
-            )
-        )
-    if body.legs:
-        nl = len(body.legs)
-        specs.append(
-            StreamSpec(
-                "/legs",
-                "musclerun/msg/Legs",
-                (("protraction", nl), ("lift", nl)),
-                tuple(body.legs),
-                {"protraction": "rad", "lift": "rad"},
-            )
-        )
-    if body.torso_name is not None:
-        specs.append(
-            StreamSpec(
-                "/body",
-                "musclerun/msg/Body",
-                (("position", 3), ("orientation", 4)),
-                (body.torso_name,),
-                {"position": "m (x, y, z)", "orientation": "quaternion (w, x, y, z)"},
-            )
-        )
-    if body.foot_names:
-        specs.append(
-            StreamSpec(
-                "/contacts",
-                "musclerun/msg/Contacts",
-                (("normal_force", len(body.foot_names)),),
-                tuple(body.foot_names),
-                {"normal_force": "N"},
-            )
-        )
-    return specs
-
-
 def versions() -> dict[str, str]:
     """Versions of the software that produced a log."""
     return {
@@ -128,7 +70,7 @@ def versions() -> dict[str, str]:
 
 def _open_log(run: ResolvedRun, path: Path) -> LogWriter:
     exp = run.experiment
-    specs = stream_specs(run)
+    specs = stream_specs(run.body)
     # the writer hands a finished chunk to the OS every flush_interval_s of simulated time
     per_flush = exp.log.flush_interval_s * exp.log.rate_hz * len(specs)
     writer = LogWriter(path, specs, flush_interval_messages=max(1, round(per_flush)))
@@ -149,46 +91,6 @@ def _open_log(run: ResolvedRun, path: Path) -> LogWriter:
     for name, data, media_type in attachments(run):
         writer.add_attachment(name, data, media_type)
     return writer
-
-
-class _Sampler:
-    """Writes one logged sample of every stream (the topics of :func:`stream_specs`).
-
-    ``capture`` runs after ``mj_step1`` and writes the streams of the current state
-    (the writer copies the values at once); ``write`` runs after ``mj_step2`` and adds the
-    streams that hold the forces MuJoCo applied from that state.
-    """
-
-    def __init__(self, body: Body, ctrl: NeuronController, writer: LogWriter) -> None:
-        self.body, self.ctrl, self.writer = body, ctrl, writer
-        self.has_joints = bool(body.joint_names)
-        self.has_legs = bool(body.legs)
-        self.has_torso = body.torso_id is not None
-        self.has_feet = bool(body.foot_names)
-        self.t_ns = 0
-
-    def capture(self, time_s: float, length: np.ndarray, target: np.ndarray) -> None:
-        body, ctrl, w = self.body, self.ctrl, self.writer
-        t = self.t_ns = int(round(time_s * 1e9))
-        self.length, self.target = length, target
-        self.velocity = body.muscle_velocities()  # a copy: mj_step2 integrates
-        w.write("/neurons", t, (ctrl.x, ctrl.b, ctrl.y))
-        if self.has_joints:
-            w.write("/joints", t, (body.joint_positions(), body.joint_velocities()))
-        if self.has_legs:
-            w.write("/legs", t, (body.protraction(), body.lift()))
-        if self.has_torso:
-            w.write("/body", t, (body.torso_position(), body.torso_quat()))
-
-    def write(self) -> None:
-        body, ctrl, w, t = self.body, self.ctrl, self.writer, self.t_ns
-        w.write(
-            "/muscles",
-            t,
-            (self.length, ctrl.s_rel, self.target, self.velocity, body.muscle_forces()),
-        )
-        if self.has_feet:
-            w.write("/contacts", t, (body.foot_forces(),))
 
 
 def simulate(
@@ -219,7 +121,7 @@ def simulate(
     log_every = exp.log_every
     report_every = max(1, n_control // 100)
     check_every = max(1, int(round(CHECK_INTERVAL_S / exp.control_dt_s)))
-    sampler = _Sampler(body, ctrl, writer) if writer is not None else None
+    sampler = Sampler(body, ctrl, writer) if writer is not None else None
     status, message, steps, sim_t = "completed", "", 0, 0.0
     # Foxglove 3D scene (musclerun.scene): /scene once, /tf at log.scene_rate_hz
     scene_rate = exp.log.scene_rate_hz if body.torso_id is not None else 0.0  # free body only

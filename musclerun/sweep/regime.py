@@ -310,9 +310,9 @@ def metric_cap(base: Experiment, metric: str) -> tuple[float, str] | None:
     try:
         import mujoco
 
-        from musclerun.body import model_source
+        from musclerun.body import load_model
 
-        model = model_source(Path(base.model)).compile(base.model)
+        model = load_model(Path(base.model))[1]
     except (MusclerunError, OSError, ValueError):
         return None
     j = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, pattern.format(member))
