@@ -59,11 +59,47 @@ def _init_worker() -> None:
             pass
 
 
-def _serial(tasks: Sequence[dict[str, Any]], stop: threading.Event) -> Iterator[dict[str, Any]]:
-    for task in tasks:
-        if stop.is_set():
-            return
-        yield run_task(task)
+class Executor:
+    """Runs tasks (:func:`~musclerun.sweep.task.run_task` on plain data) and yields their
+    records in completion order; stays open between batches (a search runs one batch per
+    generation on the same workers) until :meth:`close`.
+
+    Adding an executor (a Slurm or Ray launcher) means one subclass with :meth:`run` (and
+    :meth:`close` if it holds resources) and one line in :func:`open_executor`.
+    """
+
+    name = "serial"
+
+    def run(
+        self, tasks: Sequence[dict[str, Any]], stop: threading.Event
+    ) -> Iterator[dict[str, Any]]:
+        """Run in this process, one task after the other, until ``stop`` is set."""
+        for task in tasks:
+            if stop.is_set():
+                return
+            yield run_task(task)
+
+    def close(self) -> None:
+        """Release the workers (nothing to release in this process)."""
+
+    def __enter__(self) -> Executor:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def open_executor(workers: int, dask: str | None = None) -> Executor:
+    """The executor for ``workers`` processes: this process (1), a local process pool, or
+    Dask (``dask="local"`` starts a LocalCluster of ``workers``; else a scheduler address).
+
+    Raises MusclerunError when the Dask cluster cannot be started or reached.
+    """
+    if dask is not None:
+        return DaskExecutor(dask, workers)
+    if workers <= 1:
+        return Executor()
+    return PoolExecutor(workers)
 
 
 def _interrupt_workers(executor: ProcessPoolExecutor) -> None:
@@ -77,78 +113,102 @@ def _interrupt_workers(executor: ProcessPoolExecutor) -> None:
             pass
 
 
-def _pool(
-    tasks: Sequence[dict[str, Any]], workers: int, stop: threading.Event
-) -> Iterator[dict[str, Any]]:
-    """Runs on a local process pool; results in completion order.
+class PoolExecutor(Executor):
+    """A local process pool (forked from a server that has imported the worker modules)."""
 
-    Once ``stop`` is set, runs not yet started are cancelled and the running ones are told
-    to stop (they come back ``interrupted``, or completed if they were being analysed).
-    """
-    executor = ProcessPoolExecutor(
-        max_workers=workers, mp_context=_mp_context(), initializer=_init_worker
-    )
-    futures: dict[Future[dict[str, Any]], dict[str, Any]] = {}
-    try:
+    def __init__(self, workers: int) -> None:
+        self.workers = workers
+        self.name = f"process pool ({workers} workers)"
+        self._executor: ProcessPoolExecutor | None = None
+
+    def _pool(self) -> ProcessPoolExecutor:
+        if self._executor is None:
+            self._executor = ProcessPoolExecutor(
+                max_workers=self.workers, mp_context=_mp_context(), initializer=_init_worker
+            )
+        return self._executor
+
+    def run(
+        self, tasks: Sequence[dict[str, Any]], stop: threading.Event
+    ) -> Iterator[dict[str, Any]]:
+        """Results in completion order. Once ``stop`` is set, runs not yet started are
+        cancelled and the running ones are told to stop (they come back ``interrupted``, or
+        completed if they were being analysed); the pool is then closed."""
+        executor = self._pool()
+        futures: dict[Future[dict[str, Any]], dict[str, Any]] = {}
         for k, task in enumerate(tasks):
             try:
                 futures[executor.submit(run_task, task)] = task
             except BrokenProcessPool as err:  # a worker died: the pool takes no more runs
                 for rest in tasks[k:]:
                     yield _failed_record(rest, err)
+                self.close()
                 break
         pending = set(futures)
         stopping = False
-        while pending:
-            if stop.is_set() and not stopping:
-                stopping = True
+        try:
+            while pending:
+                if stop.is_set() and not stopping:
+                    stopping = True
+                    for fut in pending:
+                        fut.cancel()
+                    _interrupt_workers(executor)
+                    pending = {f for f in pending if not f.cancelled()}
+                    continue
+                done, pending = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
+                for fut in sorted(done, key=lambda f: futures[f]["run_id"]):
+                    if fut.cancelled():
+                        continue
+                    try:
+                        yield fut.result()
+                    except Exception as err:  # noqa: BLE001 - a dead worker fails its run only
+                        yield _failed_record(futures[fut], err)
+                        if isinstance(err, BrokenProcessPool):
+                            self._executor = None  # the next batch gets a fresh pool
+        finally:
+            if pending or stopping:  # left early: do not leave runs behind
                 for fut in pending:
                     fut.cancel()
-                _interrupt_workers(executor)
-                pending = {f for f in pending if not f.cancelled()}
-                continue
-            done, pending = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
-            for fut in sorted(done, key=lambda f: futures[f]["run_id"]):
-                if fut.cancelled():
-                    continue
-                try:
-                    yield fut.result()
-                except Exception as err:  # noqa: BLE001 - a dead worker fails its run only
-                    yield _failed_record(futures[fut], err)
-    finally:
-        executor.shutdown(wait=True, cancel_futures=True)
+                self.close()
+
+    def close(self) -> None:
+        if self._executor is not None:
+            self._executor.shutdown(wait=True, cancel_futures=True)
+            self._executor = None
 
 
-def _dask(
-    tasks: Sequence[dict[str, Any]], address: str, workers: int, stop: threading.Event
-) -> Iterator[dict[str, Any]]:
-    """Runs on a Dask cluster: ``"local"`` starts a LocalCluster, else an address to join.
+class DaskExecutor(Executor):
+    """A Dask cluster: ``"local"`` starts a LocalCluster, else the address of a scheduler."""
 
-    Once ``stop`` is set, the runs not yet finished are cancelled.
-    """
-    try:
-        from dask.distributed import Client, LocalCluster
-    except ImportError:
-        raise MusclerunError(
-            "--dask needs the dask.distributed package: pip install 'dask[distributed]'"
-        ) from None
-    cluster = None
-    try:
-        if address == "local":
-            cluster = LocalCluster(
-                n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
-            )
-            client = Client(cluster)
-        else:
-            client = Client(address, timeout="20s")
-    except (OSError, TimeoutError, ValueError) as err:
-        if cluster is not None:
-            cluster.close()
-        raise MusclerunError(
-            f"--dask {address}: cannot start or reach the cluster: {_one_line(err)}"
-        ) from None
-    try:
-        futures = {client.submit(run_task, task, pure=False): task for task in tasks}
+    def __init__(self, address: str, workers: int) -> None:
+        try:
+            from dask.distributed import Client, LocalCluster
+        except ImportError:
+            raise MusclerunError(
+                "--dask needs the dask.distributed package: pip install 'dask[distributed]'"
+            ) from None
+        self.name = f"dask {address}"
+        self.cluster = None
+        try:
+            if address == "local":
+                self.cluster = LocalCluster(
+                    n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
+                )
+                self.client = Client(self.cluster)
+            else:
+                self.client = Client(address, timeout="20s")
+        except (OSError, TimeoutError, ValueError) as err:
+            if self.cluster is not None:
+                self.cluster.close()
+            raise MusclerunError(
+                f"--dask {address}: cannot start or reach the cluster: {_one_line(err)}"
+            ) from None
+
+    def run(
+        self, tasks: Sequence[dict[str, Any]], stop: threading.Event
+    ) -> Iterator[dict[str, Any]]:
+        """Results in completion order; once ``stop`` is set, unfinished runs are cancelled."""
+        futures = {self.client.submit(run_task, task, pure=False): task for task in tasks}
         try:
             remaining = list(futures)
             while remaining and not stop.is_set():
@@ -163,8 +223,9 @@ def _dask(
                     except Exception as err:  # noqa: BLE001 - a killed worker fails its run
                         yield _failed_record(futures[fut], err)
         finally:
-            client.cancel(list(futures))
-    finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
+            self.client.cancel(list(futures))
+
+    def close(self) -> None:
+        self.client.close()
+        if self.cluster is not None:
+            self.cluster.close()

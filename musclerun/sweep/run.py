@@ -10,7 +10,7 @@ import os
 import shlex
 import threading
 import time
-from collections.abc import Callable, Iterator, Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -28,7 +28,7 @@ from musclerun.interrupt import stop_on_signals
 from musclerun.runid import (
     format_value,
 )
-from musclerun.sweep.executors import _dask, _pool, _serial
+from musclerun.sweep.executors import open_executor
 from musclerun.sweep.layout import (
     LOG_FILE,
     RUN_FILE,
@@ -370,24 +370,19 @@ def _run_tasks(
     total: int,
 ) -> str:
     """Run the tasks on the chosen executor, adding to ``outcomes``; returns its name."""
-    stream: Iterator[dict[str, Any]]
-    if dask is not None:
-        executor, stream = f"dask {dask}", _dask(tasks, dask, n_workers, stop)
-    elif n_workers == 1 or len(tasks) <= 1:
-        executor, stream = "serial", _serial(tasks, stop)
-    else:
-        n = min(n_workers, len(tasks))
-        executor, stream = f"process pool ({n} workers)", _pool(tasks, n, stop)
-    try:
-        for record in stream:
-            outcome = RunOutcome.from_record(record, out / record["run_id"], skipped=False)
-            outcomes[outcome.run_id] = outcome
-            if progress is not None:
-                progress(outcome, len(outcomes), total)
-            if outcome.status == "interrupted":
-                stop.set()  # a run stopped by a signal stops the sweep
-    finally:
-        close = getattr(stream, "close", None)
-        if close is not None:
-            close()
-    return executor
+    workers = n_workers if dask is not None else min(n_workers, len(tasks))
+    with open_executor(workers, dask) as executor:
+        stream = executor.run(tasks, stop)
+        try:
+            for record in stream:
+                outcome = RunOutcome.from_record(record, out / record["run_id"], skipped=False)
+                outcomes[outcome.run_id] = outcome
+                if progress is not None:
+                    progress(outcome, len(outcomes), total)
+                if outcome.status == "interrupted":
+                    stop.set()  # a run stopped by a signal stops the sweep
+        finally:
+            close = getattr(stream, "close", None)
+            if close is not None:
+                close()
+        return executor.name
