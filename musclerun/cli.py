@@ -226,6 +226,17 @@ def validate(
             if len(ids) > 5:
                 typer.echo(f"  ... and {len(ids) - 5} more")
             typer.echo("the base experiment (without the sweep's overrides):")
+        if exp.optimize is not None:
+            from musclerun.optimize import expand_search
+
+            search = expand_search(experiment, set_)
+            typer.echo(
+                f"search: {len(search.keys)} parameters, {search.generations} generations x "
+                f"{search.population} candidates x {len(search.seeds)} seed(s) = "
+                f"{search.generations * search.evaluations_per_generation} evaluations of "
+                f"{search.duration_s:g} s; valid"
+            )
+            typer.echo("the start of the search (the file's own values):")
         run = resolve(exp, experiment)
         typer.echo(f"experiment {exp.name}: {experiment}")
         typer.echo(f"model: {exp.model}")
@@ -528,6 +539,97 @@ def sweep(
                 typer.echo(f"  {r.status}: {r.run_id}: {r.error}", err=True)
         if not result.ok:
             raise typer.Exit(1)
+
+
+@app.command()
+def optimize(
+    experiment: Annotated[
+        Path, typer.Argument(help="experiment YAML file with an optimize section")
+    ],
+    output: Annotated[
+        Path | None, typer.Option("-o", "--output", help="output folder (default: out/<name>)")
+    ] = None,
+    set_: Annotated[
+        list[str] | None,
+        typer.Option("--set", help="override a key of the file, e.g. the budget (repeatable)"),
+    ] = None,
+    workers: Annotated[
+        int | None, typer.Option(min=1, help="parallel runs (default: the number of cores)")
+    ] = None,
+    dask: Annotated[
+        str | None,
+        typer.Option(help="run on Dask: 'local' (a LocalCluster) or a scheduler tcp://host:port"),
+    ] = None,
+    resume: Annotated[
+        bool, typer.Option("--resume", help="continue the search in OUT from its last generation")
+    ] = False,
+    keep_logs: Annotated[
+        bool, typer.Option("--keep-logs", help="keep every evaluation's MCAP log")
+    ] = False,
+    quiet: QuietOption = False,
+) -> None:
+    """Search parameters with CMA-ES: OUT/history.csv, OUT/best.yaml, convergence figures."""
+    with user_errors():
+        from musclerun.optimize import expand_search, run_search
+        from musclerun.optimize.run import check_search_folder
+        from musclerun.paths import check_output_dir
+
+        search = expand_search(experiment, set_)
+        out = output or Path("out") / search.name
+        check_output_dir(out, "-o")
+        check_search_folder(out, search, resume)
+        typer.echo(
+            f"search {search.name}: {search.generations} generations x {search.population} "
+            f"candidates x {len(search.seeds)} seed(s) of {search.duration_s:g} s "
+            f"({len(search.keys)} parameters) -> {out}",
+            err=True,
+        )
+
+        def report(p: Any) -> None:
+            best = p.best
+            if best is None or best.score.score is None:
+                what = "none yet"
+            else:
+                tag = "" if best.score.status == "ok" else f" ({best.score.status})"
+                what = f"{best.score.score:.4g}{tag} (generation {best.generation})"
+            typer.echo(
+                f"generation {p.generation}/{p.generations}: best {what}; "
+                f"{p.evaluations} evaluations, {p.per_minute:.0f}/min",
+                err=True,
+            )
+
+        result = run_search(
+            search,
+            out,
+            workers=workers,
+            dask=dask,
+            resume=resume,
+            keep_logs=keep_logs,
+            progress=None if quiet else report,
+        )
+        if result.resumed:
+            typer.echo(f"resumed after {result.resumed} recorded generation(s)", err=True)
+        best = result.best
+        if best is None:
+            summary = "no candidate"
+        else:
+            value = "-" if best.score.score is None else f"{best.score.score:.6g}"
+            summary = (
+                f"best ({best.score.status}) {value} at generation {best.generation}, "
+                f"candidate {best.index}"
+            )
+        typer.echo(
+            f"{len(result.generations)} generations, {result.evaluations} evaluations in "
+            f"{result.wall_time_s:.1f} s ({result.executor or 'nothing to run'}); {summary}; "
+            f"files: {', '.join(str(f) for f in result.files)}"
+        )
+        if result.interrupted:
+            typer.echo(
+                f"interrupted: {len(result.generations)} of {search.generations} generations "
+                f"finished; continue with: musclerun optimize {experiment} -o {out} --resume",
+                err=True,
+            )
+            raise typer.Exit(130)
 
 
 @app.command("plot-sweep")

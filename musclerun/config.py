@@ -263,6 +263,114 @@ class SweepConfig(Strict):
     )
 
 
+# A constraint on a metric: ``">= 0.9"`` (operators >=, <=, >, <).
+CONSTRAINT = re.compile(
+    r"^\s*(>=|<=|>|<)\s*([-+]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][-+]?[0-9]+)?)\s*$"
+)
+
+
+def parse_constraint(text: str) -> tuple[str, float]:
+    """``">= 0.9"`` -> ``(">=", 0.9)``; ValueError for anything else."""
+    m = CONSTRAINT.match(text) if isinstance(text, str) else None
+    if m is None:
+        raise ValueError(f"constraint {text!r}: expected an operator (>=, <=, >, <) and a number")
+    return m.group(1), float(m.group(2))
+
+
+class ObjectiveConfig(Strict):
+    """What a search optimizes: one metric of metrics.json, constraints on others."""
+
+    maximize: str | None = Field(None, min_length=1, description="metric key to maximize")
+    minimize: str | None = Field(None, min_length=1, description="metric key to minimize")
+    constraints: dict[str, str] = Field(
+        default_factory=dict,
+        description='metric key -> ">= x", "<= x", "> x" or "< x"; must hold on every seed',
+    )
+    over_seeds: Literal["mean", "min"] = Field(
+        "mean", description="mean over the seeds, or min: the worst seed (a robust objective)"
+    )
+
+    @model_validator(mode="after")
+    def _one_direction(self) -> ObjectiveConfig:
+        if (self.maximize is None) == (self.minimize is None):
+            raise ValueError("give exactly one of maximize: METRIC or minimize: METRIC")
+        for key, text in self.constraints.items():
+            try:
+                parse_constraint(text)
+            except ValueError as err:
+                raise ValueError(f"constraints.{key}: {err}") from None
+        return self
+
+    @property
+    def metric(self) -> str:
+        """The optimized metric key."""
+        return str(self.maximize if self.maximize is not None else self.minimize)
+
+    @property
+    def sign(self) -> float:
+        """+1 when larger is better, -1 when smaller is."""
+        return 1.0 if self.maximize is not None else -1.0
+
+
+class MethodConfig(Strict):
+    """The search method: CMA-ES (pycma's ask/tell) in coordinates normalised to [0, 1]."""
+
+    name: Literal["cmaes"] = Field("cmaes", description="cmaes (the only method so far)")
+    population: Integer | None = Field(
+        None, ge=2, le=10_000, description="candidates per generation; default 4 + 3 ln(d)"
+    )
+    sigma0: Number = Field(
+        0.25, gt=0, le=1, description="initial step size, in units of each parameter's range"
+    )
+    seed: Integer = Field(0, ge=0, description="seed of the method's random draws")
+
+
+class BudgetConfig(Strict):
+    """When a search stops: after so many simulations, or generations (give one)."""
+
+    evaluations: Integer | None = Field(
+        None, ge=1, description="simulations: one candidate on one seed is one evaluation"
+    )
+    generations: Integer | None = Field(None, ge=1, description="generations")
+
+    @model_validator(mode="after")
+    def _one_limit(self) -> BudgetConfig:
+        if (self.evaluations is None) == (self.generations is None):
+            raise ValueError("give exactly one of evaluations: N or generations: N")
+        return self
+
+
+class OptimizeConfig(Strict):
+    """A search for parameters (``musclerun optimize``); see musclerun.optimize."""
+
+    parameters: dict[str, tuple[Number, Number]] = Field(
+        ..., min_length=1, description="dotted key -> [low, high] (inclusive), as in sweeps"
+    )
+    objective: ObjectiveConfig
+    seeds: list[Integer] | None = Field(
+        None, min_length=1, description="every candidate is scored on these; default: [seed]"
+    )
+    duration_s: Number | None = Field(
+        None, gt=0, description="simulated time per evaluation [s]; default: the experiment's"
+    )
+    method: MethodConfig = Field(default_factory=lambda: MethodConfig())
+    budget: BudgetConfig
+
+    @model_validator(mode="after")
+    def _bounds_and_seeds(self) -> OptimizeConfig:
+        for key, (low, high) in self.parameters.items():
+            if not low < high:
+                raise ValueError(
+                    f"parameters.{key}: bounds [{low}, {high}]: low must be below high"
+                )
+        if self.seeds is not None:
+            if any(seed < 0 for seed in self.seeds):
+                raise ValueError(f"seeds {self.seeds}: seeds are integers >= 0")
+            if len(set(self.seeds)) != len(self.seeds):
+                raise ValueError(f"seeds {self.seeds}: each seed once")
+        return self
+
+
 class JointRef(Strict):
     """A joint and the sign that makes its angle read as the leg quantity (+1 or -1)."""
 
@@ -344,6 +452,9 @@ class Experiment(Strict):
     log: LogConfig = Field(default_factory=lambda: LogConfig())
     sweep: SweepConfig | None = Field(
         None, description="expansion into many runs (musclerun sweep); see SweepConfig"
+    )
+    optimize: OptimizeConfig | None = Field(
+        None, description="a parameter search (musclerun optimize); see OptimizeConfig"
     )
 
     @property
@@ -463,7 +574,13 @@ def read_yaml(path: Path) -> dict[str, Any]:
 
 # Sections whose keys are dotted experiment keys themselves: ``--set sweep.grid.neuron.w_s=[..]``
 # sets the grid entry ``neuron.w_s`` (everything after the section is the swept key).
-DOTTED_KEY_SECTIONS = (("sweep", "grid"), ("sweep", "zip"), ("sweep", "random", "ranges"))
+DOTTED_KEY_SECTIONS = (
+    ("sweep", "grid"),
+    ("sweep", "zip"),
+    ("sweep", "random", "ranges"),
+    ("optimize", "parameters"),
+    ("optimize", "objective", "constraints"),
+)
 
 
 def split_key(key: str) -> list[str]:
@@ -567,8 +684,8 @@ def check_key_path(schema: type[BaseModel], parts: list[str], label: str) -> Non
 def check_sweep_key(key: str, label: str) -> None:
     """Raise ConfigError unless ``key`` is an experiment key a sweep may vary."""
     parts = key.split(".")
-    if parts[0] == "sweep":
-        raise ConfigError(f"{label}: a sweep cannot change the 'sweep' section itself")
+    if parts[0] in ("sweep", "optimize"):
+        raise ConfigError(f"{label}: a sweep or search cannot change the '{parts[0]}' section")
     check_key_path(Experiment, parts, label)
 
 
@@ -755,7 +872,9 @@ def apply_sets(data: dict[str, Any], sets: Sequence[str] | None, label: str) -> 
     for assignment in sets or []:
         parts, value = parse_set(assignment)
         where = f"{label}: --set {'.'.join(parts)}"
-        if len(parts) == 3 and tuple(parts[:2]) in DOTTED_KEY_SECTIONS[:2]:
+        if len(parts) == 3 and tuple(parts[:2]) in DOTTED_KEY_SECTIONS[:2] + (
+            DOTTED_KEY_SECTIONS[3],
+        ):
             check_sweep_key(parts[2], where)
         elif len(parts) == 4 and tuple(parts[:3]) == DOTTED_KEY_SECTIONS[2]:
             check_sweep_key(parts[3], where)

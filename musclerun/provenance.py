@@ -82,6 +82,11 @@ def load_run(
             f"{path}: sweep: this file expands into many runs; run it with "
             f"'musclerun sweep {path}', or remove the sweep section"
         )
+    if exp.optimize is not None:
+        raise ConfigError(
+            f"{path}: optimize: this file defines a search; run it with "
+            f"'musclerun optimize {path}', or remove the optimize section"
+        )
     run = resolve(exp, path)
     run.overrides = overrides_of(sets, seed=seed, duration_s=duration_s)
     run.run_id = format_run_id(run.overrides)

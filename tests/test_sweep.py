@@ -224,7 +224,12 @@ def test_duplicate_ids_and_repeated_keys(tmp_path) -> None:
         sw.expand_study(write_study(tmp_path, {"grid": {"seed": [1, 2]}, "seeds": 2}))
 
 
-@pytest.mark.parametrize("path", sorted(EXPERIMENTS.glob("*.yaml")), ids=lambda p: p.name)
+@pytest.mark.parametrize(
+    "path",
+    # search files (an optimize section) are checked by tests/test_optimize.py
+    sorted(p for p in EXPERIMENTS.glob("*.yaml") if "optimize:" not in p.read_text()),
+    ids=lambda p: p.name,
+)
 def test_every_experiment_expands(path) -> None:
     study = sw.expand_study(path)
     assert len(study) >= 1 and len(set(ids(study))) == len(study)

@@ -116,7 +116,7 @@ def _task(study: Study, spec: RunSpec, out_dir: Path, analyze: bool) -> dict[str
     }
 
 
-def _finished_record(run_dir: Path, sha256: str) -> dict[str, Any] | None:
+def finished_record(run_dir: Path, sha256: str) -> dict[str, Any] | None:
     """The run.json record of a completed run of this configuration with a readable log."""
     from musclerun.record import log_summary
 
@@ -128,6 +128,8 @@ def _finished_record(run_dir: Path, sha256: str) -> dict[str, Any] | None:
         return None
     if record.get("config_sha256") != sha256:
         return None
+    if record.get("log", LOG_FILE) is None:  # removed once analysed (keep_log False)
+        return record
     try:
         complete = bool(log_summary(run_dir / LOG_FILE)["complete"])
     except (MusclerunError, OSError, ValueError):
@@ -326,7 +328,7 @@ def run_sweep(
                     break
                 task = _task(study, spec, out, analyze)
                 run_dir = Path(task["run_dir"])
-                record = _finished_record(run_dir, task["config_sha256"]) if resume else None
+                record = finished_record(run_dir, task["config_sha256"]) if resume else None
                 if record is None:
                     tasks.append(task)
                     continue

@@ -215,6 +215,11 @@ def expand_study(path: Path | str, sets: Sequence[str] | None = None) -> Study:
     data = read_with_sets(path, sets)
     base_dir = path.resolve().parent
     base = build_experiment(data, source, base_dir)
+    if base.optimize is not None:
+        raise ConfigError(
+            f"{source}: optimize: this file defines a search; run it with "
+            f"'musclerun optimize {path}', or remove the optimize section"
+        )
     sweep = base.sweep if base.sweep is not None else SweepConfig()
     base_data = {k: v for k, v in data.items() if k != "sweep"}
     keys, axes = _axes(sweep, source, base_data)

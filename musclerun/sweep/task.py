@@ -19,6 +19,7 @@ from musclerun.config import (
     Experiment,
 )
 from musclerun.errors import (
+    ConfigError,
     MusclerunError,
     SimulationUnstable,
 )
@@ -29,9 +30,11 @@ from musclerun.sweep.layout import CONFIG_FILE, LOG_FILE, RUN_FILE
 # --------------------------------------------------------------------------------------------
 
 
-def _config_sha256(experiment_json: Mapping[str, Any], analyze: bool) -> str:
-    """Hash of what determines a run's outputs: the experiment, the model file, analysis."""
+def _config_sha256(experiment_json: Mapping[str, Any], analyze: bool, extra: str = "") -> str:
+    """Hash of what determines a run's outputs: the experiment, the model file, analysis
+    (and ``extra``: other task options that change the outputs)."""
     h = hashlib.sha256()
+    h.update(extra.encode())
     h.update(json.dumps(experiment_json, sort_keys=True).encode())
     model = Path(str(experiment_json["model"]))
     try:
@@ -49,8 +52,9 @@ def _write_text_atomic(path: Path, text: str) -> None:
 
 
 def config_yaml(exp: Experiment, header: str = "") -> str:
-    """An experiment as a complete YAML file (every default explicit, no sweep)."""
-    body = yaml.safe_dump(exp.model_dump(mode="json", exclude={"sweep"}), sort_keys=False)
+    """An experiment as a complete YAML file (every default explicit, no sweep, no search)."""
+    data = exp.model_dump(mode="json", exclude={"sweep", "optimize"})
+    body = yaml.safe_dump(data, sort_keys=False)
     return header + body
 
 
@@ -72,7 +76,10 @@ def run_task(task: Mapping[str, Any]) -> dict[str, Any]:
         task: ``run_id``, ``overrides`` (dict), ``experiment`` (``Experiment.model_dump(
             mode="json")``), ``source`` (how errors name the run), ``study`` (the study
             file, for config.yaml's header), ``run_dir`` (str),
-            ``analyze`` (bool), ``config_sha256``.
+            ``analyze`` (bool), ``config_sha256``; optional ``keep_log`` (default True:
+            False removes the log once it is analysed, and run.json's ``log`` is null) and
+            ``attractoring`` (default False: True fails a run, before it simulates, when a
+            neuron is on or above the Hopf line).
 
     Returns:
         The run.json record. Never raises for a failing run: its status is ``failed``,
@@ -102,6 +109,8 @@ def run_task(task: Mapping[str, Any]) -> dict[str, Any]:
         header = f"# run {task['run_id']} of the study {task['study']}\n"
         _write_text_atomic(run_dir / CONFIG_FILE, config_yaml(exp, header))
         run = resolve(exp, task["source"])
+        if task.get("attractoring"):
+            _require_attractoring(run)
         run.run_id = task["run_id"]
         run.overrides = dict(task["overrides"])
         try:
@@ -121,6 +130,9 @@ def run_task(task: Mapping[str, Any]) -> dict[str, Any]:
             except Exception as err:  # noqa: BLE001 - any analysis failure fails this run only
                 record["status"] = "failed"
                 record["error"] = f"analysis failed: {_one_line(err)}"
+            if record["status"] == "completed" and not task.get("keep_log", True):
+                log_path.unlink(missing_ok=True)
+                record["log"] = None
     except MusclerunError as err:
         record["status"], record["error"] = "failed", _one_line(err)
     except Exception as err:  # noqa: BLE001 - one failing run must not stop the sweep
@@ -129,6 +141,23 @@ def run_task(task: Mapping[str, Any]) -> dict[str, Any]:
     record = _jsonable(record)
     _write_text_atomic(run_dir / RUN_FILE, json.dumps(record, indent=2, allow_nan=False) + "\n")
     return record
+
+
+def _require_attractoring(run: Any) -> None:
+    """ConfigError naming the first neuron on or above the Hopf line (a self-oscillator)."""
+    from musclerun.neuron import hopf_line_w_y, hopf_margin
+
+    margin = hopf_margin(run.neuron)
+    bad = np.flatnonzero(margin <= 0)
+    if bad.size:
+        i = int(bad[0])
+        p = run.neuron
+        line = hopf_line_w_y(float(p.a[i]), float(p.tau_x_s[i]), float(p.tau_b_s[i]))
+        raise ConfigError(
+            f"{run.source}: neuron {run.body.muscle_names[i]} is not attractoring: w_y = "
+            f"{float(p.w_y[i]):.6g} is on or above its Hopf line 4/a + tau_x/tau_b = "
+            f"{line:.6g} ({bad.size} of {margin.size} neurons)"
+        )
 
 
 def _one_line(err: BaseException) -> str:

@@ -1,0 +1,503 @@
+"""Running a search: generations of candidates on the sweep executors, the files, resume."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import os
+import textwrap
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from musclerun.errors import ConfigError, MusclerunError, PathError
+from musclerun.interrupt import stop_on_signals
+from musclerun.optimize.method import CMAES, replay
+from musclerun.optimize.score import (
+    Evaluation,
+    MetricMissing,
+    Score,
+    score_candidate,
+    used_metrics,
+)
+from musclerun.optimize.search import Search
+from musclerun.sweep.executors import open_executor
+from musclerun.sweep.run import finished_record
+from musclerun.sweep.task import _config_sha256, _write_text_atomic, config_yaml
+
+SEARCH_FILE = "search.yaml"
+GENERATIONS_FILE = "generations.jsonl"
+HISTORY_FILE = "history.csv"
+BEST_FILE = "best.yaml"
+CONVERGENCE_FIGURE = "convergence"
+PARAMETERS_FIGURE = "search"
+EVALUATIONS_DIR = "evaluations"
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """One scored candidate of a generation."""
+
+    generation: int
+    index: int
+    u: list[float]  # normalised coordinates, as the method asked them
+    values: dict[str, float]
+    score: Score
+    evaluations: list[Evaluation]
+
+
+@dataclass
+class Progress:
+    """What a search reports after each generation."""
+
+    generation: int  # 1-based: generations finished
+    generations: int
+    evaluations: int  # finished so far, all generations
+    best: Candidate | None
+    per_minute: float  # evaluations per minute of this invocation
+    resumed: int = 0  # generations replayed from the folder
+
+
+@dataclass
+class SearchResult:
+    """What :func:`run_search` did."""
+
+    out_dir: Path
+    generations: list[list[Candidate]] = field(default_factory=list)
+    best: Candidate | None = None
+    interrupted: bool = False
+    resumed: int = 0
+    executor: str = ""
+    wall_time_s: float = 0.0
+    files: list[Path] = field(default_factory=list)
+
+    @property
+    def evaluations(self) -> int:
+        return sum(len(c.evaluations) for g in self.generations for c in g)
+
+
+ProgressFn = Callable[[Progress], None]
+
+
+# --------------------------------------------------------------------------------------------
+# the folder
+# --------------------------------------------------------------------------------------------
+
+
+def _search_yaml(search: Search) -> str:
+    return yaml.safe_dump(search.definition, sort_keys=False)
+
+
+def check_search_folder(out: Path, search: Search, resume: bool) -> None:
+    """PathError unless ``out`` is new, empty, or (with ``resume``) holds this search."""
+    if out.exists() and not out.is_dir():
+        raise PathError(f"{out}: is a file; give a folder for the search (-o)")
+    if not out.is_dir() or not any(out.iterdir()):
+        return
+    saved = out / SEARCH_FILE
+    if not saved.is_file():
+        raise PathError(
+            f"{out}: the folder holds other files and no {SEARCH_FILE}; give a new or empty folder"
+        )
+    if saved.read_text() != _search_yaml(search):
+        raise PathError(
+            f"{out}: holds another search ({SEARCH_FILE} differs from {search.path} after "
+            "--set); give another folder, or delete this one"
+        )
+    if not resume and (out / GENERATIONS_FILE).is_file():
+        raise PathError(
+            f"{out}: already holds generations of this search; continue it with --resume, or "
+            "give another folder"
+        )
+
+
+def _read_generations(out: Path) -> list[dict[str, Any]]:
+    path = out / GENERATIONS_FILE
+    if not path.is_file():
+        return []
+    rows = []
+    for n, line in enumerate(path.read_text().splitlines(), 1):
+        if not line.strip():
+            continue
+        try:
+            rows.append(json.loads(line))
+        except json.JSONDecodeError:
+            raise PathError(
+                f"{path}:{n}: damaged line; delete the line (and those after it) "
+                "to resume from the generation before"
+            ) from None
+    return rows
+
+
+def _candidate_record(c: Candidate) -> dict[str, Any]:
+    s = c.score
+    return {
+        "index": c.index,
+        "u": c.u,
+        "values": c.values,
+        "status": s.status,
+        "score": s.score,
+        "loss": s.loss,
+        "violation": s.violation,
+        "reason": s.reason,
+        "evaluations": [
+            {
+                "seed": e.seed,
+                "status": e.status,
+                "error": e.error,
+                "metrics": s.per_seed.get(e.seed, {}),
+            }
+            for e in c.evaluations
+        ],
+    }
+
+
+def _candidate_of(generation: int, rec: Mapping[str, Any]) -> Candidate:
+    evals = [
+        Evaluation(int(e["seed"]), str(e["status"]), str(e["error"]), dict(e["metrics"]))
+        for e in rec["evaluations"]
+    ]
+    score = Score(
+        str(rec["status"]),
+        rec["score"],
+        float(rec["loss"]),
+        float(rec["violation"]),
+        str(rec["reason"]),
+        {e.seed: dict(e.metrics) for e in evals},
+    )
+    return Candidate(
+        generation, int(rec["index"]), list(rec["u"]), dict(rec["values"]), score, evals
+    )
+
+
+# --------------------------------------------------------------------------------------------
+# one generation
+# --------------------------------------------------------------------------------------------
+
+
+def _run_id(generation: int, index: int, seed: int) -> str:
+    return f"g{generation:04d}.c{index:03d}.seed={seed}"
+
+
+def _tasks(
+    search: Search, generation: int, values: list[dict[str, float]], out: Path, keep_logs: bool
+) -> tuple[list[dict[str, Any]], dict[str, dict[str, Any]]]:
+    """The generation's tasks, and the records of evaluations that need no run (their
+    experiment does not validate, or they finished before an interruption)."""
+    tasks: list[dict[str, Any]] = []
+    done: dict[str, dict[str, Any]] = {}
+    extra = f"keep_log={keep_logs},attractoring=True"
+    for index, vals in enumerate(values):
+        for seed in search.seeds:
+            rid = _run_id(generation, index, seed)
+            label = f"{search.path} [generation {generation}, candidate {index}, seed {seed}]"
+            run_dir = out / EVALUATIONS_DIR / f"g{generation:04d}" / rid.split(".", 1)[1]
+            try:
+                exp = search.experiment(vals, seed, label)
+            except ConfigError as err:
+                done[rid] = {"run_id": rid, "status": "failed", "error": str(err), "metrics": {}}
+                continue
+            exp_json = exp.model_dump(mode="json", exclude={"sweep", "optimize"})
+            sha = _config_sha256(exp_json, True, extra)
+            record = finished_record(run_dir, sha)
+            if record is not None:
+                done[rid] = record
+                continue
+            tasks.append(
+                {
+                    "run_id": rid,
+                    "overrides": {**vals, "seed": seed},
+                    "experiment": exp_json,
+                    "source": label,
+                    "study": str(search.path),
+                    "run_dir": str(run_dir),
+                    "analyze": True,
+                    "config_sha256": sha,
+                    "keep_log": keep_logs,
+                    "attractoring": True,
+                }
+            )
+    return tasks, done
+
+
+def _score(
+    search: Search,
+    generation: int,
+    u: np.ndarray,
+    values: list[dict[str, float]],
+    records: Mapping[str, Mapping[str, Any]],
+) -> list[Candidate]:
+    out = []
+    for index, vals in enumerate(values):
+        evals = []
+        for seed in search.seeds:
+            r = records[_run_id(generation, index, seed)]
+            evals.append(
+                Evaluation(
+                    seed, str(r["status"]), str(r.get("error") or ""), dict(r.get("metrics") or {})
+                )
+            )
+        score = score_candidate(search.config.objective, evals)
+        out.append(Candidate(generation, index, [float(x) for x in u[index]], vals, score, evals))
+    return out
+
+
+def best_of(generations: list[list[Candidate]]) -> Candidate | None:
+    """The candidate with the smallest loss (the earliest of equals)."""
+    best: Candidate | None = None
+    for gen in generations:
+        for c in gen:
+            if best is None or c.score.loss < best.score.loss:
+                best = c
+    return best
+
+
+# --------------------------------------------------------------------------------------------
+# the files
+# --------------------------------------------------------------------------------------------
+
+
+def history_csv(search: Search, generations: list[list[Candidate]]) -> str:
+    """Every evaluation: generation, candidate, parameters, seed, the metrics used, the
+    candidate's score, loss and status (and the evaluation's), and the reason of a failure."""
+    metrics = used_metrics(search.config.objective)
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(
+        [
+            "generation",
+            "candidate",
+            *search.keys,
+            "seed",
+            *metrics,
+            "run_status",
+            "score",
+            "loss",
+            "status",
+            "reason",
+        ]
+    )
+    for gen in generations:
+        for c in gen:
+            for e in c.evaluations:
+                row = c.score.per_seed.get(e.seed, {})
+                w.writerow(
+                    [
+                        c.generation,
+                        c.index,
+                        *(_fmt(c.values[k]) for k in search.keys),
+                        e.seed,
+                        *(_fmt(row.get(m)) for m in metrics),
+                        e.status,
+                        _fmt(c.score.score),
+                        repr(c.score.loss),
+                        c.score.status,
+                        " ".join((e.error if e.status != "completed" else c.score.reason).split()),
+                    ]
+                )
+    return buf.getvalue()
+
+
+def _fmt(v: Any) -> str:
+    if v is None:
+        return ""
+    if isinstance(v, float):
+        return f"{v:.12g}"
+    return str(v)
+
+
+def best_yaml(search: Search, best: Candidate, evaluations: int) -> str:
+    """A runnable experiment with the best candidate's values, and how it was found."""
+    import cma
+
+    obj = search.config.objective
+    direction = "maximize" if obj.maximize is not None else "minimize"
+    s = best.score
+    state = {
+        "ok": "every constraint met on every seed",
+        "infeasible": f"INFEASIBLE: the constraints miss by {s.violation:.4g} in all",
+        "failed": f"FAILED: {s.reason}",
+    }[s.status]
+    lines = [
+        f"Found by 'musclerun optimize {search.path.name}' (CMA-ES, pycma {cma.__version__}):",
+        f"generation {best.generation}, candidate {best.index}: the best of {evaluations} "
+        f"evaluations ({search.population} candidates x {len(search.seeds)} seeds per "
+        f"generation, {search.duration_s:g} s each).",
+        f"Objective: {direction} {obj.metric} ({obj.over_seeds} over seeds "
+        f"{list(search.seeds)}) = {_fmt(s.score) or 'undefined'}; "
+        + (
+            f"constraints {', '.join(f'{k} {v}' for k, v in obj.constraints.items())}: {state}."
+            if obj.constraints
+            else ("no constraints." if s.status != "failed" else f"{state}.")
+        ),
+    ]
+    for seed, row in s.per_seed.items():
+        values = ", ".join(f"{k} = {_fmt(v) or 'null'}" for k, v in row.items()) or "no metrics"
+        lines.append(f"seed {seed}: {values}")
+    for k in search.keys:
+        lo, hi = search.config.parameters[k]
+        lines.append(f"{k} = {_fmt(best.values[k])} (bounds [{lo:g}, {hi:g}])")
+    exp = search.experiment(best.values, search.base.seed, str(search.path))
+    exp = exp.model_copy(update={"duration_s": search.base.duration_s})
+    wrapped = [w for line in lines for w in textwrap.wrap(line, 88, subsequent_indent="  ")]
+    header = "".join(f"# {line}\n" for line in wrapped)
+    return config_yaml(exp, header)
+
+
+def _write_files(search: Search, out: Path, result: SearchResult) -> list[Path]:
+    gens = result.generations
+    written = []
+    path = out / HISTORY_FILE
+    _write_text_atomic(path, history_csv(search, gens))
+    written.append(path)
+    if result.best is not None:
+        path = out / BEST_FILE
+        _write_text_atomic(path, best_yaml(search, result.best, result.evaluations))
+        written.append(path)
+    if gens:
+        from musclerun import plots
+
+        obj = search.config.objective
+        label = f"{obj.metric} ({obj.over_seeds} over {len(search.seeds)} seeds)"
+        scores = [[c.score.score if c.score.status == "ok" else None for c in g] for g in gens]
+        written += plots.search_convergence(
+            scores, obj.sign, label, out / CONVERGENCE_FIGURE, title=search.name
+        )
+        points = [(c.values, c.score.score, c.score.status, c.generation) for g in gens for c in g]
+        best = None
+        if result.best is not None and result.best.score.status == "ok":
+            best = (result.best.values, result.best.score.score)
+        written += plots.search_parameters(
+            points,
+            search.keys,
+            {k: search.config.parameters[k] for k in search.keys},
+            best,
+            label,
+            out / PARAMETERS_FIGURE,
+            title=search.name,
+        )
+    return written
+
+
+# --------------------------------------------------------------------------------------------
+# the search
+# --------------------------------------------------------------------------------------------
+
+
+def run_search(
+    search: Search,
+    out_dir: Path | str,
+    *,
+    workers: int | None = None,
+    dask: str | None = None,
+    resume: bool = False,
+    keep_logs: bool = False,
+    progress: ProgressFn | None = None,
+) -> SearchResult:
+    """Run a search into ``out_dir`` (the layout in :mod:`musclerun.optimize`).
+
+    Each generation's evaluations run on one executor (this process, a process pool or
+    Dask) that stays open for the whole search. A generation is recorded (a line of
+    generations.jsonl; history.csv, best.yaml and the figures rewritten) once all its
+    evaluations are back; Ctrl-C stops the running ones (their logs are finished) and
+    leaves the unfinished generation unrecorded: ``resume`` replays the recorded ones and
+    reuses the evaluations of the unfinished one that had finished.
+
+    Raises:
+        PathError: the folder holds something else, or this search without ``resume``, or
+            a history that does not replay.
+        ConfigError: the objective or a constraint names a metric this robot's analysis
+            does not write (found at the first evaluation that completes).
+        MusclerunError: ``workers`` < 1, or Dask cannot be started or reached.
+    """
+    t0 = time.perf_counter()
+    out = Path(out_dir)
+    n_workers = (os.cpu_count() or 1) if workers is None else int(workers)
+    if n_workers < 1:
+        raise MusclerunError(f"workers must be >= 1, got {workers}")
+    check_search_folder(out, search, resume)
+    out.mkdir(parents=True, exist_ok=True)
+    _write_text_atomic(out / SEARCH_FILE, _search_yaml(search))
+    cfg = search.config
+    method = CMAES(search.x0, cfg.method.sigma0, search.population, cfg.method.seed)
+    result = SearchResult(out)
+    recorded = _read_generations(out) if resume else []
+    recorded = recorded[: search.generations]
+    steps = [
+        (np.array([c["u"] for c in g["candidates"]]), [c["loss"] for c in g["candidates"]])
+        for g in recorded
+    ]
+    matched = replay(method, steps)
+    if matched < len(recorded):
+        raise PathError(
+            f"{out}: generation {matched} of {GENERATIONS_FILE} is not what this search asks "
+            "(another version of the method?); give another folder"
+        )
+    result.generations = [
+        [_candidate_of(g["generation"], c) for c in g["candidates"]] for g in recorded
+    ]
+    result.resumed = len(recorded)
+    result.best = best_of(result.generations)
+    evaluations_before = result.evaluations
+    workers_used = (
+        n_workers if dask is not None else min(n_workers, search.evaluations_per_generation)
+    )
+    try:
+        with stop_on_signals(second_raises=True) as stop:
+            if len(recorded) < search.generations:
+                with open_executor(workers_used, dask) as executor:
+                    result.executor = executor.name
+                    for g in range(len(recorded), search.generations):
+                        if stop.is_set():
+                            break
+                        u = method.ask()
+                        values = [search.values(x) for x in u]
+                        tasks, records = _tasks(search, g, values, out, keep_logs)
+                        for record in executor.run(tasks, stop):
+                            records[record["run_id"]] = record
+                            if record["status"] == "interrupted":
+                                stop.set()
+                        if stop.is_set() or len(records) < len(values) * len(search.seeds):
+                            break
+                        try:
+                            generation = _score(search, g, u, values, records)
+                        except MetricMissing as err:
+                            raise ConfigError(f"{search.path}: optimize.objective: {err}") from None
+                        method.tell(u, [c.score.loss for c in generation])
+                        result.generations.append(generation)
+                        result.best = best_of(result.generations)
+                        line = {
+                            "generation": g,
+                            "sigma": method.sigma,
+                            "candidates": [_candidate_record(c) for c in generation],
+                        }
+                        with (out / GENERATIONS_FILE).open("a") as f:
+                            f.write(json.dumps(line, allow_nan=False) + "\n")
+                        _write_text_atomic(
+                            out / HISTORY_FILE, history_csv(search, result.generations)
+                        )
+                        if progress is not None:
+                            minutes = (time.perf_counter() - t0) / 60.0
+                            done = result.evaluations
+                            progress(
+                                Progress(
+                                    g + 1,
+                                    search.generations,
+                                    done,
+                                    result.best,
+                                    (done - evaluations_before) / max(minutes, 1e-9),
+                                    result.resumed,
+                                )
+                            )
+            result.interrupted = stop.is_set()
+    except KeyboardInterrupt:  # a second signal
+        result.interrupted = True
+    result.files = _write_files(search, out, result)
+    result.wall_time_s = time.perf_counter() - t0
+    return result

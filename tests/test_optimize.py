@@ -1,0 +1,307 @@
+"""`musclerun optimize`: CMA-ES searches on the sweep executors.
+
+The searches here run on the single joint (a few milliseconds of physics per evaluation).
+Science: started where the joint is still (w_s + w_y below the Hopf line of the isolated
+neuron, 0.5), a search for the largest swing finds the oscillating regime above it.
+Engineering: the same history on 1 and 2 workers and after a resume; failed candidates
+(a neuron above the Hopf line, couplings that are not convex) are recorded, not fatal;
+best.yaml runs and scores what the history says; bad definitions are one-line errors.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import yaml
+
+from musclerun.analysis import analyze_log
+from musclerun.optimize import expand_search, run_search
+from musclerun.provenance import load_run
+from musclerun.simulate import simulate
+
+ROOT = Path(__file__).resolve().parents[1]
+HOPF = 4 / 10.0 + 0.05 / 0.5  # the single joint's Hopf line: w_y = 0.5
+
+
+def search_file(folder: Path, optimize: dict, **changes) -> Path:
+    """experiments/single_joint.yaml with an optimize section, 4 s runs, 50 Hz logs."""
+    data = yaml.safe_load((ROOT / "experiments" / "single_joint.yaml").read_text())
+    data["model"] = str(ROOT / "models" / "single_joint.xml")
+    data["duration_s"] = 4.0
+    data["log"] = {"rate_hz": 50.0}
+    data["neuron"]["w_s"] = 0.2  # the start: w_s + w_y = 0.25, below the Hopf line
+    data.update(changes)
+    data["optimize"] = optimize
+    path = folder / "search.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    return path
+
+
+AMPLITUDE = {
+    "parameters": {"neuron.w_s": [0.0, 1.0]},
+    "objective": {"maximize": "joint_amplitude_deg.hinge"},
+    "seeds": [0],
+    "method": {"population": 6, "sigma0": 0.3, "seed": 1},
+    "budget": {"generations": 4},
+}
+
+
+def cli(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "musclerun.cli", *args],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        timeout=300,
+    )
+
+
+def rows(path: Path) -> list[dict[str, str]]:
+    with path.open() as f:
+        return list(csv.DictReader(f))
+
+
+@pytest.fixture(scope="module")
+def amplitude_search(tmp_path_factory: pytest.TempPathFactory):
+    folder = tmp_path_factory.mktemp("amp")
+    path = search_file(folder, AMPLITUDE)
+    result = run_search(expand_search(path), folder / "out", workers=1)
+    return path, folder / "out", result
+
+
+def test_a_search_finds_the_oscillating_regime_from_a_still_start(amplitude_search) -> None:
+    path, out, result = amplitude_search
+    history = rows(out / "history.csv")
+    assert len(history) == 4 * 6  # generations x candidates x seeds
+    start = analyze_log(
+        simulate(
+            load_run(
+                ROOT / "experiments" / "single_joint.yaml", ["neuron.w_s=0.2"], duration_s=4.0
+            ),
+            out.parent / "start.mcap",
+        ).log_path,
+        write=False,
+    ).metrics["joint_amplitude_deg"]["hinge"]
+    best = result.best
+    assert best is not None and best.score.status == "ok"
+    assert start < 2.0  # still: the start is below the Hopf line
+    assert best.score.score > 10 * max(start, 1.0)
+    # the oscillation needs w_s + w_y beyond the Hopf line of the isolated neuron
+    assert best.values["neuron.w_s"] + 0.05 > HOPF
+    # the best score is the best of the history
+    top = max(float(r["score"]) for r in history if r["status"] == "ok")
+    assert best.score.score == pytest.approx(top, rel=1e-11)  # history.csv: 12 digits
+
+
+def test_best_yaml_runs_and_scores_what_the_history_says(amplitude_search, tmp_path) -> None:
+    path, out, result = amplitude_search
+    best = out / "best.yaml"
+    text = best.read_text()
+    assert text.startswith("# Found by 'musclerun optimize")
+    assert "optimize" not in yaml.safe_load(text)
+    log = tmp_path / "best.mcap"
+    done = cli("simulate", str(best), "-o", str(log), "-q")
+    assert done.returncode == 0, done.stderr
+    amplitude = analyze_log(log, write=False).metrics["joint_amplitude_deg"]["hinge"]
+    assert result.best is not None
+    assert amplitude == pytest.approx(result.best.score.score, rel=1e-9)
+
+
+def test_the_figures_are_written(amplitude_search) -> None:
+    _, out, _ = amplitude_search
+    for name in ("convergence.png", "search.png"):
+        data = (out / name).read_bytes()
+        assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000
+
+
+def test_two_workers_and_a_resume_give_the_same_history(amplitude_search, tmp_path) -> None:
+    path, out, _ = amplitude_search
+    reference = (out / "history.csv").read_text()
+    two = tmp_path / "two"
+    run_search(expand_search(path), two, workers=2)
+    assert (two / "history.csv").read_text() == reference
+    # keep the first generation only, as if the search had stopped after it
+    lines = (two / "generations.jsonl").read_text().splitlines()
+    (two / "generations.jsonl").write_text(lines[0] + "\n")
+    (two / "history.csv").unlink()
+    resumed = run_search(expand_search(path), two, workers=2, resume=True)
+    assert resumed.resumed == 1
+    assert (two / "history.csv").read_text() == reference
+
+
+def test_dask_gives_the_same_history(amplitude_search, tmp_path) -> None:
+    pytest.importorskip("dask.distributed")
+
+    def fail(signum: int, frame: object) -> None:
+        raise TimeoutError("a Dask LocalCluster search took more than 120 s")
+
+    path, out, _ = amplitude_search
+    old = signal.signal(signal.SIGALRM, fail)
+    signal.alarm(120)
+    try:
+        result = run_search(expand_search(path), tmp_path / "dask", workers=2, dask="local")
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, old)
+    assert result.executor == "dask local"
+    assert (tmp_path / "dask" / "history.csv").read_text() == (out / "history.csv").read_text()
+
+
+def test_ctrl_c_stops_a_search_that_resume_continues(amplitude_search, tmp_path) -> None:
+    path, out, _ = amplitude_search
+    reference = (out / "history.csv").read_text()
+    target = tmp_path / "stopped"
+    slow = search_file(tmp_path, {**AMPLITUDE}, duration_s=4.0)
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "musclerun.cli",
+            "optimize",
+            str(slow),
+            "-o",
+            str(target),
+            "--workers",
+            "1",
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    deadline = time.monotonic() + 120
+    gens = target / "generations.jsonl"
+    while time.monotonic() < deadline and proc.poll() is None:
+        if gens.is_file() and gens.read_text().count("\n") >= 1:
+            break
+        time.sleep(0.02)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    if proc.returncode == 0:
+        pytest.skip("the search finished before the signal (machine too fast for this test)")
+    assert proc.returncode == 130, err
+    assert "--resume" in err and "Traceback" not in err
+    done = gens.read_text().count("\n")
+    assert 1 <= done < 4
+    again = cli("optimize", str(slow), "-o", str(target), "--workers", "1")
+    assert again.returncode != 0 and "--resume" in again.stderr  # not silently restarted
+    resumed = cli("optimize", str(slow), "-o", str(target), "--workers", "1", "--resume")
+    assert resumed.returncode == 0, resumed.stderr
+    assert (target / "history.csv").read_text() == reference
+
+
+def test_failed_candidates_are_recorded_and_the_search_goes_on(tmp_path) -> None:
+    # w_y up to 0.8 crosses the Hopf line (0.5): those candidates fail before simulating
+    optimize = {
+        "parameters": {"neuron.w_y": [0.0, 0.8], "neuron.w_s": [0.0, 1.0]},
+        "objective": {"maximize": "joint_amplitude_deg.hinge"},
+        "method": {"population": 8, "sigma0": 0.5, "seed": 2},
+        "budget": {"generations": 2},
+    }
+    result = run_search(expand_search(search_file(tmp_path, optimize)), tmp_path / "o", workers=1)
+    history = rows(tmp_path / "o" / "history.csv")
+    assert len(history) == 16
+    failed = [r for r in history if r["status"] == "failed"]
+    ok = [r for r in history if r["status"] == "ok"]
+    assert failed and ok
+    for r in failed:
+        assert float(r["neuron.w_y"]) >= HOPF
+        assert "not attractoring" in r["reason"] and "Hopf line" in r["reason"]
+        assert not list((tmp_path / "o" / "evaluations").rglob("log.mcap"))
+    assert all(float(r["neuron.w_y"]) < HOPF for r in ok)
+    assert result.best is not None and result.best.score.status == "ok"
+
+
+def test_constraints_rank_feasible_candidates_first(tmp_path) -> None:
+    optimize = {
+        "parameters": {"neuron.w_s": [0.0, 1.0]},
+        "objective": {
+            "minimize": "joint_frequency_hz.hinge",
+            "constraints": {"joint_amplitude_deg.hinge": ">= 20"},
+        },
+        "method": {"population": 6, "sigma0": 0.3, "seed": 0},
+        "budget": {"evaluations": 12},
+    }
+    result = run_search(expand_search(search_file(tmp_path, optimize)), tmp_path / "o", workers=1)
+    history = rows(tmp_path / "o" / "history.csv")
+    for r in history:
+        if r["status"] == "ok":
+            assert float(r["joint_amplitude_deg.hinge"]) >= 20
+        elif r["status"] == "infeasible":
+            assert float(r["joint_amplitude_deg.hinge"]) < 20
+    best = result.best
+    assert best is not None
+    if any(r["status"] == "ok" for r in history):
+        assert best.score.status == "ok"
+        low = min(float(r["score"]) for r in history if r["status"] == "ok")
+        assert best.score.score == pytest.approx(low, rel=1e-11)
+
+
+@pytest.mark.parametrize(
+    ("change", "words"),
+    [
+        ({"parameters": {"neuron.w_s": [1.0, 0.5]}}, ["neuron.w_s", "low must be below high"]),
+        ({"parameters": {"neuron.nope": [0, 1]}}, ["optimize.parameters.neuron.nope", "w_s"]),
+        ({"objective": {"maximize": "speed_of_light"}}, ["unknown metric", "speed_of_light"]),
+        ({"objective": {"maximize": "r_tri", "minimize": "r_tri"}}, ["exactly one of"]),
+        ({"objective": {"maximize": "r_tri", "constraints": {"tcs": "about 1"}}}, ["operator"]),
+        ({"budget": {"evaluations": 3}}, ["optimize.budget.evaluations", "one generation"]),
+        ({"method": {"name": "nelder-mead"}}, ["optimize.method.name", "cmaes"]),
+        ({"seeds": [0, 0]}, ["each seed once"]),
+    ],
+)
+def test_a_bad_search_is_one_line_naming_the_field(tmp_path, change, words) -> None:
+    path = search_file(tmp_path, {**AMPLITUDE, **change})
+    done = cli("optimize", str(path), "-o", str(tmp_path / "o"))
+    assert done.returncode != 0
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in done.stderr, done.stderr
+    assert str(path) in lines[0]
+    for word in words:
+        assert word in lines[0]
+    assert not (tmp_path / "o").exists()
+
+
+def test_an_objective_the_robot_does_not_have_stops_with_one_line(tmp_path) -> None:
+    path = search_file(tmp_path, {**AMPLITUDE, "objective": {"maximize": "r_tri"}})
+    done = cli("optimize", str(path), "-o", str(tmp_path / "o"), "--workers", "1", "-q")
+    assert done.returncode != 0
+    assert "Traceback" not in done.stderr
+    assert "r_tri" in done.stderr and "joint_amplitude_deg" in done.stderr
+
+
+def test_simulate_and_sweep_refuse_a_search_file(tmp_path) -> None:
+    path = search_file(tmp_path, AMPLITUDE)
+    for command in (["simulate", str(path)], ["sweep", str(path)]):
+        done = cli(*command, "-o", str(tmp_path / "x"))
+        assert done.returncode != 0 and "musclerun optimize" in done.stderr, done.stderr
+
+
+@pytest.mark.parametrize(
+    "path",
+    sorted(p for p in (ROOT / "experiments").glob("*.yaml") if "optimize:" in p.read_text()),
+    ids=lambda p: p.name,
+)
+def test_every_search_file_is_valid(path) -> None:
+    search = expand_search(path)
+    assert search.generations >= 1 and search.keys
+    done = cli("validate", str(path), "--no-matrix")
+    assert done.returncode == 0 and "search:" in done.stdout, done.stderr
+
+
+def test_generations_record_every_candidate(amplitude_search) -> None:
+    _, out, result = amplitude_search
+    lines = (out / "generations.jsonl").read_text().splitlines()
+    assert len(lines) == 4
+    first = json.loads(lines[0])
+    assert len(first["candidates"]) == 6
+    u = first["candidates"][0]["u"]
+    assert all(0.0 <= x <= 1.0 for x in u)
+    assert os.path.isfile(out / "search.yaml")
