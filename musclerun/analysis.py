@@ -5,17 +5,38 @@ This is the library behind ``musclerun analyze``. The log is read through
 figures from :mod:`musclerun.plots` (imported only when figures are asked for, so the
 metrics path does not pay for matplotlib).
 
-Robot kind (from the topics of the log):
+Parts. The analysis is made of parts (:class:`Part`), one concept each, and ``PARTS`` lists
+them. A part names the topics it needs and those it reads when logged, says from the log's
+description (:class:`LogDescription`: its topics and leg names) whether it applies, and
+writes its metrics, its figures and its sections of the table:
 
-- ``hexapod``: ``/legs`` holds the six legs L1..R3; needs ``/legs``, ``/body``,
-  ``/contacts`` and ``/muscles``.
-- ``walker``: ``/legs`` with other leg names and ``/body`` (a free-standing robot with any
-  legs, e.g. a quadruped LF, RF, LH, RH); needs the topics of the hexapod. Its metrics are
-  the hexapod's for its legs (named as in ``/legs``), without the tripod metrics
-  (``gait.TRIPOD_METRIC_KEYS``).
-- ``leg``: ``/legs`` without ``/body`` (a leg on a stand); needs ``/legs``, ``/neurons``,
-  ``/muscles``.
-- ``joint``: everything else; needs ``/joints``, ``/neurons``, ``/muscles``.
+- ``gait``: legs with a torso (``/legs`` and ``/body``): stance from ``/contacts``, strides,
+  duty factors, phases, gait label, speed, drift, cost of transport (the mass and length
+  from the ``musclerun.body`` metadata); leg-angle, footfall, phase and limit-cycle figures.
+  Needs ``/legs``, ``/body``, ``/contacts``, ``/muscles``.
+- ``tripod``: the six legs L1..R3: R_tri, TCS, gait classes (``gait.TRIPOD_METRIC_KEYS``,
+  computed by the same :func:`musclerun.gait.analyse_gait` as the gait part's, which it
+  builds on); the R_tri figure. Needs ``/legs``.
+- ``limb``: legs without a torso (a leg on a stand): lift and swing amplitudes,
+  frequencies, their lag and the direction of the foot loop; the foot-loop figure.
+  Needs ``/legs``.
+- ``joints``: a body without legs: joint amplitudes, frequencies, whether they are
+  sustained; the joint-angle figure. Needs ``/joints``.
+- ``muscles``: antagonist pairs (lag, PLV, anti-phase error of the neuron activities), the
+  pull-only force check; the neuron portrait and the activities figure (with the angles
+  of the other parts). Needs ``/neurons`` and ``/muscles``.
+
+Kinds. ``KIND_PARTS`` is the one table from a log to its analysis: a robot kind is a
+combination of parts, and a log is of the first kind (most specific first) whose parts all
+apply to it, a part that applies bringing those it builds on (the six legs L1..R3 are a
+hexapod even when ``/body`` is missing, which is then reported missing):
+
+- ``hexapod``: gait + tripod; ``walker``: gait (a free-standing robot with any other legs,
+  e.g. a quadruped LF, RF, LH, RH, named as in ``/legs``); ``leg``: limb + muscles;
+  ``joint``: joints + muscles.
+
+The kind is written to ``metrics.json``; ``KINDS``, ``REQUIRED_TOPICS`` and ``METRIC_KEYS``
+are read off the table, and :func:`detect_kind` applies it to a log.
 
 A missing required topic is a :class:`~musclerun.errors.LogFormatError` naming the file and
 the topics; an unfinished log is analysed up to its last complete message (``read_log``
@@ -25,16 +46,19 @@ Window: metrics use the samples with ``start_s <= t <= end_s``; default the last
 of the run (the first third is the initial transient), as :mod:`musclerun.gait` does.
 
 ``metrics.json``: every key, per kind, with its definition, formula, unit and thresholds is
-in ``docs/metrics.md`` (``METRIC_KEYS`` lists the keys written per kind; a test keeps the
-two in step). Undefined values are ``null``.
+in ``docs/metrics.md`` (``METRIC_KEYS`` lists the keys written per kind, the parts' keys
+after the common ones; a test keeps the two in step). The keys come in the order the parts
+write them (the gait part in :func:`musclerun.gait.analyse_gait`'s order, the tripod keys
+among them). Undefined values are ``null``.
 """
 
 from __future__ import annotations
 
 import json
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 from typing import Any
 
@@ -48,9 +72,13 @@ from musclerun.record import Log, Stream, read_log
 __all__ = [
     "AnalysisError",
     "AnalysisResult",
-    "MIN_SWING_STRIDE_FRACTION",
+    "KIND_PARTS",
     "KINDS",
+    "LogDescription",
     "METRIC_KEYS",
+    "MIN_SWING_STRIDE_FRACTION",
+    "PARTS",
+    "Part",
     "REQUIRED_TOPICS",
     "analyze_log",
     "antagonist_pairs",
@@ -62,14 +90,8 @@ __all__ = [
 ]
 
 FloatArray = npt.NDArray[np.float64]
+BoolArray = npt.NDArray[np.bool_]
 
-KINDS: tuple[str, ...] = ("hexapod", "walker", "leg", "joint")
-REQUIRED_TOPICS: dict[str, tuple[str, ...]] = {
-    "hexapod": ("/legs", "/body", "/contacts", "/muscles"),
-    "walker": ("/legs", "/body", "/contacts", "/muscles"),
-    "leg": ("/legs", "/neurons", "/muscles"),
-    "joint": ("/joints", "/neurons", "/muscles"),
-}
 FIGURE_FORMATS: tuple[str, ...] = ("png", "svg", "pdf")
 
 # Shortest swing of the hexapod, as a fraction of the stride period. The feet of the hexapod
@@ -101,7 +123,8 @@ COMMON_KEYS: tuple[str, ...] = (
     "sample_rate_hz",
     "window_s",
 )
-GAIT_KEYS: tuple[str, ...] = (  # the keys of gait.analyse_gait, window_s aside
+# the keys of gait.analyse_gait, window_s and the tripod's (gait.TRIPOD_METRIC_KEYS) aside
+GAIT_KEYS: tuple[str, ...] = (
     "legs",
     "stance_source",
     "contact_threshold_N",
@@ -114,20 +137,11 @@ GAIT_KEYS: tuple[str, ...] = (  # the keys of gait.analyse_gait, window_s aside
     "stride_metrics_reliable",
     "stride_metrics_notes",
     "phase_defined_fraction",
-    "r_tri",
-    "r_a",
-    "r_b",
-    "tripod_phase_deg",
-    "r_tri_analytic",
-    "tcs_mean",
-    "tcs_steps",
-    "tcs_qualifying_steps",
     "gait_label",
     "nearest_template",
     "template_distance_rad",
     "template_label_max_distance_rad",
     "template_distances_rad",
-    "gait_class_fraction",
     "stride_frequency_hz",
     "stride_count",
     "duty_factor",
@@ -146,6 +160,26 @@ GAIT_KEYS: tuple[str, ...] = (  # the keys of gait.analyse_gait, window_s aside
     "min_travel_m",
     "cost_of_transport",
 )
+BODY_KEYS: tuple[str, ...] = ("mass_kg", "body_length_m")
+LIMB_KEYS: tuple[str, ...] = (
+    "legs",
+    "lift_amplitude_deg",
+    "lift_frequency_hz",
+    "lift_sustained",
+    "swing_amplitude_deg",
+    "swing_frequency_hz",
+    "swing_sustained",
+    "lift_swing_lag_deg",
+    "lift_swing_plv",
+    "loop_direction",
+)
+JOINT_KEYS: tuple[str, ...] = (
+    "joints",
+    "joint_amplitude_deg",
+    "joint_frequency_hz",
+    "joint_amplitude_ratio",
+    "joint_sustained",
+)
 MUSCLE_KEYS: tuple[str, ...] = (
     "muscles",
     "antagonist_pairs",
@@ -155,36 +189,6 @@ MUSCLE_KEYS: tuple[str, ...] = (
     "muscle_force_max_N",
     "muscle_force_min_N",
 )
-# The keys of metrics.json per kind (docs/metrics.md defines each).
-METRIC_KEYS: dict[str, tuple[str, ...]] = {
-    "hexapod": COMMON_KEYS + GAIT_KEYS + ("mass_kg", "body_length_m"),
-    "walker": COMMON_KEYS
-    + tuple(k for k in GAIT_KEYS if k not in gait.TRIPOD_METRIC_KEYS)
-    + ("mass_kg", "body_length_m"),
-    "leg": COMMON_KEYS
-    + (
-        "legs",
-        "lift_amplitude_deg",
-        "lift_frequency_hz",
-        "lift_sustained",
-        "swing_amplitude_deg",
-        "swing_frequency_hz",
-        "swing_sustained",
-        "lift_swing_lag_deg",
-        "lift_swing_plv",
-        "loop_direction",
-    )
-    + MUSCLE_KEYS,
-    "joint": COMMON_KEYS
-    + (
-        "joints",
-        "joint_amplitude_deg",
-        "joint_frequency_hz",
-        "joint_amplitude_ratio",
-        "joint_sustained",
-    )
-    + MUSCLE_KEYS,
-}
 
 
 class AnalysisError(MusclerunError):
@@ -196,7 +200,8 @@ class AnalysisResult:
     """What :func:`analyze_log` produced.
 
     Attributes:
-        kind: ``"hexapod"``, ``"walker"``, ``"leg"`` or ``"joint"``.
+        kind: ``"hexapod"``, ``"walker"``, ``"leg"`` or ``"joint"`` (the combination of
+            parts, ``KIND_PARTS``).
         metrics: the JSON-serialisable metrics (the content of ``metrics.json``).
         figures: paths of the written figure files (empty with ``figures=False``).
         metrics_path: the written ``metrics.json``.
@@ -218,18 +223,6 @@ class AnalysisResult:
 def default_out_dir(log_path: Path) -> Path:
     """``<log folder>/<log stem>_analysis``."""
     return log_path.parent / f"{log_path.stem}_analysis"
-
-
-def detect_kind(log: Log) -> str:
-    """The robot kind of a log from its topics (see the module docstring)."""
-    legs = log.streams.get("/legs")
-    if legs is not None:
-        if sorted(legs.names) == sorted(gait.LEGS):
-            return "hexapod"
-        if "/body" in log.streams:
-            return "walker"
-        return "leg"
-    return "joint"
 
 
 def leg_order(names: Sequence[str]) -> tuple[str, ...]:
@@ -356,38 +349,129 @@ def _columns(path: Path, stream: Stream, field_name: str, order: Sequence[str]) 
 
 
 # --------------------------------------------------------------------------------------------
-# metrics
+# parts
 # --------------------------------------------------------------------------------------------
 
 
-def antagonist_pairs(names: Sequence[str]) -> list[tuple[str, str]]:
-    """Antagonistic muscle pairs from the muscle names.
+@dataclass(frozen=True)
+class LogDescription:
+    """What decides which parts analyse a log.
 
-    A name ``<prefix>_<role>`` (or just ``<role>``) is paired with the same prefix and the
-    opposite role of ``ANTAGONIST_ROLES`` ((up, down), (fwd, back), (flexor, extensor)), in
-    the order the first role's muscle appears. With no such pair and exactly two muscles,
-    the two are the pair.
+    Attributes:
+        topics: the topics of the log.
+        legs: the ``/legs`` names, in the log's order (empty without ``/legs``).
     """
 
-    def split(name: str) -> tuple[str, str]:
-        prefix, sep, role = name.rpartition("_")
-        return (prefix, role) if sep else ("", name)
+    topics: frozenset[str]
+    legs: tuple[str, ...]
 
-    parts = {n: split(n) for n in names}
-    by_key = {v: k for k, v in parts.items()}
-    pairs: list[tuple[str, str]] = []
-    for name in names:
-        prefix, role = parts[name]
-        for a, b in ANTAGONIST_ROLES:
-            if role == a and (prefix, b) in by_key:
-                pairs.append((name, by_key[(prefix, b)]))
-    if not pairs and len(names) == 2:
-        pairs.append((names[0], names[1]))
-    return pairs
+    @classmethod
+    def of(cls, log: Log) -> LogDescription:
+        """The description of a read log."""
+        legs = log.streams.get("/legs")
+        return cls(frozenset(log.streams), tuple(legs.names) if legs is not None else ())
 
 
-def _finite_or_none(x: float) -> float | None:
-    return x if math.isfinite(x) else None
+@dataclass
+class _Run:
+    """One log under analysis: its streams cut to their common sample times and the window.
+
+    Attributes:
+        log: the log as read.
+        parts: the parts that analyse it.
+        streams: the aligned streams by topic (required and present optional topics).
+        time_s: their common sample times [s], shape (n,).
+        window: the samples inside the analysed window, shape (n,).
+        start_s, end_s: the window [s].
+    """
+
+    log: Log
+    parts: tuple[Part, ...]
+    streams: dict[str, Stream]
+    time_s: FloatArray
+    window: BoolArray
+    start_s: float
+    end_s: float
+
+    @cached_property
+    def walk(self) -> _Walk:
+        """The gait analysis, shared by the gait and tripod parts (made on first use)."""
+        return _walk(self)
+
+
+@dataclass(frozen=True)
+class _Target:
+    """Where and how one figure is drawn: ``path`` without suffix, one file per format."""
+
+    path: Path
+    title: str
+    formats: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class _Figure:
+    """One figure of a part, drawn to ``fig_<name>.<format>``."""
+
+    name: str
+    draw: Callable[[_Run, Mapping[str, Any], _Target], list[Path]]
+
+
+@dataclass(frozen=True)
+class _Section:
+    """One section of the summary table: its lines from the metrics."""
+
+    name: str
+    lines: Callable[[Mapping[str, Any]], list[str]]
+
+
+def _no_angles(run: _Run) -> dict[str, FloatArray]:
+    """No angle traces (the default of :attr:`Part.angles`)."""
+    return {}
+
+
+@dataclass(frozen=True)
+class Part:
+    """One concept of the analysis: the streams it reads, when it applies, what it adds.
+
+    Attributes:
+        name: the part's name.
+        required: topics a log of a kind with this part must hold (at least 2 messages each).
+        applies: whether the part fits a log, from its :class:`LogDescription`.
+        keys: the keys it writes to ``metrics.json`` (``docs/metrics.md`` defines each).
+        metrics: its metrics of one run, keyed as ``keys``.
+        optional: topics aligned with the required ones when the log holds them.
+        builds_on: names of the parts whose analysis it reads (they apply with it).
+        figures: its figures (drawn in ``FIGURE_ORDER``).
+        table: its sections of the summary table (shown in ``TABLE_ORDER``).
+        angles: the angle traces [rad] it adds to the activities figure, by label.
+    """
+
+    name: str
+    required: tuple[str, ...]
+    applies: Callable[[LogDescription], bool]
+    keys: tuple[str, ...]
+    metrics: Callable[[_Run], dict[str, Any]]
+    optional: tuple[str, ...] = ()
+    builds_on: tuple[str, ...] = ()
+    figures: tuple[_Figure, ...] = ()
+    table: tuple[_Section, ...] = ()
+    angles: Callable[[_Run], dict[str, FloatArray]] = _no_angles
+
+
+# --------------------------------------------------------------------------------------------
+# shared by the parts
+# --------------------------------------------------------------------------------------------
+
+
+def _f(value: Any, spec: str = ".3f") -> str:
+    """A number formatted with ``spec``; '-' for None/NaN; booleans as yes/no."""
+    if value is None:
+        return "-"
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if isinstance(value, int | float):
+        return "-" if not math.isfinite(value) else format(value, spec)
+    return str(value)
 
 
 def _oscillation_metrics(signal_rad: FloatArray, t: FloatArray) -> tuple[float, float, float, bool]:
@@ -396,95 +480,15 @@ def _oscillation_metrics(signal_rad: FloatArray, t: FloatArray) -> tuple[float, 
     return math.degrees(osc.amplitude), osc.frequency_hz, osc.amplitude_ratio, osc.sustained
 
 
-def _muscle_metrics(
-    neurons: Stream, muscles: Stream, t: FloatArray, window: npt.NDArray[np.bool_]
-) -> dict[str, Any]:
-    """Antagonist anti-phase (neuron activities y) and the pull-only force check."""
-    names = list(neurons.names)
-    y = neurons.fields["y"]
-    tw = t[window]
-    lag: dict[str, float] = {}
-    plv: dict[str, float] = {}
-    error: dict[str, float] = {}
-    pairs = antagonist_pairs(names)
-    for a, b in pairs:
-        ya, yb = y[window, names.index(a)], y[window, names.index(b)]
-        freq = gait.oscillation(ya, tw).frequency_hz
-        rel = gait.relative_phase(ya, yb, tw, freq if math.isfinite(freq) else None)
-        key = f"{a}/{b}"
-        lag[key], plv[key] = rel.lag_deg, rel.plv
-        error[key] = 180.0 - abs(rel.lag_deg)
-    force = muscles.fields["force"]
-    return {
-        "muscles": names,
-        "antagonist_pairs": [list(p) for p in pairs],
-        "antagonist_lag_deg": lag,
-        "antagonist_plv": plv,
-        "antagonist_anti_phase_error_deg": error,
-        "muscle_force_max_N": float(np.max(force)),
-        "muscle_force_min_N": float(np.min(force[window])),
-    }
-
-
-def _joint_metrics(
-    streams: Mapping[str, Stream], t: FloatArray, window: npt.NDArray[np.bool_]
-) -> dict[str, Any]:
-    joints = streams["/joints"]
-    q = joints.fields["position"]
-    tw = t[window]
-    amp, freq, ratio, sustained = {}, {}, {}, {}
-    for j, name in enumerate(joints.names):
-        amp[name], freq[name], ratio[name], sustained[name] = _oscillation_metrics(q[window, j], tw)
-    out: dict[str, Any] = {
-        "joints": list(joints.names),
-        "joint_amplitude_deg": amp,
-        "joint_frequency_hz": freq,
-        "joint_amplitude_ratio": ratio,
-        "joint_sustained": sustained,
-    }
-    out.update(_muscle_metrics(streams["/neurons"], streams["/muscles"], t, window))
-    return out
-
-
-def loop_direction(lift_swing_lag_deg: float) -> str | None:
-    """``LOOP_FORWARD`` when the swing lags the lift by (0, 180) deg, else ``LOOP_BACKWARD``."""
-    if not math.isfinite(lift_swing_lag_deg):
-        return None
-    return LOOP_FORWARD if 0.0 < lift_swing_lag_deg < 180.0 else LOOP_BACKWARD
-
-
-def _leg_metrics(
-    streams: Mapping[str, Stream], t: FloatArray, window: npt.NDArray[np.bool_]
-) -> dict[str, Any]:
-    legs = streams["/legs"]
-    tw = t[window]
-    out: dict[str, Any] = {"legs": list(legs.names)}
-    keys = ("amplitude_deg", "frequency_hz", "sustained")
-    per: dict[str, dict[str, Any]] = {f"{sig}_{k}": {} for sig in ("lift", "swing") for k in keys}
-    lag: dict[str, float] = {}
-    plv: dict[str, float] = {}
-    loop: dict[str, str | None] = {}
-    for j, leg in enumerate(legs.names):
-        lift = legs.fields["lift"][window, j]
-        swing = legs.fields["protraction"][window, j]
-        for sig, x in (("lift", lift), ("swing", swing)):
-            a, f, _, s = _oscillation_metrics(x, tw)
-            per[f"{sig}_amplitude_deg"][leg] = a
-            per[f"{sig}_frequency_hz"][leg] = f
-            per[f"{sig}_sustained"][leg] = s
-        f_lift = per["lift_frequency_hz"][leg]
-        rel = gait.relative_phase(lift, swing, tw, f_lift if math.isfinite(f_lift) else None)
-        lag[leg], plv[leg] = rel.lag_deg, rel.plv
-        loop[leg] = loop_direction(rel.lag_deg)
-    out.update(per)
-    out.update({"lift_swing_lag_deg": lag, "lift_swing_plv": plv, "loop_direction": loop})
-    out.update(_muscle_metrics(streams["/neurons"], streams["/muscles"], t, window))
-    return out
+# --------------------------------------------------------------------------------------------
+# gait: legs with a torso
+# --------------------------------------------------------------------------------------------
 
 
 @dataclass
-class _Hexapod:
-    """The arrays of a hexapod or walker log in :func:`leg_order` (what the figures need)."""
+class _Walk:
+    """The arrays of a legged robot with a torso in :func:`leg_order` and its gait analysis
+    (what the gait and tripod parts need)."""
 
     legs: tuple[str, ...]
     time_s: FloatArray
@@ -496,9 +500,9 @@ class _Hexapod:
     analysis: gait.GaitAnalysis
 
 
-def _hexapod(
-    log: Log, streams: Mapping[str, Stream], t: FloatArray, start: float, end: float
-) -> tuple[dict[str, Any], _Hexapod]:
+def _walk(run: _Run) -> _Walk:
+    """:func:`musclerun.gait.analyse_gait` of the run, legs in :func:`leg_order`."""
+    log, streams, t = run.log, run.streams, run.time_s
     legs, contacts = streams["/legs"], streams["/contacts"]
     body, muscles = streams["/body"], streams["/muscles"]
     order = leg_order(legs.names)
@@ -528,30 +532,545 @@ def _hexapod(
             muscles.fields["velocity"],
             mass,
             length,
-            start_s=start,
-            end_s=end,
+            start_s=run.start_s,
+            end_s=run.end_s,
             settings=settings,
             legs=order,
         )
     except ValueError as e:
         raise AnalysisError(f"{log.path}: {e}") from None
-    metrics = dict(ga.metrics)
-    metrics.update({"mass_kg": mass, "body_length_m": length})
-    return metrics, _Hexapod(order, t, prot, lift, force, mass, length, ga)
+    return _Walk(order, t, prot, lift, force, mass, length, ga)
+
+
+def _gait_metrics(run: _Run) -> dict[str, Any]:
+    """The metrics of :func:`musclerun.gait.analyse_gait` in its order (with the tripod
+    part's for the six legs L1..R3), window_s aside, then the body's mass and length."""
+    walk = run.walk
+    metrics = {k: v for k, v in walk.analysis.metrics.items() if k != "window_s"}
+    metrics.update({"mass_kg": walk.mass_kg, "body_length_m": walk.body_length_m})
+    return metrics
+
+
+def _leg_angles_figure(run: _Run, m: Mapping[str, Any], to: _Target) -> list[Path]:
+    from musclerun import plots
+
+    walk = run.walk
+    return plots.leg_angles(
+        walk.time_s,
+        walk.protraction_rad,
+        walk.legs,
+        to.path,
+        window=run.window,
+        title=to.title,
+        formats=to.formats,
+    )
+
+
+def _footfall_figure(run: _Run, m: Mapping[str, Any], to: _Target) -> list[Path]:
+    from musclerun import plots
+
+    return plots.footfall(run.walk.analysis, to.path, title=to.title, formats=to.formats)
+
+
+def _relative_phase_figure(run: _Run, m: Mapping[str, Any], to: _Target) -> list[Path]:
+    from musclerun import plots
+
+    return plots.relative_phase(run.walk.analysis, to.path, title=to.title, formats=to.formats)
+
+
+def _limit_cycles_figure(run: _Run, m: Mapping[str, Any], to: _Target) -> list[Path]:
+    from musclerun import plots
+
+    walk = run.walk
+    return plots.limit_cycles(
+        walk.protraction_rad,
+        walk.lift_rad,
+        walk.legs,
+        run.window,
+        to.path,
+        title=to.title,
+        formats=to.formats,
+    )
+
+
+def _gait_line(m: Mapping[str, Any]) -> str:
+    label = m.get("gait_label")
+    distance = _f(m.get("template_distance_rad"), ".2f")
+    if label == gait.UNCLASSIFIED and m.get("nearest_template") is None:
+        detail = f"no gait templates for {len(m.get('legs') or [])} legs"
+    elif label == gait.UNCLASSIFIED:
+        detail = (
+            f"nearest {m.get('nearest_template')} at {distance} rad > "
+            f"{_f(m.get('template_label_max_distance_rad'), '.2f')} rad"
+        )
+    else:
+        detail = f"template distance {distance} rad"
+    unreliable = " [UNRELIABLE]" if m.get("stride_metrics_reliable") is False else ""
+    return (
+        f"gait: {label}{unreliable} ({detail}), forward distance "
+        f"{_f(m.get('forward_distance_m'), '.3f')} m"
+    )
+
+
+def _gait_headline(m: Mapping[str, Any]) -> list[str]:
+    """The reliability warnings and the gait line."""
+    unreliable = m.get("stride_metrics_reliable") is False
+    notes = m.get("stride_metrics_notes") or []
+    lines = [f"WARNING: {note}" for note in notes] if unreliable else []
+    return [*lines, _gait_line(m)]
+
+
+def _stride_lines(m: Mapping[str, Any]) -> list[str]:
+    """Per leg stride frequency, duty factor and phase; speed, drift, work, stance."""
+    legs = m.get("legs") or gait.LEGS
+    lines = [f"leg   stride[Hz]  duty   phase vs {legs[0]}[deg]   PLV"]
+    for leg in legs:
+        lines.append(
+            f"{leg:4s}  {_f(m['stride_frequency_hz'].get(leg), '10.3f')}  "
+            f"{_f(m['duty_factor'].get(leg), '4.2f')}   "
+            f"{_f(m['relative_phase_deg'].get(leg), '16.1f')}   "
+            f"{_f(m['plv'].get(leg), '4.2f')}"
+        )
+    lines += [
+        f"speed {_f(m.get('forward_speed_m_per_s'), '.4f')} m/s = "
+        f"{_f(m.get('forward_speed_body_lengths_per_s'), '.3f')} BL/s",
+        f"heading drift {_f(m.get('heading_drift_deg_per_s'), '+.2f')} deg/s, "
+        f"lateral drift {_f(m.get('lateral_drift_m'), '+.4f')} m",
+        f"muscle work {_f(m.get('muscle_work_J'), '.2f')} J, "
+        f"cost of transport {_f(m.get('cost_of_transport'), '.2f')}"
+        + (
+            f" (travel below {_f(m.get('min_travel_m'), '.3f')} m)"
+            if m.get("cost_of_transport") is None
+            else ""
+        ),
+        f"stance from {m.get('stance_source')}, threshold "
+        f"{_f(m.get('contact_threshold_N'), '.3f')} N, contact gaps under "
+        f"{_f(m.get('min_swing_s'), '.3f')} s inside a stance; stride period "
+        f"{_f(m.get('stride_period_s'), '.3f')} s, window {_f(m.get('window_strides'), '.1f')} "
+        f"strides, {_f(m.get('samples_per_stride'), '.0f')} samples per stride",
+    ]
+    return lines
+
+
+GAIT = Part(
+    name="gait",
+    required=("/legs", "/body", "/contacts", "/muscles"),
+    optional=("/neurons",),
+    applies=lambda d: "/legs" in d.topics and "/body" in d.topics,
+    keys=GAIT_KEYS + BODY_KEYS,
+    metrics=_gait_metrics,
+    figures=(
+        _Figure("leg_angles", _leg_angles_figure),
+        _Figure("footfall", _footfall_figure),
+        _Figure("relative_phase", _relative_phase_figure),
+        _Figure("limit_cycles", _limit_cycles_figure),
+    ),
+    table=(_Section("gait", _gait_headline), _Section("strides", _stride_lines)),
+)
+
+
+# --------------------------------------------------------------------------------------------
+# tripod: the six legs L1..R3
+# --------------------------------------------------------------------------------------------
+
+
+def _tripod_metrics(run: _Run) -> dict[str, Any]:
+    """The tripod metrics of the shared gait analysis (``gait.TRIPOD_METRIC_KEYS``)."""
+    metrics = run.walk.analysis.metrics
+    return {k: metrics[k] for k in gait.TRIPOD_METRIC_KEYS}
+
+
+def _r_tri_figure(run: _Run, m: Mapping[str, Any], to: _Target) -> list[Path]:
+    from musclerun import plots
+
+    return plots.r_tri(
+        run.walk.analysis,
+        to.path,
+        r_tri_mean=m.get("r_tri"),
+        title=to.title,
+        formats=to.formats,
+    )
+
+
+def _tripod_lines(m: Mapping[str, Any]) -> list[str]:
+    """R_tri, TCS and the gait classes, where the metrics hold them."""
+    lines = []
+    if "r_tri" in m:
+        unreliable = m.get("stride_metrics_reliable") is False
+        lines += [
+            f"R_tri {_f(m.get('r_tri'))}   R_A {_f(m.get('r_a'))}   R_B {_f(m.get('r_b'))}"
+            f"   tripod phase {_f(m.get('tripod_phase_deg'), '.1f')} deg (ideal 180)"
+            + (" [UNRELIABLE]" if unreliable else ""),
+            f"TCS mean {_f(m.get('tcs_mean'))} over {_f(m.get('tcs_steps'), 'd')} steps, "
+            f"{_f(m.get('tcs_qualifying_steps'), 'd')} qualifying (t2 > 0)",
+        ]
+    if "gait_class_fraction" in m:
+        classes = m.get("gait_class_fraction") or {}
+        lines.append(
+            "gait classes: " + "  ".join(f"{k} {_f(v, '.2f')}" for k, v in classes.items())
+        )
+    return lines
+
+
+TRIPOD = Part(
+    name="tripod",
+    required=("/legs",),
+    applies=lambda d: sorted(d.legs) == sorted(gait.LEGS),
+    keys=gait.TRIPOD_METRIC_KEYS,
+    metrics=_tripod_metrics,
+    builds_on=("gait",),
+    figures=(_Figure("r_tri", _r_tri_figure),),
+    table=(_Section("tripod", _tripod_lines),),
+)
+
+
+# --------------------------------------------------------------------------------------------
+# limb: legs without a torso
+# --------------------------------------------------------------------------------------------
+
+
+def loop_direction(lift_swing_lag_deg: float) -> str | None:
+    """``LOOP_FORWARD`` when the swing lags the lift by (0, 180) deg, else ``LOOP_BACKWARD``."""
+    if not math.isfinite(lift_swing_lag_deg):
+        return None
+    return LOOP_FORWARD if 0.0 < lift_swing_lag_deg < 180.0 else LOOP_BACKWARD
+
+
+def _limb_metrics(run: _Run) -> dict[str, Any]:
+    """Lift and swing oscillations per leg, their lag and PLV, the foot-loop direction."""
+    legs, window = run.streams["/legs"], run.window
+    tw = run.time_s[window]
+    out: dict[str, Any] = {"legs": list(legs.names)}
+    keys = ("amplitude_deg", "frequency_hz", "sustained")
+    per: dict[str, dict[str, Any]] = {f"{sig}_{k}": {} for sig in ("lift", "swing") for k in keys}
+    lag: dict[str, float] = {}
+    plv: dict[str, float] = {}
+    loop: dict[str, str | None] = {}
+    for j, leg in enumerate(legs.names):
+        lift = legs.fields["lift"][window, j]
+        swing = legs.fields["protraction"][window, j]
+        for sig, x in (("lift", lift), ("swing", swing)):
+            a, f, _, s = _oscillation_metrics(x, tw)
+            per[f"{sig}_amplitude_deg"][leg] = a
+            per[f"{sig}_frequency_hz"][leg] = f
+            per[f"{sig}_sustained"][leg] = s
+        f_lift = per["lift_frequency_hz"][leg]
+        rel = gait.relative_phase(lift, swing, tw, f_lift if math.isfinite(f_lift) else None)
+        lag[leg], plv[leg] = rel.lag_deg, rel.plv
+        loop[leg] = loop_direction(rel.lag_deg)
+    out.update(per)
+    out.update({"lift_swing_lag_deg": lag, "lift_swing_plv": plv, "loop_direction": loop})
+    return out
+
+
+def _limb_angles(run: _Run) -> dict[str, FloatArray]:
+    """Lift and swing angle [rad] of each leg, labelled ``<leg> lift``, ``<leg> swing``."""
+    legs = run.streams["/legs"]
+    angles: dict[str, FloatArray] = {}
+    for j, leg in enumerate(legs.names):
+        angles[f"{leg} lift"] = legs.fields["lift"][:, j]
+        angles[f"{leg} swing"] = legs.fields["protraction"][:, j]
+    return angles
+
+
+def _foot_loop_figure(run: _Run, m: Mapping[str, Any], to: _Target) -> list[Path]:
+    from musclerun import plots
+
+    legs = run.streams["/legs"]
+    return plots.foot_loop(
+        legs.fields["protraction"],
+        legs.fields["lift"],
+        legs.names,
+        run.window,
+        to.path,
+        loop=m.get("loop_direction"),
+        title=to.title,
+        formats=to.formats,
+    )
+
+
+def _limb_lines(m: Mapping[str, Any]) -> list[str]:
+    lines = ["leg    lift[deg]  swing[deg]  f_lift[Hz]  f_swing[Hz]  lag[deg]   PLV  loop"]
+    for leg in m.get("legs") or []:
+        lines.append(
+            f"  {leg:4s} {_f(m['lift_amplitude_deg'].get(leg), '9.2f')}  "
+            f"{_f(m['swing_amplitude_deg'].get(leg), '10.2f')}  "
+            f"{_f(m['lift_frequency_hz'].get(leg), '10.3f')}  "
+            f"{_f(m['swing_frequency_hz'].get(leg), '11.3f')}  "
+            f"{_f(m['lift_swing_lag_deg'].get(leg), '8.1f')}  "
+            f"{_f(m['lift_swing_plv'].get(leg), '4.2f')}  {m['loop_direction'].get(leg)}"
+        )
+    lines.append("  (lag: swing behind lift, positive = swing lags)")
+    return lines
+
+
+LIMB = Part(
+    name="limb",
+    required=("/legs",),
+    optional=("/joints",),
+    applies=lambda d: "/legs" in d.topics and "/body" not in d.topics,
+    keys=LIMB_KEYS,
+    metrics=_limb_metrics,
+    figures=(_Figure("foot_loop", _foot_loop_figure),),
+    table=(_Section("limb", _limb_lines),),
+    angles=_limb_angles,
+)
+
+
+# --------------------------------------------------------------------------------------------
+# joints: a body without legs
+# --------------------------------------------------------------------------------------------
+
+
+def _joint_metrics(run: _Run) -> dict[str, Any]:
+    """Amplitude, frequency, amplitude ratio and sustained oscillation per joint."""
+    joints, window = run.streams["/joints"], run.window
+    q = joints.fields["position"]
+    tw = run.time_s[window]
+    amp, freq, ratio, sustained = {}, {}, {}, {}
+    for j, name in enumerate(joints.names):
+        amp[name], freq[name], ratio[name], sustained[name] = _oscillation_metrics(q[window, j], tw)
+    return {
+        "joints": list(joints.names),
+        "joint_amplitude_deg": amp,
+        "joint_frequency_hz": freq,
+        "joint_amplitude_ratio": ratio,
+        "joint_sustained": sustained,
+    }
+
+
+def _joint_angles(run: _Run) -> dict[str, FloatArray]:
+    """Joint angle [rad] by joint name."""
+    joints = run.streams["/joints"]
+    return {n: joints.fields["position"][:, j] for j, n in enumerate(joints.names)}
+
+
+def _joint_angle_figure(run: _Run, m: Mapping[str, Any], to: _Target) -> list[Path]:
+    from musclerun import plots
+
+    return plots.joint_angles(
+        run.time_s, _joint_angles(run), run.window, to.path, title=to.title, formats=to.formats
+    )
+
+
+def _joint_lines(m: Mapping[str, Any]) -> list[str]:
+    lines = ["joint            amplitude[deg]  freq[Hz]  sustained"]
+    for j in m.get("joints") or []:
+        lines.append(
+            f"  {j:14s} {_f(m['joint_amplitude_deg'].get(j), '14.2f')}  "
+            f"{_f(m['joint_frequency_hz'].get(j), '8.3f')}  {_f(m['joint_sustained'].get(j))}"
+        )
+    return lines
+
+
+JOINTS = Part(
+    name="joints",
+    required=("/joints",),
+    applies=lambda d: "/legs" not in d.topics,
+    keys=JOINT_KEYS,
+    metrics=_joint_metrics,
+    figures=(_Figure("joint_angle", _joint_angle_figure),),
+    table=(_Section("joints", _joint_lines),),
+    angles=_joint_angles,
+)
+
+
+# --------------------------------------------------------------------------------------------
+# muscles: antagonist pairs and their neurons
+# --------------------------------------------------------------------------------------------
+
+
+def antagonist_pairs(names: Sequence[str]) -> list[tuple[str, str]]:
+    """Antagonistic muscle pairs from the muscle names.
+
+    A name ``<prefix>_<role>`` (or just ``<role>``) is paired with the same prefix and the
+    opposite role of ``ANTAGONIST_ROLES`` ((up, down), (fwd, back), (flexor, extensor)), in
+    the order the first role's muscle appears. With no such pair and exactly two muscles,
+    the two are the pair.
+    """
+
+    def split(name: str) -> tuple[str, str]:
+        prefix, sep, role = name.rpartition("_")
+        return (prefix, role) if sep else ("", name)
+
+    parts = {n: split(n) for n in names}
+    by_key = {v: k for k, v in parts.items()}
+    pairs: list[tuple[str, str]] = []
+    for name in names:
+        prefix, role = parts[name]
+        for a, b in ANTAGONIST_ROLES:
+            if role == a and (prefix, b) in by_key:
+                pairs.append((name, by_key[(prefix, b)]))
+    if not pairs and len(names) == 2:
+        pairs.append((names[0], names[1]))
+    return pairs
+
+
+def _muscle_metrics(run: _Run) -> dict[str, Any]:
+    """Antagonist anti-phase (neuron activities y) and the pull-only force check."""
+    neurons, muscles, window = run.streams["/neurons"], run.streams["/muscles"], run.window
+    names = list(neurons.names)
+    y = neurons.fields["y"]
+    tw = run.time_s[window]
+    lag: dict[str, float] = {}
+    plv: dict[str, float] = {}
+    error: dict[str, float] = {}
+    pairs = antagonist_pairs(names)
+    for a, b in pairs:
+        ya, yb = y[window, names.index(a)], y[window, names.index(b)]
+        freq = gait.oscillation(ya, tw).frequency_hz
+        rel = gait.relative_phase(ya, yb, tw, freq if math.isfinite(freq) else None)
+        key = f"{a}/{b}"
+        lag[key], plv[key] = rel.lag_deg, rel.plv
+        error[key] = 180.0 - abs(rel.lag_deg)
+    force = muscles.fields["force"]
+    return {
+        "muscles": names,
+        "antagonist_pairs": [list(p) for p in pairs],
+        "antagonist_lag_deg": lag,
+        "antagonist_plv": plv,
+        "antagonist_anti_phase_error_deg": error,
+        "muscle_force_max_N": float(np.max(force)),
+        "muscle_force_min_N": float(np.min(force[window])),
+    }
+
+
+def _neuron_portrait_figure(run: _Run, m: Mapping[str, Any], to: _Target) -> list[Path]:
+    from musclerun import plots
+
+    neurons = run.streams["/neurons"]
+    return plots.neuron_portrait(
+        neurons.fields["x"],
+        neurons.fields["b"],
+        neurons.names,
+        run.window,
+        to.path,
+        title=to.title,
+        formats=to.formats,
+    )
+
+
+def _activities_figure(run: _Run, m: Mapping[str, Any], to: _Target) -> list[Path]:
+    """Neuron activities and muscle forces, with the angles of the run's other parts."""
+    from musclerun import plots
+
+    neurons, muscles = run.streams["/neurons"], run.streams["/muscles"]
+    angles: dict[str, FloatArray] = {}
+    for part in run.parts:
+        angles.update(part.angles(run))
+    return plots.activities(
+        run.time_s,
+        neurons.fields["y"],
+        muscles.fields["force"],
+        neurons.names,
+        to.path,
+        window=run.window,
+        angles_rad=angles,
+        title=to.title,
+        formats=to.formats,
+    )
+
+
+def _antagonist_lines(m: Mapping[str, Any]) -> list[str]:
+    lines = ["antagonists (neuron activities y)   lag[deg]   PLV   |180-|lag||[deg]"]
+    lags = m.get("antagonist_lag_deg") or {}
+    for key, lag in lags.items():
+        lines.append(
+            f"  {key:32s} {_f(lag, '8.1f')}  {_f(m['antagonist_plv'].get(key), '5.2f')}"
+            f"  {_f(m['antagonist_anti_phase_error_deg'].get(key), '8.1f')}"
+        )
+    if not lags:
+        lines.append("  (no antagonist pairs found in the muscle names)")
+    lines.append(
+        f"muscle force: max {_f(m.get('muscle_force_max_N'), '.3g')} N (pull-only: <= 0), "
+        f"strongest pull {_f(m.get('muscle_force_min_N'), '.3g')} N"
+    )
+    return lines
+
+
+MUSCLES = Part(
+    name="muscles",
+    required=("/neurons", "/muscles"),
+    applies=lambda d: True,  # every robot here is muscle-driven
+    keys=MUSCLE_KEYS,
+    metrics=_muscle_metrics,
+    figures=(
+        _Figure("neuron_portrait", _neuron_portrait_figure),
+        _Figure("activities", _activities_figure),
+    ),
+    table=(_Section("antagonists", _antagonist_lines),),
+)
+
+
+# --------------------------------------------------------------------------------------------
+# the table of kinds
+# --------------------------------------------------------------------------------------------
+
+PARTS: tuple[Part, ...] = (GAIT, TRIPOD, LIMB, JOINTS, MUSCLES)
+# Each robot kind as its parts, most specific first: a log is of the first kind whose parts
+# all apply (see the module docstring).
+KIND_PARTS: dict[str, tuple[Part, ...]] = {
+    "hexapod": (GAIT, TRIPOD),
+    "walker": (GAIT,),
+    "leg": (LIMB, MUSCLES),
+    "joint": (JOINTS, MUSCLES),
+}
+# The order of the figures and of the table's sections across the parts of a kind.
+FIGURE_ORDER: tuple[str, ...] = (
+    "leg_angles",
+    "footfall",
+    "relative_phase",
+    "limit_cycles",
+    "r_tri",
+    "neuron_portrait",
+    "joint_angle",
+    "foot_loop",
+    "activities",
+)
+TABLE_ORDER: tuple[str, ...] = ("gait", "tripod", "strides", "limb", "joints", "antagonists")
+
+
+def _union(groups: Sequence[tuple[str, ...]]) -> tuple[str, ...]:
+    """The names of ``groups`` in order of first appearance."""
+    return tuple(dict.fromkeys(name for group in groups for name in group))
+
+
+KINDS: tuple[str, ...] = tuple(KIND_PARTS)
+REQUIRED_TOPICS: dict[str, tuple[str, ...]] = {
+    kind: _union([p.required for p in parts]) for kind, parts in KIND_PARTS.items()
+}
+# The keys of metrics.json per kind (docs/metrics.md defines each).
+METRIC_KEYS: dict[str, tuple[str, ...]] = {
+    kind: COMMON_KEYS + _union([p.keys for p in parts]) for kind, parts in KIND_PARTS.items()
+}
+
+
+def _kind_of(description: LogDescription) -> str:
+    """The first kind of ``KIND_PARTS`` whose parts all apply (with what they build on).
+
+    Every description has one: without ``/legs`` joints and muscles apply; with them, gait
+    (with ``/body``) or limb and muscles (without).
+    """
+    applying = {p.name for p in PARTS if p.applies(description)}
+    applying |= {base for p in PARTS if p.name in applying for base in p.builds_on}
+    return next(k for k, parts in KIND_PARTS.items() if all(p.name in applying for p in parts))
+
+
+def detect_kind(log: Log) -> str:
+    """The robot kind of a log from its topics and leg names (see the module docstring)."""
+    return _kind_of(LogDescription.of(log))
+
+
+def _topics(kind: str, log: Log) -> tuple[str, ...]:
+    """The topics analysed: the kind's required ones, then its optional ones in the log."""
+    required = REQUIRED_TOPICS[kind]
+    optional = _union([p.optional for p in KIND_PARTS[kind]])
+    return required + tuple(t for t in optional if t in log.streams and t not in required)
 
 
 # --------------------------------------------------------------------------------------------
 # top level
 # --------------------------------------------------------------------------------------------
-
-
-def _topics_for(kind: str, log: Log) -> tuple[str, ...]:
-    topics = REQUIRED_TOPICS[kind]
-    if kind == "leg":
-        topics = (*topics, "/joints") if "/joints" in log.streams else topics
-    if kind in ("hexapod", "walker") and "/neurons" in log.streams:
-        topics = (*topics, "/neurons")
-    return topics
 
 
 def analyze_log(
@@ -584,7 +1103,7 @@ def analyze_log(
 
     An unfinished log is analysed up to its last complete message; ``read_log``'s
     :class:`~musclerun.record.LogRecoveryWarning` is passed on and ``complete`` is false.
-    A hexapod window or log rate too short for stride metrics emits a
+    A gait window or log rate too short for stride metrics emits a
     :class:`~musclerun.gait.GaitReliabilityWarning` (and ``stride_metrics_reliable`` is false).
     """
     path = Path(path)
@@ -595,8 +1114,9 @@ def analyze_log(
     log = read_log(path)
     kind = detect_kind(log)
     _require(log, kind)
-    t, streams = _aligned(log, _topics_for(kind, log))
+    t, streams = _aligned(log, _topics(kind, log))
     start, end, window = _window(path, t, start_s, end_s)
+    run = _Run(log, KIND_PARTS[kind], streams, t, window, start, end)
     tw = t[window]
 
     metrics: dict[str, Any] = {
@@ -609,15 +1129,8 @@ def analyze_log(
         "sample_rate_hz": float(1.0 / np.median(np.diff(t))),
         "window_s": [float(tw[0]), float(tw[-1])],
     }
-    hexapod: _Hexapod | None = None
-    if kind in ("hexapod", "walker"):
-        specific, hexapod = _hexapod(log, streams, t, start, end)
-    elif kind == "leg":
-        specific = _leg_metrics(streams, t, window)
-    else:
-        specific = _joint_metrics(streams, t, window)
-    specific.pop("window_s", None)
-    metrics.update(specific)
+    for part in run.parts:
+        metrics.update(part.metrics(run))
     metrics = gait.to_jsonable(metrics)
     if not write:
         return AnalysisResult(kind, metrics)
@@ -629,119 +1142,28 @@ def analyze_log(
 
     written: list[Path] = []
     if figures and fmts:
-        written = _figures(kind, metrics, streams, t, window, hexapod, out, fmts)
+        written = _figures(run, metrics, out, fmts)
     return AnalysisResult(kind, metrics, written, metrics_path, out)
 
 
 def _figures(
-    kind: str,
-    metrics: Mapping[str, Any],
-    streams: Mapping[str, Stream],
-    t: FloatArray,
-    window: npt.NDArray[np.bool_],
-    hexapod: _Hexapod | None,
-    out: Path,
-    formats: tuple[str, ...],
+    run: _Run, metrics: Mapping[str, Any], out: Path, formats: tuple[str, ...]
 ) -> list[Path]:
-    from musclerun import plots  # matplotlib is loaded only here
-
+    """The figures of the run's parts, in ``FIGURE_ORDER``, as ``out/fig_<name>.<format>``."""
     title = metrics.get("experiment") or Path(str(metrics["log"])).stem
+    figures = sorted(
+        (fig for part in run.parts for fig in part.figures),
+        key=lambda fig: FIGURE_ORDER.index(fig.name),
+    )
     written: list[Path] = []
-    if kind in ("hexapod", "walker"):
-        assert hexapod is not None
-        ga = hexapod.analysis
-        written += plots.leg_angles(
-            t,
-            hexapod.protraction_rad,
-            hexapod.legs,
-            out / "fig_leg_angles",
-            window=window,
-            title=title,
-            formats=formats,
-        )
-        written += plots.footfall(ga, out / "fig_footfall", title=title, formats=formats)
-        written += plots.relative_phase(
-            ga, out / "fig_relative_phase", title=title, formats=formats
-        )
-        written += plots.limit_cycles(
-            hexapod.protraction_rad,
-            hexapod.lift_rad,
-            hexapod.legs,
-            window,
-            out / "fig_limit_cycles",
-            title=title,
-            formats=formats,
-        )
-        if kind == "walker":
-            return written
-        written += plots.r_tri(
-            ga,
-            out / "fig_r_tri",
-            r_tri_mean=metrics.get("r_tri"),
-            title=title,
-            formats=formats,
-        )
-        return written
-    neurons, muscles = streams["/neurons"], streams["/muscles"]
-    written += plots.neuron_portrait(
-        neurons.fields["x"],
-        neurons.fields["b"],
-        neurons.names,
-        window,
-        out / "fig_neuron_portrait",
-        title=title,
-        formats=formats,
-    )
-    angles: dict[str, FloatArray] = {}
-    if kind == "joint":
-        joints = streams["/joints"]
-        angles = {n: joints.fields["position"][:, j] for j, n in enumerate(joints.names)}
-        written += plots.joint_angles(
-            t, angles, window, out / "fig_joint_angle", title=title, formats=formats
-        )
-    else:
-        legs = streams["/legs"]
-        for j, leg in enumerate(legs.names):
-            angles[f"{leg} lift"] = legs.fields["lift"][:, j]
-            angles[f"{leg} swing"] = legs.fields["protraction"][:, j]
-        written += plots.foot_loop(
-            legs.fields["protraction"],
-            legs.fields["lift"],
-            legs.names,
-            window,
-            out / "fig_foot_loop",
-            loop=metrics.get("loop_direction"),
-            title=title,
-            formats=formats,
-        )
-    written += plots.activities(
-        t,
-        neurons.fields["y"],
-        muscles.fields["force"],
-        neurons.names,
-        out / "fig_activities",
-        window=window,
-        angles_rad=angles,
-        title=title,
-        formats=formats,
-    )
+    for fig in figures:
+        written += fig.draw(run, metrics, _Target(out / f"fig_{fig.name}", title, formats))
     return written
 
 
 # --------------------------------------------------------------------------------------------
 # table
 # --------------------------------------------------------------------------------------------
-
-
-def _f(value: Any, spec: str = ".3f") -> str:
-    """A number formatted with ``spec``; '-' for None/NaN; booleans as yes/no."""
-    if value is None:
-        return "-"
-    if isinstance(value, bool):
-        return "yes" if value else "no"
-    if isinstance(value, int | float):
-        return "-" if not math.isfinite(value) else format(value, spec)
-    return str(value)
 
 
 def _header(m: Mapping[str, Any], kind: str) -> list[str]:
@@ -754,117 +1176,9 @@ def _header(m: Mapping[str, Any], kind: str) -> list[str]:
     ]
 
 
-def _antagonist_lines(m: Mapping[str, Any]) -> list[str]:
-    lines = ["antagonists (neuron activities y)   lag[deg]   PLV   |180-|lag||[deg]"]
-    lags = m.get("antagonist_lag_deg") or {}
-    for key, lag in lags.items():
-        lines.append(
-            f"  {key:32s} {_f(lag, '8.1f')}  {_f(m['antagonist_plv'].get(key), '5.2f')}"
-            f"  {_f(m['antagonist_anti_phase_error_deg'].get(key), '8.1f')}"
-        )
-    if not lags:
-        lines.append("  (no antagonist pairs found in the muscle names)")
-    lines.append(
-        f"muscle force: max {_f(m.get('muscle_force_max_N'), '.3g')} N (pull-only: <= 0), "
-        f"strongest pull {_f(m.get('muscle_force_min_N'), '.3g')} N"
-    )
-    return lines
-
-
-def _gait_line(m: Mapping[str, Any]) -> str:
-    label = m.get("gait_label")
-    distance = _f(m.get("template_distance_rad"), ".2f")
-    if label == gait.UNCLASSIFIED and m.get("nearest_template") is None:
-        detail = f"no gait templates for {len(m.get('legs') or [])} legs"
-    elif label == gait.UNCLASSIFIED:
-        detail = (
-            f"nearest {m.get('nearest_template')} at {distance} rad > "
-            f"{_f(m.get('template_label_max_distance_rad'), '.2f')} rad"
-        )
-    else:
-        detail = f"template distance {distance} rad"
-    unreliable = " [UNRELIABLE]" if m.get("stride_metrics_reliable") is False else ""
-    return (
-        f"gait: {label}{unreliable} ({detail}), forward distance "
-        f"{_f(m.get('forward_distance_m'), '.3f')} m"
-    )
-
-
-def _hexapod_table(m: Mapping[str, Any]) -> list[str]:
-    unreliable = m.get("stride_metrics_reliable") is False
-    notes = m.get("stride_metrics_notes") or []
-    lines = [f"WARNING: {note}" for note in notes] if unreliable else []
-    lines.append(_gait_line(m))
-    if "r_tri" in m:
-        lines += [
-            f"R_tri {_f(m.get('r_tri'))}   R_A {_f(m.get('r_a'))}   R_B {_f(m.get('r_b'))}"
-            f"   tripod phase {_f(m.get('tripod_phase_deg'), '.1f')} deg (ideal 180)"
-            + (" [UNRELIABLE]" if unreliable else ""),
-            f"TCS mean {_f(m.get('tcs_mean'))} over {_f(m.get('tcs_steps'), 'd')} steps, "
-            f"{_f(m.get('tcs_qualifying_steps'), 'd')} qualifying (t2 > 0)",
-        ]
-    if "gait_class_fraction" in m:
-        classes = m.get("gait_class_fraction") or {}
-        lines.append(
-            "gait classes: " + "  ".join(f"{k} {_f(v, '.2f')}" for k, v in classes.items())
-        )
-    legs = m.get("legs") or gait.LEGS
-    lines.append(f"leg   stride[Hz]  duty   phase vs {legs[0]}[deg]   PLV")
-    for leg in legs:
-        lines.append(
-            f"{leg:4s}  {_f(m['stride_frequency_hz'].get(leg), '10.3f')}  "
-            f"{_f(m['duty_factor'].get(leg), '4.2f')}   "
-            f"{_f(m['relative_phase_deg'].get(leg), '16.1f')}   "
-            f"{_f(m['plv'].get(leg), '4.2f')}"
-        )
-    lines += [
-        f"speed {_f(m.get('forward_speed_m_per_s'), '.4f')} m/s = "
-        f"{_f(m.get('forward_speed_body_lengths_per_s'), '.3f')} BL/s",
-        f"heading drift {_f(m.get('heading_drift_deg_per_s'), '+.2f')} deg/s, "
-        f"lateral drift {_f(m.get('lateral_drift_m'), '+.4f')} m",
-        f"muscle work {_f(m.get('muscle_work_J'), '.2f')} J, "
-        f"cost of transport {_f(m.get('cost_of_transport'), '.2f')}"
-        + (
-            f" (travel below {_f(m.get('min_travel_m'), '.3f')} m)"
-            if m.get("cost_of_transport") is None
-            else ""
-        ),
-        f"stance from {m.get('stance_source')}, threshold "
-        f"{_f(m.get('contact_threshold_N'), '.3f')} N, contact gaps under "
-        f"{_f(m.get('min_swing_s'), '.3f')} s inside a stance; stride period "
-        f"{_f(m.get('stride_period_s'), '.3f')} s, window {_f(m.get('window_strides'), '.1f')} "
-        f"strides, {_f(m.get('samples_per_stride'), '.0f')} samples per stride",
-    ]
-    return lines
-
-
-def _joint_table(m: Mapping[str, Any]) -> list[str]:
-    lines = ["joint            amplitude[deg]  freq[Hz]  sustained"]
-    for j in m.get("joints") or []:
-        lines.append(
-            f"  {j:14s} {_f(m['joint_amplitude_deg'].get(j), '14.2f')}  "
-            f"{_f(m['joint_frequency_hz'].get(j), '8.3f')}  {_f(m['joint_sustained'].get(j))}"
-        )
-    return lines + _antagonist_lines(m)
-
-
-def _leg_table(m: Mapping[str, Any]) -> list[str]:
-    lines = ["leg    lift[deg]  swing[deg]  f_lift[Hz]  f_swing[Hz]  lag[deg]   PLV  loop"]
-    for leg in m.get("legs") or []:
-        lines.append(
-            f"  {leg:4s} {_f(m['lift_amplitude_deg'].get(leg), '9.2f')}  "
-            f"{_f(m['swing_amplitude_deg'].get(leg), '10.2f')}  "
-            f"{_f(m['lift_frequency_hz'].get(leg), '10.3f')}  "
-            f"{_f(m['swing_frequency_hz'].get(leg), '11.3f')}  "
-            f"{_f(m['lift_swing_lag_deg'].get(leg), '8.1f')}  "
-            f"{_f(m['lift_swing_plv'].get(leg), '4.2f')}  {m['loop_direction'].get(leg)}"
-        )
-    lines.append("  (lag: swing behind lift, positive = swing lags)")
-    return lines + _antagonist_lines(m)
-
-
 def format_table(metrics: Mapping[str, Any], kind: str | None = None) -> str:
-    """A readable multi-line table of the headline numbers of ``metrics``.
+    """A readable multi-line table of the headline numbers of ``metrics``: a header, then
+    the sections of the kind's parts in ``TABLE_ORDER``.
 
     Args:
         metrics: a metrics dict from :func:`analyze_log` (or ``metrics.json``).
@@ -874,11 +1188,8 @@ def format_table(metrics: Mapping[str, Any], kind: str | None = None) -> str:
     k = str(metrics.get("kind")) if kind is None else kind
     if k not in KINDS:
         raise ValueError(f"kind must be one of {list(KINDS)}, got {k!r}")
-    tables = {
-        "hexapod": _hexapod_table,
-        "walker": _hexapod_table,
-        "leg": _leg_table,
-        "joint": _joint_table,
-    }
-    body = tables[k](metrics)
-    return "\n".join(_header(metrics, k) + body)
+    sections = sorted(
+        (s for part in KIND_PARTS[k] for s in part.table),
+        key=lambda s: TABLE_ORDER.index(s.name),
+    )
+    return "\n".join(_header(metrics, k) + [line for s in sections for line in s.lines(metrics)])
