@@ -5,7 +5,7 @@ PY := $(VENV)/bin/python
 MR := $(VENV)/bin/musclerun
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: venv test test-fast lint format reproduce-figure figure-arm figures results mutation bench study-single-joint study-hexapod clean
+.PHONY: venv test test-fast lint format reproduce-figure figure-arm figure-quadruped figures results mutation bench study-single-joint study-hexapod clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -55,12 +55,21 @@ figure-arm: $(STAMP)
 	$(MR) simulate experiments/arm.yaml -o out/arm.mcap -q
 	$(MR) analyze out/arm.mcap -o figures/arm
 
+## figure-quadruped: the quadruped's trot (experiments/quadruped_trot.yaml, seed 0): legs, footfalls, phases
+figure-quadruped: $(STAMP)
+	$(MR) simulate experiments/quadruped_trot.yaml -o out/quadruped_trot.mcap -q
+	$(MR) analyze out/quadruped_trot.mcap -o figures/quadruped
+
 ## figures: every committed figure from fresh runs (the paper's figure, video, regime maps)
-figures: reproduce-figure figure-arm study-single-joint study-hexapod
+figures: reproduce-figure figure-arm figure-quadruped study-single-joint study-hexapod
 
 ## results: the README's results tables and headline numbers from fresh runs
 results: $(STAMP)
 	$(PY) studies/results.py --readme README.md --json figures/results.json
+
+## searches: the worked examples of musclerun optimize (README 'Searching for parameters')
+searches: $(STAMP)
+	$(PY) studies/searches.py
 
 ## mutation: break the science core on purpose (studies/mutation.py) and list what no test catches
 mutation: $(STAMP)

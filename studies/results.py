@@ -106,7 +106,13 @@ def measure_one(task: tuple[str, int, tuple[str, ...]]) -> dict[str, Any]:
 
     experiment, seed, sets = task
     with tempfile.TemporaryDirectory() as tmp:
-        run = load_run(EXPERIMENTS / experiment, list(sets), seed=seed)
+        real = [s for s in sets if not s.startswith(VARIANT)]
+        for s in sets:
+            if s.startswith(VARIANT):  # a model variant this script builds (not a --set)
+                model = Path(tmp) / "model.xml"
+                model.write_text(quadruped_sole_variant(float(s[len(VARIANT) :])))
+                real.append(f"model={model}")
+        run = load_run(EXPERIMENTS / experiment, real, seed=seed)
         log = Path(tmp) / "log.mcap"
         simulate(run, log)
         with warnings.catch_warnings():
@@ -316,6 +322,144 @@ def _study_base(name: str) -> Any:
     return expand_base(EXPERIMENTS / name)
 
 
+# --------------------------------------------------------------------------- the quadruped
+
+QUADRUPED_SEEDS = tuple(range(5))
+QUADRUPED = (
+    Row("`quadruped_trot.yaml`", "quadruped_trot.yaml", QUADRUPED_SEEDS),
+    Row("`quadruped_no_interleg.yaml` (betas 0)", "quadruped_no_interleg.yaml", QUADRUPED_SEEDS),
+    Row("`quadruped_no_feedback.yaml` (w_s = 0)", "quadruped_no_feedback.yaml", QUADRUPED_SEEDS),
+)
+QUADRUPED_MODEL = ROOT / "models" / "quadruped.xml"
+# An override of a model variant that measure_one builds from models/quadruped.xml (not a
+# key of the experiment schema): the feet with another sole half-length [m], 0 = a sphere.
+VARIANT = "variant:sole_half_length_m="
+SOLE_HALF_LENGTHS_MM = (0, 15, 20, 25, 30, 35, 40)
+MODEL_SOLE_HALF_LENGTH_MM = 35
+_SOLE = re.compile(r'type="capsule" fromto="-0\.035 (-?0\.05) -0\.07 0\.035 \1 -0\.07"')
+
+
+def quadruped_sole_variant(half_length_m: float) -> str:
+    """models/quadruped.xml with every foot's sole (geom and touch site) of another half
+    length along x; 0 gives the hexapod's feet (a 10 mm sphere, a 12.5 mm touch site)."""
+    text = QUADRUPED_MODEL.read_text()
+    if len(_SOLE.findall(text)) != 8:  # four foot geoms, four touch sites
+        raise ValueError(f"{QUADRUPED_MODEL}: the four feet are not the 35 mm soles expected")
+    if half_length_m == 0.0:
+        return _SOLE.sub(lambda m: f'type="sphere" pos="0 {m.group(1)} -0.07"', text)
+    h = f"{half_length_m:.4g}"
+    return _SOLE.sub(
+        lambda m: f'type="capsule" fromto="-{h} {m.group(1)} -0.07 {h} {m.group(1)} -0.07"', text
+    )
+
+
+def sole_rows() -> tuple[Row, ...]:
+    """quadruped_trot.yaml on each sole half-length (the model's own without a variant)."""
+    return tuple(
+        Row(
+            f"{mm}"
+            + (" (sphere, the hexapod's foot)" if mm == 0 else "")
+            + (" (models/quadruped.xml)" if mm == MODEL_SOLE_HALF_LENGTH_MM else ""),
+            "quadruped_trot.yaml",
+            QUADRUPED_SEEDS,
+            () if mm == MODEL_SOLE_HALF_LENGTH_MM else (f"{VARIANT}{mm / 1000!r}",),
+        )
+        for mm in SOLE_HALF_LENGTHS_MM
+    )
+
+
+def _fmt(v: float, spec: str) -> str:
+    text = format(v, spec)
+    return text[1:] if text.startswith("-") and float(text) == 0.0 else text  # no "-0.000"
+
+
+def _span(values: Sequence[float | None], spec: str) -> str:
+    """'min to max' of the defined values (one value when they round alike), with how many
+    are undefined; '-' when none is defined."""
+    defined = [v for v in values if v is not None]
+    if not defined:
+        return "-"
+    lo, hi = _fmt(min(defined), spec), _fmt(max(defined), spec)
+    undefined = len(values) - len(defined)
+    span = lo if lo == hi else f"{lo} to {hi}"
+    return span + (f" ({undefined} of {len(values)} undefined)" if undefined else "")
+
+
+def _per_seed(values: Sequence[float | None], spec: str) -> str:
+    """One value per seed in seed order ('-' undefined), or one value when all are alike."""
+    text = ["-" if v is None else _fmt(v, spec) for v in values]
+    return text[0] if len(set(text)) == 1 else ", ".join(text)
+
+
+def _leg_values(
+    ms: Sequence[Mapping[str, Any]], key: str, legs: Sequence[str] | None = None
+) -> list[float | None]:
+    """A per-leg metric over every seed and leg (all legs of the run unless named)."""
+    out: list[float | None] = []
+    for m in ms:
+        per_leg = m.get(key) or {}
+        for leg in legs if legs is not None else m.get("legs", []):
+            v = per_leg.get(leg)
+            out.append(None if v is None or math.isnan(float(v)) else float(v))
+    return out
+
+
+def _plv_legs(ms: Sequence[Mapping[str, Any]]) -> list[str]:
+    """The legs whose PLV is measured against the reference leg (the first, PLV 1 itself)."""
+    return list(ms[0].get("legs", []))[1:]
+
+
+def quadruped_table(measured: Mapping[Any, Mapping[str, Any]]) -> str:
+    head = (
+        "| experiment | seeds | gait label | template distance [rad] | duty factor "
+        "| PLV vs LF | stride frequency [Hz] | speed [body lengths/s] | heading change [deg] "
+        "| cost of transport |\n|---|---|---|---|---|---|---|---|---|---|\n"
+    )
+    lines = []
+    for n, row in enumerate(QUADRUPED):
+        ms = [measured[(row.experiment, s, row.sets)] for s in row.seeds]
+        if n == 0:  # the trot: ranges over the seeds
+            labels, scalar = _labels(ms, False), _span
+        else:  # the controls: seed by seed
+            labels = _labels(ms, len({str(m.get("gait_label")) for m in ms}) > 1)
+            scalar = _per_seed
+        lines.append(
+            f"| {row.label} | {_seeds(row.seeds)} | {labels} "
+            f"| {scalar(_values(ms, 'template_distance_rad'), '.3f')} "
+            f"| {_span(_leg_values(ms, 'duty_factor'), '.2f')} "
+            f"| {_span(_leg_values(ms, 'plv', _plv_legs(ms)), '.2f')} "
+            f"| {_span(_leg_values(ms, 'stride_frequency_hz'), '.2f')} "
+            f"| {scalar(_values(ms, 'forward_speed_body_lengths_per_s'), '.3f')} "
+            f"| {scalar(_values(ms, 'heading_change_deg'), '.0f')} "
+            f"| {scalar(_values(ms, 'cost_of_transport'), '.1f')} |"
+        )
+    return head + "\n".join(lines) + "\n"
+
+
+def sole_table(measured: Mapping[Any, Mapping[str, Any]]) -> str:
+    head = (
+        "| half sole length [mm] | seeds | gait label | duty factor fore (LF, RF) "
+        "| duty factor hind (LH, RH) | PLV vs LF: RF | PLV vs LF: LH, RH "
+        "| speed [body lengths/s] |\n|---|---|---|---|---|---|---|---|\n"
+    )
+    lines = []
+    for row in sole_rows():
+        ms = [measured[(row.experiment, s, row.sets)] for s in row.seeds]
+        lines.append(
+            f"| {row.label} | {_seeds(row.seeds)} | {_labels(ms, False)} "
+            f"| {_span(_leg_values(ms, 'duty_factor', ('LF', 'RF')), '.2f')} "
+            f"| {_span(_leg_values(ms, 'duty_factor', ('LH', 'RH')), '.2f')} "
+            f"| {_span(_leg_values(ms, 'plv', ('RF',)), '.2f')} "
+            f"| {_span(_leg_values(ms, 'plv', ('LH', 'RH')), '.2f')} "
+            f"| {_span(_values(ms, 'forward_speed_body_lengths_per_s'), '.3f')} |"
+        )
+    return head + "\n".join(lines) + "\n"
+
+
+def quadruped_rows() -> tuple[Row, ...]:
+    return QUADRUPED + sole_rows()
+
+
 # --------------------------------------------------------------------------- a session
 
 SESSION = (
@@ -352,10 +496,19 @@ def without_wall_times(text: str) -> str:
 
 
 def all_rows() -> tuple[Row, ...]:
-    return ROBUSTNESS + sensitivity_rows()
+    return ROBUSTNESS + sensitivity_rows() + quadruped_rows()
 
 
-BLOCKS = ("robustness", "sensitivity", "headline", "coupling-map", "single-joint-onset", "session")
+BLOCKS = (
+    "robustness",
+    "sensitivity",
+    "headline",
+    "coupling-map",
+    "single-joint-onset",
+    "session",
+    "quadruped",
+    "quadruped-sole",
+)
 
 
 def blocks(measured: Mapping[Any, Mapping[str, Any]], studies: Mapping[str, Any]) -> dict[str, str]:
@@ -367,6 +520,8 @@ def blocks(measured: Mapping[Any, Mapping[str, Any]], studies: Mapping[str, Any]
         "coupling-map": coupling_table(*studies[HEXAPOD_STUDY]),
         "single-joint-onset": onset_table(*studies[SINGLE_JOINT_STUDY]),
         "session": session(),
+        "quadruped": quadruped_table(measured),
+        "quadruped-sole": sole_table(measured),
     }
 
 

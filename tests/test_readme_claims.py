@@ -9,6 +9,7 @@ import sys
 from pathlib import Path
 from types import ModuleType
 
+import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -61,6 +62,61 @@ def test_readme_results_are_what_the_code_computes() -> None:
         w_s, onset, estimate, _ = (c.strip() for c in line.strip("|").split("|"))
         assert onset != "-", f"w_s {w_s}: the joint never oscillates on the grid"
         assert abs(float(onset) - float(estimate)) <= 0.1 + 1e-9, line
+
+
+def test_readme_quadruped_table_is_what_the_code_computes() -> None:
+    """The quadruped's table (15 runs of 30 s, about 10 s on 2 cores) from fresh runs; the
+    sole variants' table is re-measured with every other block in the slow test above."""
+    results = _results()
+    measured = results.measure(results.QUADRUPED)
+    readme_block = results.read_block(README.read_text(), "quadruped")
+    content = results.quadruped_table(measured)
+    assert readme_block == content, (
+        f"README block 'quadruped' is stale: run 'make results'\n--- README\n"
+        f"{readme_block}--- now\n{content}"
+    )
+    # what the prose says of the controls and of the trot
+    trot = [measured[("quadruped_trot.yaml", s, ())] for s in results.QUADRUPED_SEEDS]
+    assert all(m["gait_label"] == "trot" for m in trot)
+    for s in results.QUADRUPED_SEEDS:
+        no_interleg = measured[("quadruped_no_interleg.yaml", s, ())]
+        assert no_interleg["forward_speed_body_lengths_per_s"] < 0.1  # "turns instead of walking"
+        assert abs(no_interleg["heading_change_deg"]) > 90.0
+        no_feedback = measured[("quadruped_no_feedback.yaml", s, ())]
+        assert no_feedback["gait_label"] == "none"  # "nothing moves"
+
+
+def test_readme_quadruped_facts() -> None:
+    """The computed facts of the quadruped's prose: mass, sole, couplings, attractoring."""
+    import xml.etree.ElementTree as ET
+
+    from musclerun.body import Body
+    from musclerun.config import load_experiment
+    from musclerun.expand import resolve
+    from musclerun.neuron import hopf_margin
+
+    text = " ".join(README.read_text().split())
+    section = text[text.index("## A quadruped") : text.index("## Sweeps and regime maps")]
+    model = ROOT / "models" / "quadruped.xml"
+    body = Body(model)
+    assert f"total mass {body.mass_kg:.3f} kg" in section
+    feet = [g for g in ET.parse(model).iter("geom") if g.get("name", "").endswith("_foot_geom")]
+    assert len(feet) == 4
+    for foot in feet:
+        x0, y0, z0, x1, y1, z1 = (float(v) for v in foot.get("fromto", "").split())
+        radius = float(foot.get("size", ""))
+        assert foot.get("type") == "capsule" and (y0, z0) == (y1, z1) and x0 == -x1
+        half_mm, radius_mm = x1 * 1000, radius * 1000
+        assert f"a capsule of radius {radius_mm:g} mm along x over +-{half_mm:g} mm" in section
+        assert f"({2 * (half_mm + radius_mm):g} mm long, {2 * radius_mm:g} mm wide)" in section
+    trot = load_experiment(ROOT / "experiments" / "quadruped_trot.yaml")
+    hexapod = load_experiment(ROOT / "experiments" / "hexapod_tripod.yaml")
+    assert trot.neuron == hexapod.neuron and trot.muscle == hexapod.muscle
+    assert trot.coupling.alpha == hexapod.coupling.alpha
+    groups = {g.name: g.beta for g in trot.coupling.groups}
+    assert f"(beta {groups['ipsilateral']:g} and {groups['contralateral']:g}," in section
+    assert groups == {g.name: g.beta for g in hexapod.coupling.groups}
+    assert np.all(hopf_margin(resolve(trot).neuron) > 0)  # "every isolated neuron is attractoring"
 
 
 # What a pointer out of the repository looks like: a temporary or machine path, or the
