@@ -43,6 +43,7 @@ from musclerun.errors import ModelError
 
 FloatArray = NDArray[np.float64]
 LEG_ORDER = ("L1", "L2", "L3", "R1", "R2", "R3")
+OBSTACLE_PREFIX = "musclerun_obstacle_"  # geoms musclerun.world adds
 SWEEP_POINTS = 41
 
 
@@ -285,6 +286,7 @@ class Body:
         )
         if not np.isfinite(self.body_length_m) and self.torso_id is not None:
             self.body_length_m = self._torso_length_x()
+        self._find_obstacles()
 
     def _map_legs(self, cfg: BodyConfig) -> None:
         """Legs, their joints (with signs), feet and muscles from ``body.legs``."""
@@ -340,6 +342,50 @@ class Body:
         self.swing_sign = None if all(v == 1.0 for v in swing_sign) else np.array(swing_sign)
         self.foot_names = names
         self.foot_sensor_adr = np.array(adr, dtype=int)
+
+    def _find_obstacles(self) -> None:
+        """Obstacles of a built world (``musclerun_obstacle_<i>`` geoms, musclerun.world) and
+        the robot's geoms (those of the free body's subtree), for the contact readouts."""
+        m = self.model
+        self.obstacle_names: list[str] = []
+        self.obstacle_geoms: list[int] = []
+        for g in range(m.ngeom):
+            name = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) or ""
+            if name.startswith(OBSTACLE_PREFIX):
+                self.obstacle_names.append(name)
+                self.obstacle_geoms.append(g)
+        robot = np.zeros(m.nbody, dtype=bool)
+        if self.root_id is not None:
+            for b in range(m.nbody):
+                a = b
+                while a > 0 and a != self.root_id:
+                    a = int(m.body_parentid[a])
+                robot[b] = a == self.root_id
+        self._robot_geom = robot[np.asarray(m.geom_bodyid)]
+
+    def obstacle_forces(self) -> FloatArray:
+        """Normal force of the robot's contacts with each obstacle [N], shape (n_obstacles,)."""
+        forces = np.zeros(len(self.obstacle_geoms))
+        if not self.obstacle_geoms:
+            return forces
+        m, d = self.model, self.data
+        index = {g: i for i, g in enumerate(self.obstacle_geoms)}
+        f6 = np.zeros(6)
+        for c in range(d.ncon):
+            con = d.contact[c]
+            g1, g2 = int(con.geom1), int(con.geom2)
+            i = index.get(g1, index.get(g2))
+            other = g2 if g1 in index else g1
+            if i is None or not self._robot_geom[other]:
+                continue
+            mujoco.mj_contactForce(m, d, c, f6)
+            forces[i] += float(f6[0])
+        return forces
+
+    def obstacle_positions(self) -> FloatArray:
+        """Centre of each obstacle in the world [m], shape (3 * n_obstacles,): x, y, z of
+        the first, then of the second, ..."""
+        return np.asarray(self.data.geom_xpos[self.obstacle_geoms]).ravel()
 
     def leg_muscle(self, leg: str, role: str) -> str:
         """The muscle of ``leg`` with ``role`` (e.g. ``up``): from ``body.legs`` or
@@ -447,6 +493,16 @@ class Body:
                 lengths.append(d.ten_length[self.tendon_ids[k]])
             s_min[k], s_max[k] = min(lengths), max(lengths)
         return s_min, s_max
+
+    def moment_arms(self) -> FloatArray:
+        """ds/dq of each muscle at the reference pose ``qpos0``, shape (n_muscles, nv): which
+        degrees of freedom a muscle moves (the state is reset afterwards)."""
+        m, d = self.model, self.data
+        d.qpos[:] = m.qpos0
+        mujoco.mj_fwdPosition(m, d)
+        jac = self._tendon_jacobian()
+        mujoco.mj_resetData(m, d)
+        return jac
 
     def effective_mass(self) -> FloatArray:
         """Effective mass of each muscle's degree of freedom at qpos0 [kg], shape (n_muscles,).

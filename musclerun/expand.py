@@ -15,10 +15,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from musclerun.body import Body, ModelSource, MuscleSetup
+from musclerun.body import Body, ModelSource, MuscleSetup, load_model, with_muscle_actuators
 from musclerun.config import Experiment, RangeOrValue
 from musclerun.errors import ConfigError, ModelError
 from musclerun.neuron import NeuronParams
+from musclerun.world import WorldInfo
 
 FloatArray = NDArray[np.float64]
 NEURON_KEYS = ("tau_x_s", "tau_b_s", "a", "w_s", "w_y", "y_b")
@@ -42,6 +43,7 @@ class ResolvedRun:
     b0: FloatArray
     run_id: str = "run"
     overrides: dict[str, Any] = field(default_factory=dict)
+    world: WorldInfo | None = None  # what the environment built (musclerun.world)
 
     @property
     def muscle_names(self) -> list[str]:
@@ -175,11 +177,19 @@ def resolve(
     ``model`` is the model to compile instead of the file ``exp.model`` (a rerun passes the
     ``model.xml`` and assets its log carries); ``run.model`` is what the run compiled.
     """
+    from musclerun.events import Schedule
+    from musclerun.world import build_world, needs_building, world_info
+
     source = str(source)
     try:
+        if model is None and needs_building(exp.environment):
+            built, _ = with_muscle_actuators(*load_model(exp.model), exp.body.muscles, exp.model)
+            model = build_world(built, exp.environment, exp.seed, source, exp.body.torso)
         body = Body(exp.model, model, exp.body)
     except ModelError as err:
         raise ConfigError(f"{source}: model: {err}") from None
+    world = world_info(body.model, exp.environment, exp.seed)
+    Schedule.of(exp.environment, body, exp.control_dt_s, source)  # checks legs and torso
     names = body.muscle_names
     neuron = neuron_params(exp, names, source)
     s_min, s_max = body.length_range()
@@ -202,4 +212,5 @@ def resolve(
         effective_mass_kg=m_eff,
         x0=x0,
         b0=b0,
+        world=world,
     )

@@ -24,6 +24,7 @@ import numpy as np
 import musclerun
 from musclerun.body import Body
 from musclerun.errors import SimulationUnstable
+from musclerun.events import EVENTS_RECORD, Schedule
 from musclerun.expand import ResolvedRun
 from musclerun.interrupt import stop_on_signals
 from musclerun.neuron import NeuronController
@@ -32,6 +33,7 @@ from musclerun.record import LogWriter
 from musclerun.scene import open_scene
 from musclerun.streams import Sampler, stream_specs
 
+ENVIRONMENT_RECORD = "musclerun.environment"  # the environment as run, and what was built
 CHECK_INTERVAL_S = 0.05  # how often the state is checked for NaN and MuJoCo warnings [s]
 
 
@@ -88,6 +90,12 @@ def _open_log(run: ResolvedRun, path: Path) -> LogWriter:
             "torso": body.torso_name or "",
         },
     )
+    env = run.experiment.environment
+    world = run.world.as_dict() if run.world is not None else {}
+    writer.add_metadata(
+        ENVIRONMENT_RECORD,
+        {"json": json.dumps({"environment": env.model_dump(mode="json"), "world": world})},
+    )
     for name, data, media_type in attachments(run):
         writer.add_attachment(name, data, media_type)
     return writer
@@ -122,6 +130,10 @@ def simulate(
     report_every = max(1, n_control // 100)
     check_every = max(1, int(round(CHECK_INTERVAL_S / exp.control_dt_s)))
     sampler = Sampler(body, ctrl, writer) if writer is not None else None
+    schedule = Schedule.of(exp.environment, body, exp.control_dt_s, run.source)
+    if writer is not None:
+        schedule.open_log(writer)
+    events = schedule if schedule.events else None
     status, message, steps, sim_t = "completed", "", 0, 0.0
     # Foxglove 3D scene (musclerun.scene): /scene once, /tf at log.scene_rate_hz
     scene_rate = exp.log.scene_rate_hz if body.torso_id is not None else 0.0  # free body only
@@ -131,6 +143,8 @@ def simulate(
     try:
         with stop_on_signals() as stop, _capture_mujoco_warnings() as mj_warnings:
             for k in range(n_control):
+                if events is not None:
+                    events.apply(k, k * exp.control_dt_s)  # pushes and damage due now
                 mujoco.mj_step1(m, d)
                 if scene is not None and k % scene.every == 0:
                     scene.record(d)  # body poses of this instant (kinematics of mj_step1)
@@ -172,6 +186,8 @@ def simulate(
         if writer is not None:
             if scene is not None:
                 scene.flush()  # the last /tf samples
+            if events is not None:
+                writer.add_metadata(EVENTS_RECORD, events.record())
             writer.add_metadata(
                 "musclerun.run",
                 {
@@ -183,6 +199,7 @@ def simulate(
             )
             writer.close()
             nbytes = path.stat().st_size if path is not None else 0
+        schedule.restore()  # the model as resolved, for another simulate() of this run
     if progress is not None:
         progress(sim_t)
     result = RunResult(status, steps, sim_t, wall, path, nbytes, message)

@@ -3,7 +3,8 @@
 This is the one description of the log format (the README's "Log format" lists the same
 topics for readers). The body decides which topics exist: a topic is logged when the body
 part it describes is there (``/joints`` with hinge or slide joints, ``/legs`` with legs,
-``/body`` with a torso, ``/contacts`` with feet; ``/neurons`` and ``/muscles`` always).
+``/body`` with a torso, ``/contacts`` with feet, ``/obstacles`` in a world with obstacles
+(musclerun.world); ``/neurons`` and ``/muscles`` always).
 
 A *sample* is a mapping from quantity names (:data:`QUANTITIES`) to arrays: the step loop
 fills it from the body's named readouts (:class:`Sampler`), a batched stepper from its own
@@ -38,9 +39,10 @@ class Topic:
     Attributes:
         topic, schema: MCAP topic and ROS 2 message type.
         part: the body part whose element names the message carries: ``"muscles"``,
-            ``"joints"``, ``"legs"``, ``"torso"`` or ``"feet"``.
+            ``"joints"``, ``"legs"``, ``"torso"``, ``"feet"`` or ``"obstacles"``.
         fields: ``(field name, quantity, unit or None)`` in message order.
-        width: elements per field; None: one per element of ``part``.
+        width: elements per field; None: one per element of ``part`` (three, x y z, for
+            the ``obstacle_position`` quantity).
     """
 
     topic: str
@@ -54,7 +56,9 @@ class Topic:
         return tuple(q for _, q, _ in self.fields)
 
     def spec(self, names: Sequence[str]) -> StreamSpec:
-        widths = self.width or (len(names),) * len(self.fields)
+        widths = self.width or tuple(
+            len(names) * (3 if q == "obstacle_position" else 1) for _, q, _ in self.fields
+        )
         return StreamSpec(
             self.topic,
             self.schema,
@@ -106,10 +110,17 @@ TOPICS: tuple[Topic, ...] = (
         width=(3, 4),
     ),
     Topic("/contacts", "musclerun/msg/Contacts", "feet", (("normal_force", "foot_force", "N"),)),
+    Topic(
+        "/obstacles",
+        "musclerun/msg/Obstacles",
+        "obstacles",
+        (("contact_force", "obstacle_force", "N"), ("position", "obstacle_position", "m")),
+        width=None,
+    ),
 )
 
 QUANTITIES: tuple[str, ...] = tuple(q for t in TOPICS for q in t.quantities)
-APPLIED: frozenset[str] = frozenset({"force", "foot_force"})  # computed by mj_step2
+APPLIED: frozenset[str] = frozenset({"force", "foot_force", "obstacle_force"})  # by mj_step2
 
 
 def part_names(body: Body) -> dict[str, list[str]]:
@@ -120,6 +131,7 @@ def part_names(body: Body) -> dict[str, list[str]]:
         "legs": list(body.legs),
         "torso": [] if body.torso_name is None else [body.torso_name],
         "feet": list(body.foot_names),
+        "obstacles": list(body.obstacle_names),
     }
 
 
@@ -162,9 +174,11 @@ class Sampler:
             "lift": body.lift,
             "torso_position": body.torso_position,
             "torso_quat": body.torso_quat,
+            "obstacle_position": body.obstacle_positions,
         }
         self.readouts = {q: f for q, f in readouts.items() if q in has}
         self.has_feet = "foot_force" in has
+        self.has_obstacles = "obstacle_force" in has
         self.sample: dict[str, npt.ArrayLike] = {}
         self.t_ns = 0
 
@@ -185,4 +199,6 @@ class Sampler:
         s["force"] = self.body.muscle_forces()
         if self.has_feet:
             s["foot_force"] = self.body.foot_forces()
+        if self.has_obstacles:
+            s["obstacle_force"] = self.body.obstacle_forces()
         write_topics(self.writer, self.applied, self.t_ns, s)

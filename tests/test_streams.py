@@ -30,7 +30,7 @@ def test_the_readme_log_table_is_the_layout() -> None:
     rows = {}
     for line in text.splitlines():
         m = re.match(r"\| `(/[a-z]+)` \| (.*?) \|", line)
-        if m and m.group(1) not in ("/scene", "/tf"):
+        if m and m.group(1) not in ("/scene", "/tf", "/events"):  # protobuf channels
             rows[m.group(1)] = re.findall(r"`([a-z_]+)`", m.group(2))
     assert list(rows) == [t.topic for t in TOPICS]
     for t in TOPICS:

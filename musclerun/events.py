@@ -1,0 +1,237 @@
+"""Scheduled events of a run: pushes on the torso and the loss of legs, and their log.
+
+:class:`Schedule` is made from the experiment's ``environment`` and the body (leg, torso,
+muscle and geom names are checked here: an unknown leg is a ConfigError naming the valid
+ones). The step loop calls :meth:`Schedule.apply` at the start of every control period;
+an event starts at the first control period at or after its ``time_s``.
+
+- A push sets ``xfrc_applied`` of the torso (a force at its centre of mass) to
+  ``impulse / (n * control_period)`` for ``n = max(1, round(duration_s /
+  control_period))`` control periods, so the impulse is exact; then clears it.
+- ``amputate``: the lower leg (the body the leg's lift joint moves, and everything below
+  it, the foot included) stops colliding (``contype = conaffinity = 0``), becomes
+  invisible and nearly massless (``AMPUTATED_MASS_KG`` and a matching inertia: a body
+  with joints needs some), and the leg's muscles stop pulling (their actuators' gain and
+  bias set to 0). ``paralyse``: only the muscles. A leg's muscles are those whose tendons
+  move its lift or swing joint. Neurons keep running: they are never told.
+
+Every event is written, as it happens, to the topic ``/events`` (``foxglove.Log``, shown by
+Foxglove's Log panel) and listed in the metadata record ``musclerun.events`` (JSON: time,
+kind and details of each, with the push forces and durations as applied).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import mujoco
+import numpy as np
+
+from musclerun.config import EnvironmentConfig
+from musclerun.errors import ConfigError
+
+if TYPE_CHECKING:
+    from musclerun.body import Body
+    from musclerun.record import LogWriter
+
+EVENTS_TOPIC = "/events"
+EVENTS_RECORD = "musclerun.events"
+AMPUTATED_MASS_KG = 1e-6
+_INTERNAL = ("geoms", "bodies", "actuators")  # model ids: not part of the record
+
+
+@dataclass
+class Event:
+    """One scheduled event (see the module docstring)."""
+
+    time_s: float
+    kind: str  # push | amputate | paralyse
+    detail: dict[str, Any]
+    started: bool = False
+    ended: bool = False
+    start_k: int = 0
+    end_k: int = 0
+
+
+@dataclass
+class Schedule:
+    """The events of one run, applied to the body's ``model``/``data`` as time passes."""
+
+    body: Body
+    control_dt_s: float
+    events: list[Event] = field(default_factory=list)
+    writer: LogWriter | None = None
+    _channel: int | None = None
+    _log: Any = None
+    _saved: dict[str, np.ndarray] = field(default_factory=dict)
+
+    @classmethod
+    def of(cls, env: EnvironmentConfig, body: Body, control_dt_s: float, label: str) -> Schedule:
+        """The schedule of an experiment; ConfigError names a leg the body lacks."""
+        sched = cls(body, control_dt_s)
+        if (env.pushes or env.damage) and body.torso_id is None and env.pushes:
+            raise ConfigError(
+                f"{label}: environment.pushes: the robot has no torso (a body with a free "
+                "joint, or body.torso) to push"
+            )
+        for p in env.pushes:
+            n = max(1, int(round(p.duration_s / control_dt_s)))
+            force = [float(v) / (n * control_dt_s) for v in p.impulse_N_s]
+            sched.events.append(
+                Event(
+                    p.time_s,
+                    "push",
+                    {
+                        "impulse_N_s": [float(v) for v in p.impulse_N_s],
+                        "force_N": force,
+                        "duration_s": n * control_dt_s,
+                        "periods": n,
+                    },
+                )
+            )
+        for i, d in enumerate(env.damage):
+            if d.leg not in body.legs:
+                valid = ", ".join(body.legs) or "none (the robot has no legs)"
+                raise ConfigError(
+                    f"{label}: environment.damage.{i}.leg: no leg '{d.leg}'; legs: {valid}"
+                )
+            sched.events.append(Event(d.time_s, d.kind, {"leg": d.leg, **leg_parts(body, d.leg)}))
+        sched.events.sort(key=lambda e: (e.time_s, e.kind))
+        return sched
+
+    def open_log(self, writer: LogWriter) -> None:
+        """Register ``/events`` on the log (call before the run starts)."""
+        if not self.events:
+            return
+        from foxglove_schemas_protobuf.Log_pb2 import Log
+
+        from musclerun.scene import file_descriptor_set
+
+        self.writer, self._log = writer, Log
+        self._channel = writer.add_raw_channel(
+            EVENTS_TOPIC, Log.DESCRIPTOR.full_name, "protobuf", file_descriptor_set(Log), "protobuf"
+        )
+
+    def apply(self, k: int, time_s: float) -> None:
+        """Start and end the events due at control period ``k`` (simulated time ``time_s``)."""
+        for e in self.events:
+            if not e.started and time_s >= e.time_s - 1e-9:
+                e.started, e.start_k = True, k
+                self._start(e, time_s)
+            if (
+                e.kind == "push"
+                and e.started
+                and not e.ended
+                and k >= e.start_k + e.detail["periods"]
+            ):
+                e.ended, e.end_k = True, k
+                self.body.data.xfrc_applied[self.body.torso_id, :3] = 0.0
+
+    @property
+    def pending(self) -> bool:
+        return any(not e.started or (e.kind == "push" and not e.ended) for e in self.events)
+
+    def _save(self) -> None:
+        m = self.body.model
+        if not self._saved:
+            for name in (
+                "actuator_gainprm",
+                "actuator_biasprm",
+                "geom_contype",
+                "geom_conaffinity",
+                "geom_rgba",
+                "body_mass",
+                "body_inertia",
+            ):
+                self._saved[name] = np.array(getattr(m, name))
+
+    def restore(self) -> None:
+        """Undo what the events changed in the model, and clear the push force (so that the
+        body can be simulated again from the start)."""
+        m = self.body.model
+        for name, values in self._saved.items():
+            getattr(m, name)[...] = values
+        self._saved = {}
+        if self.body.torso_id is not None:
+            self.body.data.xfrc_applied[self.body.torso_id, :] = 0.0
+        for e in self.events:
+            e.started = e.ended = False
+
+    def _start(self, e: Event, time_s: float) -> None:
+        body, m = self.body, self.body.model
+        self._save()
+        if e.kind == "push":
+            body.data.xfrc_applied[body.torso_id, :3] = e.detail["force_N"]
+            text = (
+                f"push {e.detail['impulse_N_s']} N s on the torso for {e.detail['duration_s']:g} s"
+            )
+        else:
+            for a in e.detail["actuators"]:
+                m.actuator_gainprm[a, :] = 0.0
+                m.actuator_biasprm[a, :] = 0.0
+            if e.kind == "amputate":
+                for g in e.detail["geoms"]:
+                    m.geom_contype[g] = 0
+                    m.geom_conaffinity[g] = 0
+                    m.geom_rgba[g, 3] = 0.0
+                for b in e.detail["bodies"]:
+                    m.body_mass[b] = AMPUTATED_MASS_KG
+                    m.body_inertia[b] = AMPUTATED_MASS_KG * 1e-4
+            text = f"{e.kind} leg {e.detail['leg']} ({', '.join(e.detail['muscles'])} off)"
+        e.detail["applied_at_s"] = time_s
+        self._write(time_s, text)
+
+    def _write(self, time_s: float, text: str) -> None:
+        if self._channel is None or self.writer is None:
+            return
+        msg = self._log()
+        t_ns = int(round(time_s * 1e9))
+        msg.timestamp.seconds, msg.timestamp.nanos = divmod(t_ns, 1_000_000_000)
+        msg.level = self._log.WARNING
+        msg.message = text
+        msg.name = "musclerun.environment"
+        self.writer.write_raw(self._channel, t_ns, msg.SerializeToString())
+
+    def record(self) -> dict[str, str]:
+        """The ``musclerun.events`` metadata record: every event as scheduled and applied."""
+        rows = []
+        for e in self.events:
+            detail = {
+                k: v for k, v in e.detail.items() if k not in ("geoms", "bodies", "actuators")
+            }
+            rows.append({"time_s": e.time_s, "kind": e.kind, "applied": e.started, **detail})
+        return {"json": json.dumps(rows, allow_nan=False)}
+
+
+def leg_parts(body: Body, leg: str) -> dict[str, Any]:
+    """What losing ``leg`` touches: its muscles (names, actuator ids), and the bodies and
+    geoms of its lower leg (the lift joint's body and its descendants)."""
+    m = body.model
+    i = body.legs.index(leg)
+    lift_qpos = int(body.lift_qpos[i])
+    swing_qpos = int(body.swing_qpos[i])
+    lift_joint = next(j for j in range(m.njnt) if int(m.jnt_qposadr[j]) == lift_qpos)
+    swing_joint = next(j for j in range(m.njnt) if int(m.jnt_qposadr[j]) == swing_qpos)
+    dofs = [int(m.jnt_dofadr[lift_joint]), int(m.jnt_dofadr[swing_joint])]
+    arms = body.moment_arms()
+    muscles = [k for k in range(len(body.muscle_names)) if np.any(np.abs(arms[k, dofs]) > 1e-9)]
+    top = int(m.jnt_bodyid[lift_joint])
+    bodies = [b for b in range(m.nbody) if _descends(m, b, top)]
+    geoms = [g for g in range(m.ngeom) if int(m.geom_bodyid[g]) in bodies]
+    return {
+        "muscles": [body.muscle_names[k] for k in muscles],
+        "actuators": [int(body.actuator_ids[k]) for k in muscles],
+        "bodies": bodies,
+        "geoms": geoms,
+        "lower_leg": [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, b) or str(b) for b in bodies],
+    }
+
+
+def _descends(m: mujoco.MjModel, b: int, top: int) -> bool:
+    while b > 0:
+        if b == top:
+            return True
+        b = int(m.body_parentid[b])
+    return top == 0
