@@ -5,7 +5,7 @@ PY := $(VENV)/bin/python
 MR := $(VENV)/bin/musclerun
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: venv test test-fast lint format reproduce-figure figure-arm figure-quadruped figures results mutation bench study-single-joint study-hexapod clean
+.PHONY: venv test test-fast lint format reproduce-figure figure-arm figure-quadruped figures results searches robustness mutation bench study-single-joint study-hexapod clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -70,6 +70,10 @@ results: $(STAMP)
 ## searches: the worked examples of musclerun optimize (README 'Searching for parameters')
 searches: $(STAMP)
 	$(PY) studies/searches.py
+
+## robustness: the robustness ladders (experiments/study_robustness_*.yaml, 20 seeds each)
+robustness: $(STAMP)
+	$(PY) studies/robustness.py
 
 ## mutation: break the science core on purpose (studies/mutation.py) and list what no test catches
 mutation: $(STAMP)

@@ -305,3 +305,71 @@ def test_generations_record_every_candidate(amplitude_search) -> None:
     u = first["candidates"][0]["u"]
     assert all(0.0 <= x <= 1.0 for x in u)
     assert os.path.isfile(out / "search.yaml")
+
+
+# ------------------------------------------------------------------- the README's searches
+
+
+def _block(name: str) -> str:
+    text = (ROOT / "README.md").read_text()
+    start = text.index(f"<!-- results:{name} -->")
+    return text[start : text.index(f"<!-- /results:{name} -->")]
+
+
+def _r_tri(values: dict, seeds: list[int], duration_s: float) -> float:
+    """The worse seed's R_tri of search_tripod.yaml's experiment with ``values``."""
+    search = expand_search(ROOT / "experiments" / "search_tripod.yaml")
+    out = []
+    for seed in seeds:
+        exp = search.experiment(values, seed, "test")
+        from musclerun.expand import resolve
+
+        run = resolve(exp, "test")
+        path = (
+            Path(os.environ.get("TMPDIR", "/tmp")) / f"musclerun_search_{os.getpid()}_{seed}.mcap"
+        )
+        try:
+            simulate(run, path)
+            out.append(analyze_log(path, write=False).metrics["r_tri"])
+        finally:
+            path.unlink(missing_ok=True)
+    return min(out)
+
+
+def test_the_readme_search_results_are_what_the_searches_found(tmp_path) -> None:
+    """figures/searches.json is what 'make searches' measured; the README shows it, and
+    the physics gives it again: the best candidate of method seed 0, two of the random
+    points, and the fast tripod on a seed it never saw."""
+    record = json.loads((ROOT / "figures" / "searches.json").read_text())
+    tripod, fast = record["tripod"], record["fast"]
+    block = _block("search-tripod")
+    best0 = tripod["searches"]["0"]
+    row = next(line for line in block.splitlines() if line.startswith("| 0 |"))
+    assert f"| {best0['best_score']:.3f} |" in row
+    assert _r_tri(best0["best_values"], [0, 1], tmp_path) == pytest.approx(
+        best0["best_score"], abs=1e-12
+    )
+    points = tripod["random_points"]
+    for level in ("0.95", "0.98"):
+        k = sum(p["min_r_tri"] >= float(level) for p in points)
+        assert k == tripod[f"random_{level}"] and f"{k} of {len(points)} reach {level}" in block
+    for p in points[:2]:
+        assert _r_tri(p["values"], [0, 1], tmp_path) == pytest.approx(p["min_r_tri"], abs=1e-12)
+    fast_block = _block("search-fast-tripod")
+    unseen = fast["unseen"]["3"]
+    metrics = analyze_log(
+        simulate(
+            load_run(ROOT / "experiments" / "hexapod_fast_tripod.yaml", seed=3),
+            Path(os.environ.get("TMPDIR", "/tmp")) / f"musclerun_fast_{os.getpid()}.mcap",
+        ).log_path,
+        write=False,
+    ).metrics
+    assert metrics["forward_speed_body_lengths_per_s"] == pytest.approx(
+        unseen["forward_speed_body_lengths_per_s"], abs=1e-12
+    )
+    assert metrics["gait_label"] == unseen["gait_label"] == "tripod"
+    assert (
+        f"| {unseen['forward_speed_body_lengths_per_s']:.3f} | {unseen['r_tri']:.3f} |"
+        in fast_block
+    )
+    assert f"best mean speed {fast['best_score']:.3f} BL/s" in fast_block
