@@ -32,6 +32,18 @@ clipping plane is pulled in to just beyond the floor in view (see :func:`_size_t
 the model's 50 m depth range left dark specks of false shadow on the far floor that read
 as objects lying there).
 
+The world of ``musclerun.world`` is drawn as the log's ``model.xml`` has it: MuJoCo draws
+the heightfield terrain itself, and the floor in view is found from every upward plane
+of the world (a tilted one as it lies) and each heightfield's lowest level, not only the
+highest plane (musclerun.world puts the floor just below a terrain patch, so the two
+never z-fight). A free box obstacle
+is placed from ``/obstacles`` (its centre); its orientation is not logged, so it is drawn
+in its initial orientation (a box that tipped or turned is shown upright and unturned).
+A lower leg lost in the run (``musclerun.events``, ``amputate``) is hidden from the sample
+at its ``applied_at_s`` on, with the muscles attached to it. The framed camera frames the
+robot only (not a box it pushes or leaves behind), and over a tilted floor it looks down by
+the floor's incline more.
+
 OpenGL: MuJoCo picks its backend from ``MUJOCO_GL`` once, when ``mujoco`` is first
 imported. :func:`ensure_gl_backend` chooses one when the variable is unset (``egl``, then
 ``osmesa``, each tried by creating a tiny renderer in a subprocess; the variable
@@ -56,7 +68,7 @@ import sys
 import tempfile
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -94,6 +106,7 @@ SLACK_RGBA = (0.62, 0.64, 0.68, 1.0)  # muscle colour without force
 PULL_RGBA = (0.95, 0.05, 0.05, 1.0)  # muscle colour at F_ref (or y = 1)
 FORCE_PERCENTILE = 95.0  # F_ref: this percentile of the log's pulling forces, rounded up
 _NICE = (1.0, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0)
+HIDDEN_GROUP = 5  # tendons of a lost leg are moved to this group, which is not drawn
 MIN_TENDON_WIDTH_M = 0.002  # thinner tendons are drawn this wide, so they show at 640x480
 TENDON_WIDTH_FRACTION = 0.012  # ... and at least this fraction of the robot's radius
 CAMERA_AZIMUTH_DEG = 115.0  # framed camera without a model camera: from the front right
@@ -384,6 +397,9 @@ class _Replay:
     activity: FloatArray | None  # (n, n_muscles), 0..1
     force: FloatArray | None = None  # (n, n_muscles), |F| [N], when the log has /muscles
     key: tuple[str, str] | None = None  # colour key labels at activity 0 and 1
+    obstacle_names: list[str] = field(default_factory=list)  # /obstacles (geom names)
+    obstacle_pos: FloatArray | None = None  # (n, 3 n_obstacles), geom centres [m]
+    amputations: list[tuple[float, list[str]]] = field(default_factory=list)  # (t [s], bodies)
 
 
 def _held(stream_t: FloatArray, values: FloatArray, t: FloatArray) -> FloatArray:
@@ -414,6 +430,7 @@ def _replay(log: Log) -> _Replay:
         muscle_names = neurons.names
         activity = _held(neurons.time_s, np.clip(neurons.fields["y"], 0.0, 1.0), t)
         key = ("y 0", "1")
+    obstacles = streams.get("/obstacles")
     return _Replay(
         time_s=t,
         body_pos=None if body is None else _held(body.time_s, body.fields["position"], t),
@@ -424,7 +441,30 @@ def _replay(log: Log) -> _Replay:
         activity=activity,
         force=force,
         key=key,
+        obstacle_names=[] if obstacles is None else obstacles.names,
+        obstacle_pos=None
+        if obstacles is None
+        else _held(obstacles.time_s, obstacles.fields["position"], t),
+        amputations=_amputations(log),
     )
+
+
+def _amputations(log: Log) -> list[tuple[float, list[str]]]:
+    """The legs lost during the run (``musclerun.events``, kind ``amputate``): the time it
+    happened (``applied_at_s``) [s] and the bodies of the lower leg, for each; events that
+    never happened (a run shorter than their time) are left out."""
+    record = log.metadata.get("musclerun.events")
+    if record is None:
+        return []
+    try:
+        events = json.loads(record.get("json", "[]"))
+    except ValueError as err:
+        raise LogFormatError(f"{log.path}: musclerun.events is not JSON: {err}") from None
+    return [
+        (float(e["applied_at_s"]), [str(b) for b in e.get("lower_leg", [])])
+        for e in events
+        if isinstance(e, dict) and e.get("kind") == "amputate" and "applied_at_s" in e
+    ]
 
 
 def _force_scale(replay: _Replay, idx: npt.NDArray[np.intp]) -> _Replay:
@@ -465,7 +505,9 @@ def _camera(model: Any, data: Any, name: str | None, log_path: Path, framing: _F
     The framed camera looks at the robot from the direction of the model's own view (its
     first camera that tracks the torso, else its first camera, else ``CAMERA_AZIMUTH_DEG``),
     at least ``-CAMERA_ELEVATION_DEG`` downwards (``-FIXED_ELEVATION_DEG`` at a robot
-    without a free joint, so that a stand does not hide the limb), at the distance at which
+    without a free joint, so that a stand does not hide the limb; plus the incline of a
+    tilted floor under the robot, so that looking downhill shows no horizon either; see
+    :func:`_floor_tilt_deg`), at the distance at which
     the robot's bounding sphere spans about ``FRAME_FILL`` of the frame height. It tracks
     the torso of a free-moving robot (``mjCAMERA_TRACKING``: looks at the torso's subtree
     centre of mass) and stays put for a robot fixed to the world, turned round when it
@@ -488,7 +530,7 @@ def _camera(model: Any, data: Any, name: str | None, log_path: Path, framing: _F
             azimuth = math.degrees(math.atan2(forward[1], forward[0]))
         elevation = math.degrees(math.asin(np.clip(forward[2], -1, 1)))
     steepest = CAMERA_ELEVATION_DEG if framing.torso is not None else FIXED_ELEVATION_DEG
-    elevation = min(elevation, steepest)
+    elevation = min(elevation, steepest - _floor_tilt_deg(framing))
     if framing.torso is None and framing.moving_side is not None:
         a = math.radians(azimuth)
         if math.cos(a) * framing.moving_side[0] + math.sin(a) * framing.moving_side[1] > 0:
@@ -532,86 +574,149 @@ class _Framing:
             relative to the torso's subtree centre of mass when ``torso`` is set, else in
             world coordinates.
         radius_m: the radius of the sphere around that centre that holds them [m].
+        lookat_m: the looked-at points of the sampled frames [m], shape (k, 3).
+        floors: the ground surfaces, each a plane (point [m] (3,), upward unit normal (3,)):
+            the world's planes that face up (tilted ones too) and the lowest level of each
+            heightfield (which the floor of ``musclerun.world`` continues).
+        moving_side: horizontal direction, fixed parts -> moving ones (a fixed robot).
     """
 
     torso: int | None
     centre_m: FloatArray
     radius_m: float
-    lookat_z_m: float = 0.0  # mean height of the looked-at point [m]
-    floor_z_m: float | None = None  # height of the floor (the highest plane of the world) [m]
-    moving_side: FloatArray | None = None  # horizontal direction, fixed parts -> moving ones
+    lookat_m: FloatArray = field(default_factory=lambda: np.zeros((0, 3)))
+    floors: tuple[tuple[FloatArray, FloatArray], ...] = ()
+    moving_side: FloatArray | None = None
+
+
+def _robot_geoms(model: Any, root: int | None) -> npt.NDArray[np.intp]:
+    """The geoms that belong to the robot: of the free body's tree (not a free obstacle's)
+    when ``root`` is set, else every geom not of the world body."""
+    bodies = np.asarray(model.geom_bodyid)
+    mine = bodies != 0
+    if root is not None:
+        mine &= np.asarray(model.body_rootid)[bodies] == int(model.body_rootid[root])
+    return np.flatnonzero(mine)
+
+
+def _floors(model: Any, data: Any) -> tuple[tuple[FloatArray, FloatArray], ...]:
+    """The ground planes of the world (see :class:`_Framing`); ``data``: kinematics done."""
+    import mujoco
+
+    kinds = {int(mujoco.mjtGeom.mjGEOM_PLANE), int(mujoco.mjtGeom.mjGEOM_HFIELD)}
+    out = []
+    for g in range(model.ngeom):
+        if int(model.geom_type[g]) not in kinds or int(model.geom_bodyid[g]) != 0:
+            continue
+        normal = np.asarray(data.geom_xmat[g]).reshape(3, 3)[:, 2].copy()
+        if normal[2] > 0.1:  # facing up: a floor, not a wall
+            out.append((np.array(data.geom_xpos[g]), normal))
+    return tuple(out)
 
 
 def _framing(poser: _Poser, samples: npt.NDArray[np.intp]) -> _Framing:
-    """Measure the robot's extent: every geom not fixed to the world (the floor and scene
-    decorations are), bounding spheres included, posed at the sample indices ``samples``."""
-    import mujoco
-
+    """Measure the robot's extent: every geom of the robot (not the floor, the terrain, scene
+    decorations or obstacles), bounding spheres included, posed at the sample indices
+    ``samples``."""
     model, data = poser.model, poser.data
     torso = poser.body.root_id
-    robot = np.flatnonzero(np.asarray(model.geom_bodyid) != 0)
+    robot = _robot_geoms(model, torso)
     if robot.size == 0:  # nothing moves: frame every geom
         robot = np.arange(model.ngeom)
     rbound = np.asarray(model.geom_rbound)[robot]
     lo = np.full(3, np.inf)
     hi = np.full(3, -np.inf)
-    heights = []
+    lookat = []
     for i in samples:
         poser.pose(int(i))
         pos = np.asarray(data.geom_xpos)[robot]
         if torso is not None:
-            heights.append(float(data.subtree_com[torso][2]))
+            lookat.append(np.array(data.subtree_com[torso]))
             pos = pos - np.asarray(data.subtree_com[torso])
         lo = np.minimum(lo, (pos - rbound[:, None]).min(axis=0))
         hi = np.maximum(hi, (pos + rbound[:, None]).max(axis=0))
+    floors = _floors(model, data)
     if not np.all(np.isfinite(lo) & np.isfinite(hi)):
-        return _Framing(torso, np.zeros(3), max(float(model.stat.extent), 1e-3))
+        return _Framing(torso, np.zeros(3), max(float(model.stat.extent), 1e-3), floors=floors)
     if torso is not None:  # the camera looks at the centre of mass: a sphere around it
         centre = np.zeros(3)
         radius = float(np.linalg.norm(np.maximum(np.abs(lo), np.abs(hi))))
-        lookat_z = float(np.mean(heights))
+        points = np.array(lookat)
     else:
         centre = 0.5 * (lo + hi)
         radius = float(0.5 * np.linalg.norm(hi - lo))
-        lookat_z = float(centre[2])
-    plane = int(mujoco.mjtGeom.mjGEOM_PLANE)
-    floors = [
-        float(model.geom_pos[g][2])
-        for g in range(model.ngeom)
-        if int(model.geom_type[g]) == plane and int(model.geom_bodyid[g]) == 0
-    ]
+        points = centre[None, :]
     weld = np.asarray(model.body_weldid)[np.asarray(model.geom_bodyid)[robot]]
     side = None
     if torso is None and np.any(weld == 0) and np.any(weld != 0):
         pos = np.asarray(data.geom_xpos)[robot]
         d = pos[weld != 0, :2].mean(axis=0) - pos[weld == 0, :2].mean(axis=0)
         side = d / np.linalg.norm(d) if np.linalg.norm(d) > 1e-9 else None
-    floor = max(floors) if floors else None
-    return _Framing(torso, centre, max(radius, 1e-3), lookat_z, floor, side)
+    return _Framing(torso, centre, max(radius, 1e-3), points, floors, side)
+
+
+def _floor_tilt_deg(framing: _Framing) -> float:
+    """Incline of the floor plane under the first looked-at point [deg] (0: level, or none)."""
+    if not len(framing.lookat_m):
+        return 0.0
+    point = framing.lookat_m[0]
+    best, tilt = None, 0.0
+    for p, n in framing.floors:
+        z = float(p[2] - (n[0] * (point[0] - p[0]) + n[1] * (point[1] - p[1])) / n[2])
+        if z <= point[2] and (best is None or z > best):
+            best, tilt = z, math.degrees(math.acos(min(1.0, float(n[2]))))
+    return tilt
+
+
+def _first_floor_hit(
+    floors: Sequence[tuple[FloatArray, FloatArray]], eye: FloatArray, ray: FloatArray
+) -> float | None:
+    """Distance along ``ray`` (unit) from ``eye`` to the first floor plane it meets from
+    above [m], or None where it meets none (the horizon)."""
+    best = None
+    for point, normal in floors:
+        height = float(np.dot(eye - point, normal))
+        toward = float(np.dot(ray, normal))
+        if height > 0 and toward < -1e-3:
+            t = height / -toward
+            best = t if best is None else min(best, t)
+    return best
 
 
 def _visible_floor_m(framing: _Framing, cam: Any, fovy_deg: float, aspect: float) -> float | None:
     """How far the framed camera ``cam`` sees the floor: the largest distance from the
-    camera to the floor seen in a corner of the frame [m]; None when the horizon (or no
-    floor) is in view."""
-    if framing.floor_z_m is None or framing.lookat_z_m <= framing.floor_z_m:
+    camera to the floor seen in a corner of the frame, over the sampled looked-at points
+    [m]; None when the horizon (or no floor) is in view. The floor in a corner is the first
+    of the floor planes the corner's ray meets (a tilted one as it is; a heightfield at its
+    lowest level, the farthest its surface can be)."""
+    if not framing.floors or not len(framing.lookat_m):
         return None
-    gap = framing.lookat_z_m - framing.floor_z_m
     az, el = math.radians(cam.azimuth), math.radians(cam.elevation)
     forward = np.array([math.cos(el) * math.cos(az), math.cos(el) * math.sin(az), math.sin(el)])
     up = np.array([-math.sin(el) * math.cos(az), -math.sin(el) * math.sin(az), math.cos(el)])
     right = np.cross(forward, up)
-    eye = -float(cam.distance) * forward  # relative to the looked-at point
     t = math.tan(math.radians(fovy_deg) / 2.0)
+    rays = [forward + su * t * up + sr * t * aspect * right for su in (-1, 1) for sr in (-1, 1)]
     longest = 0.0
-    for su in (-1.0, 1.0):
-        for sr in (-1.0, 1.0):
-            ray = forward + su * t * up + sr * t * aspect * right
-            if ray[2] >= -1e-3:
+    for lookat in framing.lookat_m:
+        eye = lookat - float(cam.distance) * forward
+        for ray in rays:
+            norm = float(np.linalg.norm(ray))
+            hit = _first_floor_hit(framing.floors, eye, ray / norm)
+            if hit is None:
                 return None
-            hit = eye + ray * ((-gap - eye[2]) / ray[2])
-            longest = max(longest, float(np.linalg.norm(hit - eye)))
+            longest = max(longest, hit)
     return longest
+
+
+def _floor_below(framing: _Framing, point: FloatArray) -> float | None:
+    """Height of the highest floor plane below ``point`` at its x, y [m], or None."""
+    zs = []
+    for p, n in framing.floors:
+        z = float(p[2] - (n[0] * (point[0] - p[0]) + n[1] * (point[1] - p[1])) / n[2])
+        if z <= point[2]:
+            zs.append(z)
+    return max(zs) if zs else None
 
 
 def _size_to_robot(
@@ -623,9 +728,10 @@ def _size_to_robot(
     With the framed camera (``cam`` an ``MjvCamera``), the shadow map of the directional
     lights (which follow the torso) spans ``SHADOW_COVER`` robot radii each way, and where
     it sees no horizon the far clipping plane is ``DEPTH_MARGIN`` times the farther of the
-    floor in view and the lights' height: MuJoCo's shadow pass uses the camera's depth
-    range, and the model's (``zfar * extent``, 50 m for the hexapod) was too coarse for the
-    floor's depth test, leaving dark specks of false shadow on the far floor.
+    floor in view (:func:`_visible_floor_m`) and the lights' height above the floor under
+    the looked-at point: MuJoCo's shadow pass uses the camera's depth range, and the model's
+    (``zfar * extent``, 50 m for the hexapod) was too coarse for the floor's depth test,
+    leaving dark specks of false shadow on the far floor.
     """
     import mujoco
 
@@ -637,21 +743,30 @@ def _size_to_robot(
         return
     model.vis.map.shadowclip = SHADOW_COVER * framing.radius_m / extent
     floor = _visible_floor_m(framing, cam, float(model.vis.global_.fovy), aspect)
-    if floor is None or framing.floor_z_m is None:
+    if floor is None:
         return
     directional = int(mujoco.mjtLightType.mjLIGHT_DIRECTIONAL)
+    below = [_floor_below(framing, p) for p in framing.lookat_m]
+    ground = min((z for z in below if z is not None), default=None)
     heights = [
-        float(model.light_pos[i][2]) - framing.floor_z_m
+        float(model.light_pos[i][2]) - ground
         for i in range(model.nlight)
-        if int(model.light_type[i]) == directional
+        if int(model.light_type[i]) == directional and ground is not None
     ]
     far = DEPTH_MARGIN * max([floor, *heights])
     model.vis.map.zfar = min(float(model.vis.map.zfar), far / extent)
 
 
 class _Poser:
-    """Sets a logged sample on the body (:meth:`~musclerun.body.Body.set_pose`) and the
-    muscle colours in its model."""
+    """Sets a logged sample on the body (:meth:`~musclerun.body.Body.set_pose`), the muscle
+    colours in its model, the free obstacles' positions and the lost legs' visibility.
+
+    A free obstacle (a box of ``musclerun.world``) is moved so that its geom's centre is the
+    logged ``/obstacles`` position; its orientation is not logged and stays the initial one
+    (``qpos0``), so a box that tips or turns is drawn upright and unturned. A lower leg lost
+    at ``t`` (``musclerun.events``) is hidden (geom alpha 0, as the run did) in the samples at
+    or after ``t``, and so are the muscles (tendons) with a site on it.
+    """
 
     def __init__(self, body: Any, replay: _Replay, log_path: Path) -> None:
         import mujoco
@@ -670,6 +785,11 @@ class _Poser:
             model.tendon_matid[self.tendon_ids] = -1  # colour by rgba, not by a material
         self.slack = np.array(SLACK_RGBA)
         self.pull = np.array(PULL_RGBA)
+        self.obstacles = _free_obstacles(model, replay.obstacle_names)
+        self.lost = [_lost_parts(model, bodies, log_path) for _, bodies in replay.amputations]
+        self.lost_at = np.array([t for t, _ in replay.amputations], dtype=float)
+        self.geom_alpha = np.array(model.geom_rgba[:, 3])
+        self.tendon_group = np.array(model.tendon_group)
         # directional lights of the world follow the torso (see the module docstring)
         directional = int(mujoco.mjtLightType.mjLIGHT_DIRECTIONAL)
         self.sun_ids = np.array(
@@ -694,10 +814,77 @@ class _Poser:
         if r.activity is not None and len(self.tendon_ids):
             a = r.activity[i][self.tendon_mask][:, None]
             self.model.tendon_rgba[self.tendon_ids] = (1.0 - a) * self.slack + a * self.pull
+        if r.obstacle_pos is not None:
+            for k, adr, offset in self.obstacles:
+                data.qpos[adr : adr + 3] = r.obstacle_pos[i, 3 * k : 3 * k + 3] - offset
+        if len(self.lost):
+            self._hide_lost(float(r.time_s[i]))
         mujoco.mj_fwdPosition(self.model, data)
         root = self.body.root_id
         if root is not None and len(self.sun_ids):
             data.light_xpos[self.sun_ids, :2] = data.xpos[root, :2]
+
+    def _hide_lost(self, time_s: float) -> None:
+        """Geoms and tendons of the legs lost by ``time_s`` invisible, the others as built:
+        geoms by alpha 0 (MuJoCo leaves them out), tendons by moving them to the group
+        ``HIDDEN_GROUP``, which MuJoCo's default options (and the video's) do not draw (a
+        tendon of alpha 0 is still drawn)."""
+        m = self.model
+        m.geom_rgba[:, 3] = self.geom_alpha
+        m.tendon_group[:] = self.tendon_group
+        for (geoms, tendons), at in zip(self.lost, self.lost_at, strict=True):
+            if time_s >= at - 1e-9:
+                m.geom_rgba[geoms, 3] = 0.0
+                m.tendon_group[tendons] = HIDDEN_GROUP
+
+
+def _free_obstacles(model: Any, names: Sequence[str]) -> list[tuple[int, int, FloatArray]]:
+    """The obstacles of ``/obstacles`` (geom names) that move: (index in the stream, qpos
+    address of their body's free joint, geom centre - body origin at ``qpos0`` [m] (3,))."""
+    import mujoco
+
+    free = int(mujoco.mjtJoint.mjJNT_FREE)
+    out = []
+    for k, name in enumerate(names):
+        g = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, name)
+        b = int(model.geom_bodyid[g]) if g >= 0 else 0
+        j = int(model.body_jntadr[b]) if b > 0 else -1
+        if j < 0 or int(model.jnt_type[j]) != free:
+            continue  # a wall: part of the world
+        adr = int(model.jnt_qposadr[j])
+        offset = np.empty(3)
+        mujoco.mju_rotVecQuat(offset, np.asarray(model.geom_pos[g]), model.qpos0[adr + 3 : adr + 7])
+        out.append((k, adr, offset))
+    return out
+
+
+def _lost_parts(
+    model: Any, bodies: Sequence[str], log_path: Path
+) -> tuple[npt.NDArray[np.intp], npt.NDArray[np.intp]]:
+    """Geoms of the named bodies and the tendons with a site on one of them."""
+    import mujoco
+
+    ids = []
+    for name in bodies:
+        b = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name)
+        if b < 0:
+            raise LogFormatError(
+                f"{log_path}: musclerun.events names the body {name!r}, which model.xml lacks"
+            )
+        ids.append(b)
+    geoms = np.flatnonzero(np.isin(np.asarray(model.geom_bodyid), ids))
+    site = int(mujoco.mjtWrap.mjWRAP_SITE)
+    tendons = [
+        t
+        for t in range(model.ntendon)
+        if any(
+            int(model.wrap_type[w]) == site and int(model.site_bodyid[model.wrap_objid[w]]) in ids
+            for w in range(
+                int(model.tendon_adr[t]), int(model.tendon_adr[t]) + int(model.tendon_num[t])
+            )
+        )
+    ]
+    return geoms.astype(np.intp), np.array(tendons, dtype=np.intp)
 
 
 def _render(
@@ -736,6 +923,7 @@ def _render(
     overlay = _Overlay(height, replay.key)
     option = mujoco.MjvOption()
     option.sitegroup[:] = 0  # muscle origin/insertion sites would look like muscle colour
+    option.tendongroup[HIDDEN_GROUP] = 0  # the muscles of a lost leg (see _Poser)
     out = Path(out_path)
     out.parent.mkdir(parents=True, exist_ok=True)
     gif_path = out.with_suffix(".gif") if gif else None

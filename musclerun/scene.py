@@ -8,9 +8,14 @@ encoding ``protobuf``; the musclerun reader skips them):
 * ``/scene``: one ``SceneUpdate`` at log time 0 with one entity per body that has visible
   geoms (``id`` = ``frame_id`` = the body name, ``frame_locked``, no lifetime); the geoms
   become primitives in the body frame: box -> cube, sphere/ellipsoid -> sphere, cylinder ->
-  cylinder, capsule -> cylinder + two spheres, plane -> thin cube (20 m where infinite),
-  mesh -> triangle list. Geoms in groups >= 3 or fully transparent are left out, as MuJoCo's
-  viewer does by default;
+  cylinder, capsule -> cylinder + two spheres, plane -> thin cube (20 m where infinite;
+  a tilted plane keeps its orientation), mesh -> triangle list, heightfield -> triangle list
+  of its surface and side walls (at most ``HFIELD_MAX_POINTS`` samples, ~2.5 MB: a larger
+  grid keeps every k-th row and column, see :func:`hfield_triangles`). The world body's
+  geoms (floor, terrain, walls) form the entity ``world``; a body of the built world
+  (``musclerun.world``: a payload welded to the torso, a free box obstacle) is an entity
+  like the robot's, and moves with its ``/tf`` frame. Geoms in groups >= 3 or fully
+  transparent are left out, as MuJoCo's viewer does by default;
 * ``/tf``: ``FrameTransforms`` at ``log.scene_rate_hz``, one transform per body but the
   world: parent frame = the parent body's name (``world`` for the torso), the pose of the
   body relative to its parent from ``data.xpos``/``data.xquat`` (so ``world -> torso`` is
@@ -54,6 +59,8 @@ __all__ = [
     "FrameTransformsEncoder",
     "SceneRecorder",
     "file_descriptor_set",
+    "hfield_stride",
+    "hfield_triangles",
     "open_scene",
     "scene_update",
 ]
@@ -63,6 +70,7 @@ TF_TOPIC = "/tf"
 PLANE_THICKNESS_M = 0.002  # the floor plane as a cube this thick, its top face at z = 0
 INFINITE_PLANE_M = 20.0  # side of the cube standing in for an infinite plane
 VISIBLE_GROUPS = 3  # geom groups 0..2 are drawn (MuJoCo's default)
+HFIELD_MAX_POINTS = 50_000  # heightfield samples in /scene at most (~2.5 MB of message)
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -158,8 +166,9 @@ def _add_geom(entity: SceneEntity, model: mujoco.MjModel, g: int) -> None:
     elif kind == int(gt.mjGEOM_PLANE):
         sx = 2 * float(size[0]) if size[0] > 0 else INFINITE_PLANE_M
         sy = 2 * float(size[1]) if size[1] > 0 else INFINITE_PLANE_M
+        drop = PLANE_THICKNESS_M / 2
         below = np.zeros(3)
-        mujoco.mju_rotVecQuat(below, np.array([0.0, 0.0, -PLANE_THICKNESS_M / 2]), quat)
+        mujoco.mju_rotVecQuat(below, np.array([0.0, 0.0, -drop]), quat)
         entity.cubes.append(
             CubePrimitive(
                 pose=_pose(pos + below, quat),
@@ -181,7 +190,69 @@ def _add_geom(entity: SceneEntity, model: mujoco.MjModel, g: int) -> None:
                 color=color,
             )
         )
-    # heightfields, SDFs and flexes are not drawn
+    elif kind == int(gt.mjGEOM_HFIELD):
+        points, indices = hfield_triangles(model, int(model.geom_dataid[g]))
+        entity.triangles.append(
+            TriangleListPrimitive(
+                pose=_pose(pos, quat),
+                points=[Point3(x=float(x), y=float(y), z=float(z)) for x, y, z in points],
+                indices=indices.tolist(),
+                color=color,
+            )
+        )
+    # SDFs and flexes are not drawn
+
+
+def hfield_stride(nrow: int, ncol: int, max_points: int = HFIELD_MAX_POINTS) -> int:
+    """The smallest ``k >= 1`` for which every ``k``-th row and column of an (nrow, ncol)
+    grid (the last ones always kept) hold at most ``max_points`` samples."""
+    k = 1
+    while (-(-(nrow - 1) // k) + 1) * (-(-(ncol - 1) // k) + 1) > max_points:
+        k += 1
+    return k
+
+
+def hfield_triangles(
+    model: mujoco.MjModel, hfield: int, max_points: int = HFIELD_MAX_POINTS
+) -> tuple[FloatArray, npt.NDArray[np.int64]]:
+    """The surface of heightfield ``hfield`` as an indexed triangle list, in its geom's frame.
+
+    MuJoCo's layout: sample ``(r, c)`` of the (nrow, ncol) grid lies at
+    ``x = (2 c / (ncol - 1) - 1) size[0]``, ``y = (2 r / (nrow - 1) - 1) size[1]``,
+    ``z = data[r, c] size[2]`` (data in 0..1), and the solid reaches down to ``-size[3]``.
+    Grids of more than ``max_points`` samples keep every ``k``-th row and column
+    (:func:`hfield_stride`; the last ones always), so a peak between kept samples is cut.
+    Two triangles per cell, counter-clockwise seen from above, and four side walls down to
+    ``-size[3]``. Returns ``points`` (n, 3) [m] and ``indices`` (3 t,).
+    """
+    nrow, ncol = int(model.hfield_nrow[hfield]), int(model.hfield_ncol[hfield])
+    sx, sy, sz, base = (float(v) for v in model.hfield_size[hfield])
+    adr = int(model.hfield_adr[hfield])
+    data = np.asarray(model.hfield_data[adr : adr + nrow * ncol], dtype=float).reshape(nrow, ncol)
+    k = hfield_stride(nrow, ncol, max_points)
+    rows = np.unique(np.r_[np.arange(0, nrow, k), nrow - 1])
+    cols = np.unique(np.r_[np.arange(0, ncol, k), ncol - 1])
+    nr, nc = len(rows), len(cols)
+    x = (2.0 * cols / max(ncol - 1, 1) - 1.0) * sx
+    y = (2.0 * rows / max(nrow - 1, 1) - 1.0) * sy
+    top = np.empty((nr, nc, 3))
+    top[..., 0] = x[None, :]
+    top[..., 1] = y[:, None]
+    top[..., 2] = data[np.ix_(rows, cols)] * sz
+    grid = np.arange(nr * nc).reshape(nr, nc)
+    v00, v01 = grid[:-1, :-1].ravel(), grid[:-1, 1:].ravel()
+    v10, v11 = grid[1:, :-1].ravel(), grid[1:, 1:].ravel()
+    faces = [np.stack([v00, v01, v11], axis=1), np.stack([v00, v11, v10], axis=1)]
+    # the side walls: the rim, counter-clockwise seen from above, joined to its base copy
+    rim = np.r_[grid[0, :], grid[1:, -1], grid[-1, -2::-1], grid[-2:0:-1, 0]]
+    points = top.reshape(-1, 3)
+    bottom = points[rim].copy()
+    bottom[:, 2] = -base
+    low = len(points) + np.arange(len(rim))
+    a, b = rim, np.roll(rim, -1)
+    la, lb = low, np.roll(low, -1)
+    faces += [np.stack([a, la, lb], axis=1), np.stack([a, lb, b], axis=1)]
+    return np.concatenate([points, bottom]), np.concatenate(faces).astype(np.int64).ravel()
 
 
 def _vec(v: Any) -> Vector3:

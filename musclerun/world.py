@@ -13,8 +13,9 @@ the model unchanged.
   start, grid spacing ``min(wavelength_m / 4, MAX_SPACING_M)``; heights are Gaussian
   white noise low-pass filtered (a Gaussian kernel of standard deviation
   ``wavelength_m / 4``, by FFT) and scaled so that the largest |height| is exactly
-  ``amplitude_m``: heights lie within +-amplitude_m of the floor level, which moves down by
-  ``amplitude_m`` under and beyond the patch. ``amplitude_m: 0`` is flat ground.
+  ``amplitude_m``: heights lie within +-amplitude_m of the floor level; the floor plane
+  moves down to ``FLOOR_GAP_M`` below the patch's lowest level (so that the two surfaces
+  never coincide: coplanar faces flicker in every viewer). ``amplitude_m: 0`` is flat.
 - ``steps``: the same patch, raised blocks of ``step_height_m`` in a checkerboard of
   ``step_length_m`` squares (or stripes across the path, ``pattern: stripes``); the grid
   spacing is ``step_length_m / STEP_CELLS``, so a block edge is a ramp one cell wide.
@@ -50,6 +51,7 @@ PATCH_Y_M = (-1.5, 1.5)
 MAX_SPACING_M = 0.01
 STEP_CELLS = 8
 BASE_M = 0.05  # thickness of the heightfield below its lowest point [m]
+FLOOR_GAP_M = 0.001  # the floor beyond a terrain patch lies this far below its lowest level
 WALL_SIZE_M = (0.05, 3.0, 0.2)
 BOX_SIZE_M = (0.05, 0.3, 0.03)
 PAYLOAD_RADIUS_M = 0.015
@@ -223,8 +225,8 @@ def build_world(
         if floor is not None:
             geom.material = floor.material
             geom.rgba = floor.rgba
-        for g in floors:  # the floor continues at the patch's lowest level
-            g.pos = [g.pos[0], g.pos[1], ground + low]
+        for g in floors:  # the floor continues just below the patch's lowest level
+            g.pos = [g.pos[0], g.pos[1], ground + low - FLOOR_GAP_M]
         floors = [*floors, geom]
     if env.friction is not None:
         for g in floors:
@@ -323,7 +325,8 @@ def world_info(model: mujoco.MjModel, env: EnvironmentConfig, seed: int) -> Worl
     floor_z = max((float(model.geom_pos[g][2]) for g in floors), default=0.0)
     pivot_x = float(model.geom_pos[floors[0]][0]) if floors else 0.0
     low = -t.amplitude_m if kind == "rough" else 0.0
-    info.ground_z_m = floor_z - low
+    gap = FLOOR_GAP_M if kind in ("rough", "steps") else 0.0
+    info.ground_z_m = floor_z + gap - low
     info.slope_deg = float(t.slope_deg) if kind == "slope" else 0.0
     info.terrain = {"kind": kind, "pivot_x_m": pivot_x}
     if kind == "rough":
