@@ -17,6 +17,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from functools import cached_property
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -51,8 +52,9 @@ class Topic:
     fields: tuple[tuple[str, str, str | None], ...]
     width: tuple[int, ...] | None = None
 
-    @property
+    @cached_property
     def quantities(self) -> tuple[str, ...]:
+        """The sample quantities of the fields, in message order."""
         return tuple(q for _, q, _ in self.fields)
 
     def spec(self, names: Sequence[str]) -> StreamSpec:
@@ -149,8 +151,9 @@ def stream_specs(body: Body) -> list[StreamSpec]:
 
 def write_topics(writer: LogWriter, chosen: Sequence[Topic], time_ns: int, sample: Sample) -> None:
     """Write one message of each topic of ``chosen`` from the quantities of ``sample``."""
+    write = writer.write
     for t in chosen:
-        writer.write(t.topic, time_ns, [sample[q] for q in t.quantities])
+        write(t.topic, time_ns, [sample[q] for q in t.quantities])
 
 
 class Sampler:
