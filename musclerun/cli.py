@@ -24,6 +24,7 @@ app = typer.Typer(
     add_completion=False,
     no_args_is_help=True,
     pretty_exceptions_enable=False,
+    rich_markup_mode=None,  # plain help: rich's formatting would double the start-up time
     help="Self-organized control of muscle-driven robots: simulate, validate, analyse.",
 )
 

@@ -1056,3 +1056,66 @@ def search_parameters(
     )
     _suptitle(fig, f"search: parameters against {label}", title)
     return _save(fig, Path(path), formats)
+
+
+def robustness_ladder(
+    groups: Mapping[
+        str,
+        tuple[
+            Sequence[float],
+            Sequence[float | None],
+            Sequence[float | None],
+            Sequence[float | None],
+            Sequence[float],
+        ],
+    ],
+    x_label: str,
+    title: str,
+    path: Path | str,
+    *,
+    formats: Sequence[str] = ("png",),
+) -> list[Path]:
+    """Speed and survival against difficulty: per group (e.g. fore-aft and lateral pushes)
+    the median forward speed of the surviving runs with its 10-90 % band (left axis) and
+    the fraction of runs that survived (right axis, dashed).
+
+    Args:
+        groups: name -> (levels, median speeds, 10th and 90th percentiles [BL/s] (None
+            where no run survived), survival fractions 0..1).
+        x_label: the level's axis label; title: the figure title.
+    """
+    fig = _figure()
+    gs = fig.add_gridspec(2, 1, height_ratios=(3, 1.2))
+    ax = fig.add_subplot(gs[0])
+    surv = fig.add_subplot(gs[1], sharex=ax)
+    colours = ("#1f77b4", "#d62728", "#2ca02c")
+    for (name, (x, speed, lo, hi, alive)), colour in zip(groups.items(), colours, strict=False):
+        xs = np.asarray(x, dtype=float)
+        med = np.array([np.nan if v is None else v for v in speed], dtype=float)
+        low = np.array([np.nan if v is None else v for v in lo], dtype=float)
+        high = np.array([np.nan if v is None else v for v in hi], dtype=float)
+        label = f" ({name})" if name else ""
+        ax.fill_between(xs, low, high, color=colour, alpha=0.18, lw=0)
+        ax.plot(xs, med, "-o", color=colour, ms=4, label=f"median speed{label}")
+        surv.plot(
+            xs,
+            100 * np.asarray(alive, dtype=float),
+            "--s",
+            color=colour,
+            ms=4,
+            label=f"survived{label}",
+        )
+    ax.set_ylabel("forward speed [BL/s]")
+    ax.set_ylim(bottom=min(0.0, ax.get_ylim()[0]))
+    ax.grid(alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+    ax.tick_params(labelbottom=False)
+    surv.set_ylabel("survived [%]", fontsize=8)
+    surv.set_ylim(-5, 105)
+    surv.set_xlabel(x_label)
+    surv.grid(alpha=0.3)
+    ax.set_title(title, fontsize=10)
+    fig.supxlabel(
+        "speed over the surviving runs (band: 10th-90th percentile)", fontsize=8, color="0.3"
+    )
+    return _save(fig, Path(path), formats)

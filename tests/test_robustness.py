@@ -1,0 +1,339 @@
+"""Robustness metrics (the analysis part ``robustness``): survival, pushes, damage and
+obstacles, on short runs of experiments/hexapod_tripod.yaml in changed worlds.
+
+The science checks: the undisturbed tripod survives; a huge lateral push flips it and a
+heavy payload collapses it, at the time of the event; a moderate push is recovered, with a
+deviation that a zero push (the same analysis, no force) does not show; losing a leg
+slows and turns the robot; a wall is touched when the front of the robot reaches it, by
+the undisturbed trajectory, and stops it; a light tall box is pushed forward.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+from quadruped_model import SIX_LEG_RENAME, simulate_renamed_hexapod
+
+from musclerun.analysis import (
+    COLLAPSE_HEIGHT_FRACTION,
+    METRIC_KEYS,
+    OBSTACLE_KEYS,
+    PUSH_KEYS,
+    ROBUSTNESS_KEYS,
+    SEGMENT_KEYS,
+    analyze_log,
+    format_table,
+    ground_level,
+    phase_order,
+    sliding_mean,
+    sliding_speed,
+    torso_up_z,
+)
+from musclerun.config import load_experiment
+from musclerun.expand import resolve
+from musclerun.record import read_log
+from musclerun.simulate import simulate
+
+ROOT = Path(__file__).resolve().parents[1]
+EXPERIMENT = ROOT / "experiments" / "hexapod_tripod.yaml"
+DOC = ROOT / "docs" / "metrics.md"
+DURATION_S = 16.0  # window 5.3-16 s: the walk is steady from ~3 s
+PUSH_S = 10.0  # 4.7 s (4.7 strides) after the window start: a full reference
+
+
+def _run(folder: Path, name: str, sets: list[str], duration_s: float = DURATION_S) -> Path:
+    log = folder / f"{name}.mcap"
+    experiment = load_experiment(EXPERIMENT, [f"duration_s={duration_s}", *sets])
+    simulate(resolve(experiment, EXPERIMENT), log)
+    return log
+
+
+def _push(impulse_y: float) -> str:
+    return f"environment.pushes=[{{time_s: {PUSH_S}, impulse_N_s: [0, {impulse_y}, 0]}}]"
+
+
+CASES: dict[str, tuple[list[str], float]] = {
+    "flat": ([], DURATION_S),
+    "zero_push": ([_push(0.0)], DURATION_S),
+    "push": ([_push(2.0)], DURATION_S),
+    "huge_push": ([_push(10.0)], 12.0),
+    "payload": (["environment.payload_kg=20"], 9.0),
+    "amputate": (["environment.damage=[{leg: R2, time_s: 8}]"], DURATION_S),
+    "downhill": (["environment.terrain={kind: slope, slope_deg: -10}"], 12.0),
+    "wall": (["environment.obstacles=[{kind: wall, distance_m: 0.6}]"], 12.0),
+    "box": (
+        [
+            "environment.obstacles=[{kind: box, distance_m: 0.5, size_m: [0.05, 0.3, 0.1], "
+            "mass_kg: 0.1}]"
+        ],
+        12.0,
+    ),
+}
+
+
+@pytest.fixture(scope="module")
+def logs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    folder = tmp_path_factory.mktemp("robustness")
+    return {name: _run(folder, name, sets, d) for name, (sets, d) in CASES.items()}
+
+
+@pytest.fixture(scope="module")
+def metrics(logs: dict[str, Path]) -> dict[str, dict[str, Any]]:
+    return {
+        name: analyze_log(log, figures=False, write=False).metrics for name, log in logs.items()
+    }
+
+
+# --------------------------------------------------------------------------------------------
+# the signals, on arrays with known answers
+# --------------------------------------------------------------------------------------------
+
+
+def test_up_z_of_upright_rolled_and_upside_down_torsos() -> None:
+    def roll(deg: float) -> list[float]:
+        a = math.radians(deg) / 2
+        return [math.cos(a), math.sin(a), 0.0, 0.0]
+
+    up = torso_up_z(np.array([roll(0), roll(90), roll(180), [2.0, 0.0, 0.0, 0.0]]))
+    np.testing.assert_allclose(up, [1.0, 0.0, -1.0, 1.0], atol=1e-12)
+
+
+def test_ground_level_follows_the_slope_through_its_pivot() -> None:
+    world = {"ground_z_m": 0.1, "slope_deg": 10.0, "terrain": {"pivot_x_m": 0.5}}
+    np.testing.assert_allclose(
+        ground_level([0.5, 1.5], world), [0.1, 0.1 + math.tan(math.radians(10))]
+    )
+    np.testing.assert_allclose(ground_level([3.0], {}), [0.0])  # a log without the record
+
+
+def test_sliding_speed_and_mean_on_a_uniform_walk() -> None:
+    t = np.arange(0.0, 5.0, 0.01)
+    pos = np.stack([0.1 * t, 0.05 * t, np.zeros_like(t)], axis=1)
+    v = sliding_speed(t, pos, 50)
+    assert np.isnan(v[:50]).all() and np.isnan(v[-50:]).all()
+    np.testing.assert_allclose(v[50:-50], math.hypot(0.1, 0.05))
+    k = np.arange(t.size) % 4
+    np.testing.assert_allclose(sliding_mean(np.where(k > 0, 1.0, np.nan), 10)[20:-20], 1.0)
+    assert np.isnan(sliding_mean(np.where(k == 0, 1.0, np.nan), 10)).all()  # under half
+
+
+def test_phase_order_is_one_for_the_pattern_and_low_off_it() -> None:
+    t = np.linspace(0.0, 10.0, 1001)
+    tripod = np.array([0.0, math.pi, 0.0, math.pi, 0.0, math.pi])  # L1 L2 L3 R1 R2 R3
+    phase = 2 * math.pi * t[:, None] + tripod
+    np.testing.assert_allclose(phase_order(phase, tripod), 1.0)
+    wave = 2 * math.pi * np.arange(6) / 6  # a wave, measured against the tripod: 0
+    np.testing.assert_allclose(
+        phase_order(2 * math.pi * t[:, None] + wave, tripod), 0.0, atol=1e-12
+    )
+
+
+# --------------------------------------------------------------------------------------------
+# survival
+# --------------------------------------------------------------------------------------------
+
+
+def test_the_flat_ground_tripod_survives(metrics) -> None:
+    m = metrics["flat"]
+    assert set(ROBUSTNESS_KEYS) <= set(m) and set(m) == set(METRIC_KEYS["hexapod"])
+    assert m["survived"] is True and m["failure_kind"] is None and m["failure_time_s"] is None
+    assert m["nominal_height_m"] == pytest.approx(0.09)  # the model's start height
+    assert 0.8 * m["nominal_height_m"] < m["min_height_m"] < m["nominal_height_m"]
+    assert m["min_up_z"] > 0.95
+    # over the whole run from the start: ~0.11 m/s once walking, after ~2 s of transient
+    assert m["distance_before_failure_m"] == pytest.approx(0.11 * (DURATION_S - 2.0), rel=0.2)
+    assert m["pushes"] == [] and m["damage"] == [] and m["obstacles"] == []
+    assert "robustness: survived" in format_table(m)
+
+
+def test_a_huge_lateral_push_flips_the_robot_at_the_push(metrics, logs) -> None:
+    m = metrics["huge_push"]
+    assert m["survived"] is False and m["failure_kind"] == "flip" and m["min_up_z"] < 0
+    assert PUSH_S < m["failure_time_s"] < PUSH_S + 0.5  # 10 N s on 1 kg: 10 m/s sideways
+    # the distance is the walk up to the push (the undisturbed robot's ~0.11 m/s)
+    flat = metrics["flat"]
+    assert m["distance_before_failure_m"] == pytest.approx(
+        flat["speed_before_failure_m_per_s"] * PUSH_S, rel=0.15
+    )
+    push = m["pushes"][0]
+    assert push["recovered"] is False and push["recovery_time_s"] is None
+    assert push["peak_tilt_deg"] > 90  # upside down
+    assert "FAILED (flip)" in format_table(m)
+    # survival is judged over the whole log, not the analysed window
+    early = analyze_log(logs["huge_push"], end_s=PUSH_S - 1.0, figures=False, write=False)
+    assert early.metrics["survived"] is False
+    assert early.metrics["failure_time_s"] == m["failure_time_s"]
+
+
+def test_a_heavy_payload_collapses_the_robot(metrics, logs) -> None:
+    m = metrics["payload"]
+    assert m["survived"] is False and m["failure_kind"] == "collapse"
+    assert m["min_height_m"] < COLLAPSE_HEIGHT_FRACTION * m["nominal_height_m"]
+    # the payload is there from the start: the legs give way within the first 3 s
+    assert 0.0 < m["failure_time_s"] < 3.0
+    body = read_log(logs["payload"], ["/body"]).stream("/body")
+    i = int(np.searchsorted(body.time_s, m["failure_time_s"]))
+    z = body.fields["position"][:, 2]
+    assert z[i] < 0.045 <= z[i - 1]  # the first sample below half of the 0.09 m start
+
+
+def test_walking_downhill_is_not_a_collapse(metrics, logs) -> None:
+    """The height is measured above the slope under the torso: walking down a 10 deg slope
+    takes the torso below the start's floor level, not below its walking height."""
+    m = metrics["downhill"]
+    z = read_log(logs["downhill"], ["/body"]).stream("/body").fields["position"][:, 2]
+    assert z[-1] < 0.0  # a test on z alone would call this a collapse
+    assert m["survived"] is True
+    assert m["nominal_height_m"] == pytest.approx(0.09, abs=0.005)  # above the tilted floor
+    assert m["min_height_m"] > 0.8 * m["nominal_height_m"]
+
+
+# --------------------------------------------------------------------------------------------
+# pushes
+# --------------------------------------------------------------------------------------------
+
+
+def test_a_moderate_push_is_recovered_and_deviates_more_than_no_push(metrics) -> None:
+    push = metrics["push"]["pushes"][0]
+    none = metrics["zero_push"]["pushes"][0]
+    assert set(push) == set(PUSH_KEYS) and push["applied"] and push["coordination"] == "r_tri"
+    assert metrics["push"]["survived"] is True
+    # the reference is the same undisturbed walk in both runs (up to the stride period,
+    # which is the whole window's)
+    assert push["speed_before_m_per_s"] == pytest.approx(none["speed_before_m_per_s"], rel=1e-3)
+    assert push["coordination_before"] == pytest.approx(none["coordination_before"], abs=0.01)
+    assert push["coordination_before"] > 0.95
+    # a zero push never leaves the band: recovered when it ends
+    assert none["recovered"] is True and none["recovery_time_s"] == pytest.approx(0.1, abs=0.011)
+    assert abs(none["peak_lateral_deviation_m"]) < 0.02  # the sway of the gait
+    assert none["peak_speed_change_fraction"] < 0.05
+    # 2 N s to the left (+y) on the 1 kg robot (20 N for 0.1 s, twice its weight; below
+    # ~1 N s the feet's friction holds it): out of the band, back within a few strides
+    assert push["peak_lateral_deviation_m"] > 0.1  # pushed to the left of its path
+    assert push["peak_lateral_deviation_m"] > 5 * abs(none["peak_lateral_deviation_m"])
+    assert push["peak_speed_change_fraction"] > 0.3
+    assert push["min_coordination"] < push["coordination_before"] - push["coordination_band"]
+    assert push["recovered"] is True
+    assert 0.3 < push["recovery_time_s"] < 5.0
+    assert push["recovery_time_s"] > none["recovery_time_s"]
+    assert "recovered after" in format_table(metrics["push"])
+
+
+def test_a_walker_push_measures_the_pattern_it_had(tmp_path, metrics) -> None:
+    """The hexapod under other leg names is a walker: its coordination is the order of its
+    own pre-push phase pattern, which for this tripod is at least its R_tri."""
+    simulate_renamed_hexapod(tmp_path, 0.5)  # writes renamed_hexapod.yaml
+    experiment = tmp_path / "renamed_hexapod.yaml"
+    log = tmp_path / "renamed_push.mcap"
+    run = load_experiment(experiment, [f"duration_s={DURATION_S}", _push(2.0)])
+    simulate(resolve(run, experiment), log)
+    m = analyze_log(log, figures=False, write=False).metrics
+    assert m["kind"] == "walker" and set(m) == set(METRIC_KEYS["walker"])
+    assert m["legs"] == [SIX_LEG_RENAME[leg] for leg in ("L1", "L2", "L3", "R1", "R2", "R3")]
+    push, hexapod = m["pushes"][0], metrics["push"]["pushes"][0]
+    assert push["coordination"] == "phase_pattern"
+    # the same robot: the same pre-push walk and the same response
+    assert push["speed_before_m_per_s"] == pytest.approx(hexapod["speed_before_m_per_s"])
+    assert push["peak_lateral_deviation_m"] == pytest.approx(hexapod["peak_lateral_deviation_m"])
+    # its measured pattern fits it at least as well as the ideal tripod does
+    assert hexapod["coordination_before"] - 1e-9 <= push["coordination_before"] <= 1.0
+    assert push["recovered"] is True
+    assert push["recovery_time_s"] == pytest.approx(hexapod["recovery_time_s"], abs=1.0)
+    assert "R_tri" not in format_table(m)
+
+
+# --------------------------------------------------------------------------------------------
+# damage
+# --------------------------------------------------------------------------------------------
+
+
+def test_amputating_a_leg_slows_and_turns_the_robot(metrics) -> None:
+    m = metrics["amputate"]
+    assert m["survived"] is True
+    (d,) = m["damage"]
+    assert d["kind"] == "amputate" and d["leg"] == "R2" and d["applied"] is True
+    before, after = d["before"], d["after"]
+    assert set(before) == set(after) == set(SEGMENT_KEYS)
+    assert before["window_s"][1] == pytest.approx(8.0, abs=0.011)
+    assert after["window_s"][0] == pytest.approx(8.0 + 2 * m["stride_period_s"], abs=0.011)
+    # before: the tripod, straight ahead at ~0.11 m/s
+    assert before["gait_label"] == "tripod" and before["r_tri"] > 0.95
+    assert before["stepping_legs"] == m["legs"]
+    assert before["forward_speed_m_per_s"] == pytest.approx(0.11, rel=0.1)
+    assert abs(before["heading_drift_deg_per_s"]) < 1.0
+    # after: R2 never steps again, the robot is slower and turns (to the damaged side)
+    assert "R2" not in after["stepping_legs"] and after["gait_label"] == "none"
+    assert after["forward_speed_m_per_s"] < 0.8 * before["forward_speed_m_per_s"]
+    assert after["heading_drift_deg_per_s"] < -5.0
+    assert d["speed_change_m_per_s"] == pytest.approx(
+        after["forward_speed_m_per_s"] - before["forward_speed_m_per_s"]
+    )
+    assert "amputate R2" in format_table(m)
+
+
+# --------------------------------------------------------------------------------------------
+# obstacles
+# --------------------------------------------------------------------------------------------
+
+
+def test_a_wall_is_touched_when_the_robot_reaches_it_and_stops_it(metrics, logs) -> None:
+    m = metrics["wall"]
+    (o,) = m["obstacles"]
+    assert set(o) == set(OBSTACLE_KEYS) and o["kind"] == "wall"
+    assert o["near_face_x_m"] == pytest.approx(0.6)
+    # by the undisturbed walk (the same run without the wall), the front of the robot
+    # (the torso's centre + half a body length) reaches the wall's face at t_reach
+    body = read_log(logs["flat"], ["/body"]).stream("/body")
+    front = body.fields["position"][:, 0] + m["body_length_m"] / 2
+    t_reach = float(body.time_s[np.argmax(front >= o["near_face_x_m"])])
+    speed = metrics["flat"]["forward_speed_m_per_s"]
+    assert abs(o["first_contact_s"] - t_reach) < 0.03 / speed  # within 3 cm of walking
+    assert o["torso_x_at_contact_m"] == pytest.approx(0.6 - m["body_length_m"] / 2, abs=0.03)
+    assert o["approach_speed_m_per_s"] == pytest.approx(speed, rel=0.1)
+    assert o["stopped"] is True and o["reversed"] is False
+    assert abs(o["speed_after_m_per_s"]) < 0.1 * o["approach_speed_m_per_s"]
+    assert o["displacement_m"] == [0.0, 0.0, 0.0]  # a wall does not move
+    assert m["survived"] is True
+    assert "then stopped" in format_table(m)
+
+
+def test_a_light_tall_box_is_pushed_forward(metrics) -> None:
+    m = metrics["box"]
+    (o,) = m["obstacles"]
+    assert o["kind"] == "box" and o["mass_kg"] == pytest.approx(0.1)
+    assert o["first_contact_s"] is not None and o["max_contact_force_N"] > o["contact_threshold_N"]
+    dx, dy, _ = o["displacement_m"]
+    assert dx > 0.05 and abs(dy) < dx  # forward, along the robot's path
+    assert o["stopped"] is False  # the robot goes on
+    assert "moved [+" in format_table(m)
+
+
+def test_an_environment_free_log_has_empty_event_lists(metrics) -> None:
+    for name in ("flat", "payload"):
+        m = metrics[name]
+        assert m["pushes"] == [] and m["damage"] == [] and m["obstacles"] == []
+
+
+# --------------------------------------------------------------------------------------------
+# the metrics reference
+# --------------------------------------------------------------------------------------------
+
+
+def _documented_fields(prefix: str) -> set[str]:
+    return set(
+        re.findall(rf"^\| `{re.escape(prefix)}\[\]\.([a-z_A-Z.]+)` \|", DOC.read_text(), re.M)
+    )
+
+
+def test_every_field_of_the_event_dicts_is_documented(metrics) -> None:
+    assert _documented_fields("pushes") == set(PUSH_KEYS)
+    assert _documented_fields("obstacles") == set(OBSTACLE_KEYS)
+    damage = _documented_fields("damage")
+    written = set(metrics["amputate"]["damage"][0])
+    assert {f for f in damage if "." not in f} == written
+    assert {f.split(".", 1)[1] for f in damage if f.startswith("before.")} == set(SEGMENT_KEYS)
