@@ -19,27 +19,16 @@
   and the swing hinge about z, so the sole stays horizontal in every pose.
   Why: a leg has no joint about the pitch axis, and on point feet a trotting quadruped
   stands on one diagonal pair, a line through its centre of mass, with nothing to hold its
-  pitch. With the hexapod's 10 mm sphere feet and the parameters of
-  experiments/quadruped_trot.yaml (30 s runs, last 20 s, seeds 0-4) the torso rocks back
-  onto the hind legs (nose up to 9.5 deg): the fore feet trot (PLV 1.00, lifted up to
-  71 mm) while the hind feet drag or chatter (duty factors 0.79-0.96, PLV 0.00-0.45, lifted
-  at most 19-24 mm and under 10 mm for 90% of the time); no gait label. A fore-aft sole
-  gives every stance foot a moment arm against pitch (torso pitch and roll then stay within
-  +-1.3 deg, every foot lifts 37-38 mm in swing), and the trot emerges. Half sole length
-  (seeds 0-4, the rest as here): 15 mm: no label (hind duty 0.70); 20 mm: trot, hind PLV
-  0.46-0.79; 25 mm: trot, hind PLV 0.69-0.97; 30 mm: trot, PLV 0.96-1.00; 35 mm (this
-  model) and 40 mm: trot, duty 0.50 and PLV 1.00 on every leg.
-  What did not work (seeds 0-2 unless stated): a sole across the body (along y; roll is
-  what the lift hinge turns about anyway): no label, hind PLV 0.16-0.32; soles on the hind
-  feet only: the hind feet drag (duty 0.77-0.79); soles on the fore feet only: a loose trot
-  (hind PLV 0.49-0.66); on point feet, 20 mm spheres (legs 60 mm down), friction 0.5, the centre of mass
-  20 mm forward (no clean gait, hind duty 0.57-0.71) or back (the hind legs never step),
-  and a grid of 36 couplings (ipsilateral beta 0-0.5 x contralateral beta 0-0.5 x w_s
-  0.6-0.85, seed 0, 20 s): no run with every leg locked (PLV > 0.8) and labelled.
-  With the sole the trot holds (seeds 0-2) for torso masses 0.4 kg (0.48 BL/s) to 0.8 kg
-  (PLV >= 0.90, 0.29 BL/s), friction 0.7 to 1.5 (PLV >= 0.78 at 1.5), hips at +-80 mm (or
-  +-100 mm on a 220 mm torso), legs 40-60 mm out and 60-80 mm down, and an 8 mm sole radius.
-  No support, runner or skid is needed: the legs alone carry and move the body.
+  pitch: with the hexapod's 10 mm sphere feet the torso rocks back onto the hind legs and
+  the hind feet drag or chatter while the fore feet trot. A fore-aft sole gives every
+  stance foot a moment arm against pitch, and the trot emerges. The README's "A quadruped"
+  gives the measured trot, its controls and the effect of the sole's length (make results;
+  tests/test_quadruped.py checks the point-foot failure).
+  Variants tried while designing this model, not re-measured by a make target: a sole
+  across the body, soles on the fore or the hind feet only, and on point feet other foot
+  sizes, friction, centre-of-mass positions and a grid of inter-leg couplings: none gave a
+  trot with every leg locked. No support, runner or skid is needed: the legs alone carry
+  and move the body.
   -->
   <compiler angle="degree" autolimits="true"/>
   <option timestep="0.002" integrator="implicitfast" cone="elliptic" impratio="10"/>

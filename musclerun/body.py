@@ -29,6 +29,7 @@ play no part, unlike MuJoCo's simulation-based ``mj_setLengthRange``.
 from __future__ import annotations
 
 import fnmatch
+import hashlib
 import itertools
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -45,6 +46,10 @@ FloatArray = NDArray[np.float64]
 LEG_ORDER = ("L1", "L2", "L3", "R1", "R2", "R3")
 OBSTACLE_PREFIX = "musclerun_obstacle_"  # geoms musclerun.world adds
 SWEEP_POINTS = 41
+LENGTH_RANGE_CACHE = 16  # models whose muscle length ranges a process keeps
+_LENGTH_RANGES: dict[
+    tuple[str, tuple[int, ...]], tuple[NDArray[np.float64], NDArray[np.float64]]
+] = {}
 
 
 @dataclass(frozen=True)
@@ -67,6 +72,14 @@ class ModelSource:
 
     xml: str
     assets: dict[str, bytes]
+
+    def digest(self) -> str:
+        """SHA-256 of the text and the assets: equal digests, equal models."""
+        h = hashlib.sha256(self.xml.encode())
+        for name in sorted(self.assets):
+            h.update(name.encode())
+            h.update(hashlib.sha256(self.assets[name]).digest())
+        return h.hexdigest()
 
     def compile(self, label: Path | str) -> mujoco.MjModel:
         """Compile the model; ModelError names ``label`` (the file or log it came from)."""
@@ -453,7 +466,22 @@ class Body:
         return np.asarray(dense[self.tendon_ids])
 
     def length_range(self) -> tuple[FloatArray, FloatArray]:
-        """Kinematic muscle length range (s_min, s_max) [m], each of shape (n_muscles,)."""
+        """Kinematic muscle length range (s_min, s_max) [m], each of shape (n_muscles,).
+
+        Kept per model and muscle set for the life of the process (a sweep or search worker
+        runs many points of one model; the sweep takes about 20 ms for the hexapod).
+        """
+        key = (self.source.digest(), tuple(int(t) for t in self.tendon_ids))
+        cached = _LENGTH_RANGES.get(key)
+        if cached is None:
+            cached = self._sweep_lengths()
+            if len(_LENGTH_RANGES) >= LENGTH_RANGE_CACHE:
+                _LENGTH_RANGES.pop(next(iter(_LENGTH_RANGES)))
+            _LENGTH_RANGES[key] = cached
+        return cached[0].copy(), cached[1].copy()
+
+    def _sweep_lengths(self) -> tuple[FloatArray, FloatArray]:
+        """The sweep of :meth:`length_range` (see the module docstring)."""
         m = self.model
         d = mujoco.MjData(m)
         mujoco.mj_fwdPosition(m, d)

@@ -10,6 +10,7 @@ the undisturbed trajectory, and stops it; a light tall box is pushed forward.
 
 from __future__ import annotations
 
+import json
 import math
 import re
 from pathlib import Path
@@ -337,3 +338,53 @@ def test_every_field_of_the_event_dicts_is_documented(metrics) -> None:
     written = set(metrics["amputate"]["damage"][0])
     assert {f for f in damage if "." not in f} == written
     assert {f.split(".", 1)[1] for f in damage if f.startswith("before.")} == set(SEGMENT_KEYS)
+
+
+# ---------------------------------------------------------------- the README's ladders
+
+
+def test_the_readme_robustness_table_is_what_the_ladders_measured(tmp_path) -> None:
+    """figures/robustness.json is what 'make robustness' measured. The README block is its
+    table; its levels are the aggregate of its runs; and the physics gives the first run
+    of each ladder again."""
+    import importlib
+    import sys
+
+    root = Path(__file__).resolve().parents[1]
+    sys.path.insert(0, str(root / "studies"))
+    robustness = importlib.import_module("robustness")
+    results = importlib.import_module("results")
+    from musclerun.analysis import analyze_log
+    from musclerun.expand import resolve
+    from musclerun.simulate import simulate
+    from musclerun.sweep import expand_study
+
+    record = json.loads((root / "figures" / "robustness.json").read_text())
+    block = results.read_block((root / "README.md").read_text(), robustness.BLOCK)
+    assert block == robustness.table(record["levels"])
+    for ladder in robustness.LADDERS:
+        runs = record["runs"][ladder.name]
+        again = [
+            {
+                "value": r["value"],
+                "seed": r["seed"],
+                "status": r["status"],
+                "metrics": {
+                    **{k: r[k] for k in robustness.RUN_KEYS},
+                    "pushes": [{"recovery_time_s": r["recovery_time_s"]}],
+                },
+            }
+            for r in runs
+        ]
+        assert robustness.aggregate(ladder, again) == record["levels"][ladder.name]
+        first = runs[0]
+        study = expand_study(ladder.file)
+        spec = next(
+            s
+            for s in study.runs
+            if s.overrides[ladder.key] == first["value"] and s.overrides["seed"] == first["seed"]
+        )
+        log = simulate(resolve(spec.experiment), tmp_path / f"{ladder.name}.mcap").log_path
+        metrics = analyze_log(log, write=False).metrics
+        for key in robustness.RUN_KEYS:
+            assert metrics[key] == pytest.approx(first[key], abs=1e-12), (ladder.name, key)
