@@ -5,10 +5,10 @@ key over its levels, 20 seeds per level, the tripod of hexapod_tripod.yaml) into
 ``out/robustness/<name>/`` (a second run resumes: finished runs are skipped), and writes:
 
 - the README block ``<!-- results:robustness-ladders -->``: per ladder and level the
-  survival rate, and over the runs that survived the forward speed [body lengths/s],
-  R_tri, TCS, cost of transport (medians, with the 10th-90th percentile range of the
-  speed), and for pushes the recovery time (median over the runs that recovered, and how
-  many recovered);
+  survival rate (and how the others failed: flip or collapse), and over the runs that
+  survived the forward speed [body lengths/s], R_tri, TCS, cost of transport and heading
+  drift (medians, with the 10th-90th percentile range of the speed), and for pushes the
+  recovery time (median over the runs that recovered, and how many recovered);
 - ``figures/robustness/<name>.png``: speed (median and 10-90 % band) and survival rate
   against the level;
 - ``figures/robustness.json``: the aggregated numbers.
@@ -27,6 +27,7 @@ import argparse
 import json
 import math
 import sys
+from collections import Counter
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -151,6 +152,22 @@ def aggregate(ladder: Ladder, runs: Sequence[Mapping[str, Any]]) -> list[dict[st
                 "cot": _median(
                     [v for v in (_num(m, "cost_of_transport") for m in alive) if v is not None]
                 ),
+                "heading_drift": _median(
+                    [
+                        v
+                        for v in (_num(m, "heading_drift_deg_per_s") for m in alive)
+                        if v is not None
+                    ]
+                ),
+                "failures": dict(
+                    sorted(
+                        Counter(
+                            str(r["metrics"].get("failure_kind") or r["status"])
+                            for r in row["runs"]
+                            if not (r["status"] == "completed" and r["metrics"].get("survived"))
+                        ).items()
+                    )
+                ),
                 "recovered": sum(v is not None for v in rec),
                 "recovery_s": _median([v for v in rec if v is not None]),
             }
@@ -165,8 +182,8 @@ def _f(v: float | None, spec: str) -> str:
 def table(results: Mapping[str, Sequence[Mapping[str, Any]]]) -> str:
     lines = [
         "| condition | survived | speed [BL/s] (10-90 %) | R_tri | TCS | cost of transport "
-        "| recovery [s] (recovered) |",
-        "|---|---|---|---|---|---|---|",
+        "| heading drift [deg/s] | recovery [s] (recovered) |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for ladder in LADDERS:
         rows = results.get(ladder.name)
@@ -179,9 +196,12 @@ def table(results: Mapping[str, Sequence[Mapping[str, Any]]]) -> str:
             rec = "-"
             if ladder.name == "push":
                 rec = f"{_f(r['recovery_s'], '.1f')} ({r['recovered']}/{r['survived']})"
+            failed = ", ".join(f"{n} {kind}" for kind, n in r["failures"].items())
+            survived = f"{r['survived']}/{r['runs']}" + (f" ({failed})" if failed else "")
             lines.append(
-                f"| {ladder.title}: {r['level']} | {r['survived']}/{r['runs']} | {speed} | "
-                f"{_f(r['r_tri'], '.3f')} | {_f(r['tcs'], '.2f')} | {_f(r['cot'], '.2f')} | {rec} |"
+                f"| {ladder.title}: {r['level']} | {survived} | {speed} | "
+                f"{_f(r['r_tri'], '.3f')} | {_f(r['tcs'], '.2f')} | {_f(r['cot'], '.2f')} | "
+                f"{_f(r['heading_drift'], '+.1f')} | {rec} |"
             )
     return "\n".join(lines) + "\n"
 
@@ -223,10 +243,12 @@ def figure(ladder: Ladder, rows: Sequence[Mapping[str, Any]]) -> Path:
 
 RUN_KEYS = (
     "survived",
+    "failure_kind",
     "forward_speed_body_lengths_per_s",
     "r_tri",
     "tcs_mean",
     "cost_of_transport",
+    "heading_drift_deg_per_s",
 )
 
 

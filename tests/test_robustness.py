@@ -387,4 +387,7 @@ def test_the_readme_robustness_table_is_what_the_ladders_measured(tmp_path) -> N
         log = simulate(resolve(spec.experiment), tmp_path / f"{ladder.name}.mcap").log_path
         metrics = analyze_log(log, write=False).metrics
         for key in robustness.RUN_KEYS:
-            assert metrics[key] == pytest.approx(first[key], abs=1e-12), (ladder.name, key)
+            if isinstance(first[key], float):
+                assert metrics[key] == pytest.approx(first[key], abs=1e-12), (ladder.name, key)
+            else:
+                assert metrics[key] == first[key], (ladder.name, key)
