@@ -300,6 +300,8 @@ class Body:
         if not np.isfinite(self.body_length_m) and self.torso_id is not None:
             self.body_length_m = self._torso_length_x()
         self._find_obstacles()
+        self._pose_index: NDArray[np.intp] | None = None
+        self._pose_slices: dict[str, slice] = {}
 
     def _map_legs(self, cfg: BodyConfig) -> None:
         """Legs, their joints (with signs), feet and muscles from ``body.legs``."""
@@ -636,6 +638,37 @@ class Body:
                 mujoco.mj_contactForce(m, d, i, f6)
                 total += float(f6[0])
         return total
+
+    def pose_readouts(self) -> dict[str, FloatArray]:
+        """Joint positions, leg protraction and lift, torso position and orientation in one
+        gather from ``qpos`` (the readouts of the same names, for the logging loop: one
+        numpy call instead of five). The torso is left out when it is not the free joint's
+        body (its pose is then read from the kinematics, :meth:`torso_position`)."""
+        if self._pose_index is None:
+            parts = [("joint_position", self.joint_qpos)]
+            if self.legs:
+                parts += [("protraction", self.swing_qpos), ("lift", self.lift_qpos)]
+            if self.free_qpos is not None and not self._torso_by_frame:
+                q = self.free_qpos
+                parts += [
+                    ("torso_position", np.arange(q, q + 3)),
+                    ("torso_quat", np.arange(q + 3, q + 7)),
+                ]
+            index, slices, start = [], {}, 0
+            for name, adr in parts:
+                adr = np.asarray(adr, dtype=np.intp)
+                index.append(adr)
+                slices[name] = slice(start, start + adr.size)
+                start += adr.size
+            self._pose_index = np.concatenate(index) if index else np.zeros(0, dtype=np.intp)
+            self._pose_slices = slices
+        q = self.data.qpos[self._pose_index]
+        out = {name: q[sl] for name, sl in self._pose_slices.items()}
+        if self.swing_sign is not None and "protraction" in out:
+            out["protraction"] = out["protraction"] * self.swing_sign
+        if self.lift_sign is not None and "lift" in out:
+            out["lift"] = out["lift"] * self.lift_sign
+        return out
 
     def protraction(self) -> FloatArray:
         """Leg swing angles [rad], positive = foot forward, shape (n_legs,)."""

@@ -180,6 +180,11 @@ class Sampler:
             "obstacle_position": body.obstacle_positions,
         }
         self.readouts = {q: f for q, f in readouts.items() if q in has}
+        # the pose quantities come from one gather of qpos (Body.pose_readouts)
+        pose = set(body.pose_readouts())
+        self.pose = bool(pose & has)
+        for q in pose:
+            self.readouts.pop(q, None)
         self.has_feet = "foot_force" in has
         self.has_obstacles = "obstacle_force" in has
         self.sample: dict[str, npt.ArrayLike] = {}
@@ -192,6 +197,8 @@ class Sampler:
         s["x"], s["b"], s["y"] = ctrl.x, ctrl.b, ctrl.y
         s["length"], s["length_rel"], s["target"] = length, ctrl.s_rel, target
         s["velocity"] = self.body.muscle_velocities()  # a copy: mj_step2 integrates
+        if self.pose:
+            s.update(self.body.pose_readouts())
         for q, read in self.readouts.items():
             s[q] = read()
         write_topics(self.writer, self.state, self.t_ns, s)
