@@ -241,6 +241,20 @@ def validate(
         run = resolve(exp, experiment)
         typer.echo(f"experiment {exp.name}: {experiment}")
         typer.echo(f"model: {exp.model}")
+        env = exp.environment
+        if not env.is_default and run.world is not None:
+            w = run.world
+            parts = [f"terrain {w.terrain.get('kind')}"]
+            if w.slope_deg:
+                parts.append(f"slope {w.slope_deg:g} deg")
+            if env.friction is not None:
+                parts.append(f"friction {env.friction:g}")
+            if env.payload_kg:
+                parts.append(f"payload {env.payload_kg:g} kg")
+            parts += [f"{len(env.pushes)} push(es)", f"{len(env.damage)} leg(s) lost"]
+            parts.append(f"{len(w.obstacles)} obstacle(s)")
+            size = len(run.model.xml.encode()) / 1000
+            typer.echo(f"environment: {', '.join(parts)}; built model.xml {size:.0f} kB")
         typer.echo(
             f"duration {exp.duration_s} s, timestep {exp.timestep_s} s, control period "
             f"{exp.control_dt_s} s ({exp.substeps} step(s)), log {exp.log.rate_hz:g} Hz, "
