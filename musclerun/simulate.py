@@ -158,9 +158,9 @@ def simulate(
                 steps += 1
                 if sampler is not None and log_now:
                     sampler.write()  # with the forces MuJoCo applied from that state
-                for _ in range(substeps - 1):
-                    mujoco.mj_step(m, d)
-                    steps += 1
+                if substeps > 1:
+                    mujoco.mj_step(m, d, substeps - 1)  # the rest of the period, in C
+                    steps += substeps - 1
                 sim_t = (k + 1) * exp.control_dt_s  # MuJoCo resets d.time on a bad state
                 if k % check_every == 0 or k == n_control - 1:
                     problem = _instability(body, ctrl)
