@@ -188,7 +188,8 @@ def fast_table(res: Any, checks: Mapping[int, Mapping[str, Any]], base: Any) -> 
     for key, value in best.values.items():
         lines.append(f"| `{key}` | {lookup(dump, key.split('.')):g} | {value:.3g} |")
     lines += ["", "| seed | run | speed [BL/s] | R_tri |", "|---|---|---|---|"]
-    for seed, row in best.score.per_seed.items():
+    for e in best.evaluations:
+        row, seed = best.score.per_evaluation[e.label], e.seed
         lines.append(
             f"| {seed} | searched (20 s) | {_n(row.get('forward_speed_body_lengths_per_s'))} | "
             f"{_n(row.get('r_tri'))} |"

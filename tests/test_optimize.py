@@ -373,3 +373,47 @@ def test_the_readme_search_results_are_what_the_searches_found(tmp_path) -> None
         in fast_block
     )
     assert f"best mean speed {fast['best_score']:.3f} BL/s" in fast_block
+
+
+def test_a_search_over_scenarios_scores_every_candidate_on_each(tmp_path) -> None:
+    # the sweep section's points are scenarios (terrains, pushes, stiffer muscles ...):
+    # each candidate is simulated on every one, on every seed; min is the worst of them
+    optimize = {
+        **AMPLITUDE,
+        "objective": {"maximize": "joint_amplitude_deg.hinge", "over_seeds": "min"},
+        "seeds": [0, 1],
+        "budget": {"generations": 2},
+    }
+    path = search_file(tmp_path, optimize, sweep={"grid": {"muscle.K_s_N": [60.0, 140.0]}})
+    search = expand_search(path)
+    assert search.scenario_ids == ("muscle.K_s_N=60", "muscle.K_s_N=140")
+    assert search.evaluations_per_generation == 6 * 2 * 2
+    result = run_search(search, tmp_path / "o", workers=1)
+    history = rows(tmp_path / "o" / "history.csv")
+    assert len(history) == 2 * 6 * 4
+    for c in result.generations[0]:
+        assert {(e.scenario, e.seed) for e in c.evaluations} == {
+            (s, seed) for s in search.scenario_ids for seed in (0, 1)
+        }
+        if c.score.status == "ok":
+            values = [v["joint_amplitude_deg.hinge"] for v in c.score.per_evaluation.values()]
+            assert c.score.score == min(values)
+    first = [r for r in history if r["generation"] == "0" and r["candidate"] == "0"]
+    assert sorted({r["scenario"] for r in first}) == sorted(search.scenario_ids)
+    # the scenario's stiffness was simulated: the logged experiment has it
+    cfg = yaml.safe_load(
+        (tmp_path / "o" / "evaluations" / "g0000" / "c000.s01.seed=0" / "config.yaml").read_text()
+    )
+    assert cfg["muscle"]["K_s_N"] == 140.0
+    text = (tmp_path / "o" / "best.yaml").read_text()
+    header = " ".join(line[2:].strip() for line in text.splitlines() if line.startswith("# "))
+    assert "x 2 scenarios" in header and "muscle.K_s_N=60, seed 1:" in header
+
+
+def test_a_scenario_key_cannot_also_be_searched(tmp_path) -> None:
+    path = search_file(tmp_path, AMPLITUDE, sweep={"grid": {"neuron.w_s": [0.1, 0.2]}})
+    done = cli("optimize", str(path), "-o", str(tmp_path / "o"))
+    assert done.returncode != 0 and "both searched" in done.stderr
+    path = search_file(tmp_path, AMPLITUDE, sweep={"grid": {"muscle.K_s_N": [60.0]}, "seeds": 2})
+    done = cli("optimize", str(path), "-o", str(tmp_path / "o"))
+    assert done.returncode != 0 and "optimize.seeds" in done.stderr

@@ -149,9 +149,10 @@ def _candidate_record(c: Candidate) -> dict[str, Any]:
         "evaluations": [
             {
                 "seed": e.seed,
+                **({"scenario": e.scenario} if e.scenario else {}),
                 "status": e.status,
                 "error": e.error,
-                "metrics": s.per_seed.get(e.seed, {}),
+                "metrics": s.per_evaluation.get(e.label, {}),
             }
             for e in c.evaluations
         ],
@@ -160,7 +161,13 @@ def _candidate_record(c: Candidate) -> dict[str, Any]:
 
 def _candidate_of(generation: int, rec: Mapping[str, Any]) -> Candidate:
     evals = [
-        Evaluation(int(e["seed"]), str(e["status"]), str(e["error"]), dict(e["metrics"]))
+        Evaluation(
+            int(e["seed"]),
+            str(e["status"]),
+            str(e["error"]),
+            dict(e["metrics"]),
+            str(e.get("scenario", "")),
+        )
         for e in rec["evaluations"]
     ]
     score = Score(
@@ -169,7 +176,7 @@ def _candidate_of(generation: int, rec: Mapping[str, Any]) -> Candidate:
         float(rec["loss"]),
         float(rec["violation"]),
         str(rec["reason"]),
-        {e.seed: dict(e.metrics) for e in evals},
+        {e.label: dict(e.metrics) for e in evals},
     )
     return Candidate(
         generation, int(rec["index"]), list(rec["u"]), dict(rec["values"]), score, evals
@@ -181,8 +188,19 @@ def _candidate_of(generation: int, rec: Mapping[str, Any]) -> Candidate:
 # --------------------------------------------------------------------------------------------
 
 
-def _run_id(generation: int, index: int, seed: int) -> str:
-    return f"g{generation:04d}.c{index:03d}.seed={seed}"
+def _run_id(generation: int, index: int, scenario: int, seed: int, scenarios: int) -> str:
+    """``g0003.c007.seed=1``; with scenarios ``g0003.c007.s02.seed=1``."""
+    where = f".s{scenario:02d}" if scenarios > 1 or scenario else ""
+    return f"g{generation:04d}.c{index:03d}{where}.seed={seed}"
+
+
+def _slots(search: Search) -> list[tuple[int, dict[str, Any], str, int]]:
+    """(scenario index, overrides, id, seed) of each evaluation of one candidate."""
+    return [
+        (k, scenario, sid, seed)
+        for k, (scenario, sid) in enumerate(zip(search.scenarios, search.scenario_ids, strict=True))
+        for seed in search.seeds
+    ]
 
 
 def _tasks(
@@ -193,13 +211,17 @@ def _tasks(
     tasks: list[dict[str, Any]] = []
     done: dict[str, dict[str, Any]] = {}
     extra = f"keep_log={keep_logs},attractoring=True"
+    n = len(search.scenarios)
     for index, vals in enumerate(values):
-        for seed in search.seeds:
-            rid = _run_id(generation, index, seed)
-            label = f"{search.path} [generation {generation}, candidate {index}, seed {seed}]"
+        for k, scenario, sid, seed in _slots(search):
+            rid = _run_id(generation, index, k, seed, n)
+            where = f", {sid}" if sid else ""
+            label = (
+                f"{search.path} [generation {generation}, candidate {index}{where}, seed {seed}]"
+            )
             run_dir = out / EVALUATIONS_DIR / f"g{generation:04d}" / rid.split(".", 1)[1]
             try:
-                exp = search.experiment(vals, seed, label)
+                exp = search.experiment(vals, seed, label, scenario)
             except ConfigError as err:
                 done[rid] = {"run_id": rid, "status": "failed", "error": str(err), "metrics": {}}
                 continue
@@ -212,7 +234,7 @@ def _tasks(
             tasks.append(
                 {
                     "run_id": rid,
-                    "overrides": {**vals, "seed": seed},
+                    "overrides": {**scenario, **vals, "seed": seed},
                     "experiment": exp_json,
                     "source": label,
                     "study": str(search.path),
@@ -236,11 +258,15 @@ def _score(
     out = []
     for index, vals in enumerate(values):
         evals = []
-        for seed in search.seeds:
-            r = records[_run_id(generation, index, seed)]
+        for k, _, sid, seed in _slots(search):
+            r = records[_run_id(generation, index, k, seed, len(search.scenarios))]
             evals.append(
                 Evaluation(
-                    seed, str(r["status"]), str(r.get("error") or ""), dict(r.get("metrics") or {})
+                    seed,
+                    str(r["status"]),
+                    str(r.get("error") or ""),
+                    dict(r.get("metrics") or {}),
+                    sid,
                 )
             )
         score = score_candidate(search.config.objective, evals)
@@ -264,8 +290,9 @@ def best_of(generations: list[list[Candidate]]) -> Candidate | None:
 
 
 def history_csv(search: Search, generations: list[list[Candidate]]) -> str:
-    """Every evaluation: generation, candidate, parameters, seed, the metrics used, the
-    candidate's score, loss and status (and the evaluation's), and the reason of a failure."""
+    """Every evaluation: generation, candidate, parameters, (scenario,) seed, the metrics
+    used, the candidate's score, loss and status (and the evaluation's), and the reason of a
+    failure."""
     metrics = used_metrics(search.config.objective)
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
@@ -274,6 +301,7 @@ def history_csv(search: Search, generations: list[list[Candidate]]) -> str:
             "generation",
             "candidate",
             *search.keys,
+            *(["scenario"] if len(search.scenarios) > 1 or search.scenario_ids[0] else []),
             "seed",
             *metrics,
             "run_status",
@@ -283,15 +311,17 @@ def history_csv(search: Search, generations: list[list[Candidate]]) -> str:
             "reason",
         ]
     )
+    scenarios = len(search.scenarios) > 1 or bool(search.scenario_ids[0])
     for gen in generations:
         for c in gen:
             for e in c.evaluations:
-                row = c.score.per_seed.get(e.seed, {})
+                row = c.score.per_evaluation.get(e.label, {})
                 w.writerow(
                     [
                         c.generation,
                         c.index,
                         *(_fmt(c.values[k]) for k in search.keys),
+                        *([e.scenario] if scenarios else []),
                         e.seed,
                         *(_fmt(row.get(m)) for m in metrics),
                         e.status,
@@ -327,8 +357,9 @@ def best_yaml(search: Search, best: Candidate, evaluations: int) -> str:
     lines = [
         f"Found by 'musclerun optimize {search.path.name}' (CMA-ES, pycma {cma.__version__}):",
         f"generation {best.generation}, candidate {best.index}: the best of {evaluations} "
-        f"evaluations ({search.population} candidates x {len(search.seeds)} seeds per "
-        f"generation, {search.duration_s:g} s each).",
+        f"evaluations ({search.population} candidates x {len(search.seeds)} seeds"
+        + (f" x {len(search.scenarios)} scenarios" if len(search.scenarios) > 1 else "")
+        + f" per generation, {search.duration_s:g} s each).",
         f"Objective: {direction} {obj.metric} ({obj.over_seeds} over seeds "
         f"{list(search.seeds)}) = {_fmt(s.score) or 'undefined'}; "
         + (
@@ -337,9 +368,9 @@ def best_yaml(search: Search, best: Candidate, evaluations: int) -> str:
             else ("no constraints." if s.status != "failed" else f"{state}.")
         ),
     ]
-    for seed, row in s.per_seed.items():
+    for label, row in s.per_evaluation.items():
         values = ", ".join(f"{k} = {_fmt(v) or 'null'}" for k, v in row.items()) or "no metrics"
-        lines.append(f"seed {seed}: {values}")
+        lines.append(f"{label}: {values}")
     for k in search.keys:
         lo, hi = search.config.parameters[k]
         lines.append(f"{k} = {_fmt(best.values[k])} (bounds [{lo:g}, {hi:g}])")
@@ -463,7 +494,7 @@ def run_search(
                             records[record["run_id"]] = record
                             if record["status"] == "interrupted":
                                 stop.set()
-                        if stop.is_set() or len(records) < len(values) * len(search.seeds):
+                        if stop.is_set() or len(records) < len(values) * len(_slots(search)):
                             break
                         try:
                             generation = _score(search, g, u, values, records)

@@ -1,4 +1,5 @@
-"""Scoring a candidate from the metrics of its evaluations (one per seed).
+"""Scoring a candidate from the metrics of its evaluations (one per seed, and per
+scenario when the search runs over a sweep's points: "seed" below means each evaluation).
 
 For each seed the objective metric is read from the run's metrics (a key of
 ``metrics.json``, or ``KEY.MEMBER`` inside a per-leg or per-joint mapping; booleans count
@@ -43,12 +44,18 @@ _OPS: dict[str, Callable[[float, float], bool]] = {
 
 @dataclass(frozen=True)
 class Evaluation:
-    """One candidate on one seed: the run's status, error and metrics (run.json)."""
+    """One candidate on one seed (of one scenario): the run's status, error and metrics."""
 
     seed: int
     status: str
     error: str
     metrics: Mapping[str, Any]
+    scenario: str = ""  # the sweep point's id, for a search over scenarios (else "")
+
+    @property
+    def label(self) -> str:
+        """How the evaluation is named: ``seed 2``, or ``<scenario>, seed 2``."""
+        return f"{self.scenario}, seed {self.seed}" if self.scenario else f"seed {self.seed}"
 
 
 @dataclass(frozen=True)
@@ -60,7 +67,7 @@ class Score:
     loss: float
     violation: float = 0.0
     reason: str = ""
-    per_seed: dict[int, dict[str, float | None]] = field(default_factory=dict)
+    per_evaluation: dict[str, dict[str, float | None]] = field(default_factory=dict)
 
 
 class MetricMissing(ConfigError):
@@ -113,20 +120,20 @@ def score_candidate(objective: ObjectiveConfig, evaluations: Sequence[Evaluation
     """Score one candidate from its evaluations (see the module docstring)."""
     keys = used_metrics(objective)
     limits = {k: parse_constraint(t) for k, t in objective.constraints.items()}
-    per_seed: dict[int, dict[str, float | None]] = {}
+    per_evaluation: dict[str, dict[str, float | None]] = {}
     reason = ""
     values: list[float] = []
     violation = 0.0
     for ev in evaluations:
         if ev.status != "completed":
-            reason = reason or f"seed {ev.seed}: {ev.status}: {ev.error}".rstrip(": ")
-            per_seed[ev.seed] = {}
+            reason = reason or f"{ev.label}: {ev.status}: {ev.error}".rstrip(": ")
+            per_evaluation[ev.label] = {}
             continue
         row = {k: metric_value(ev.metrics, k) for k in keys}
-        per_seed[ev.seed] = row
+        per_evaluation[ev.label] = row
         missing = [k for k in keys if row[k] is None]
         if missing:
-            reason = reason or f"seed {ev.seed}: {', '.join(missing)} undefined (null)"
+            reason = reason or f"{ev.label}: {', '.join(missing)} undefined (null)"
             continue
         values.append(float(row[objective.metric]))  # type: ignore[arg-type]
         for k, (op, bound) in limits.items():
@@ -134,12 +141,14 @@ def score_candidate(objective: ObjectiveConfig, evaluations: Sequence[Evaluation
             if not _OPS[op](v, bound):
                 violation += max(abs(v - bound), 1e-12)
     if reason:
-        return Score("failed", None, FAILED_LOSS, 0.0, reason, per_seed)
+        return Score("failed", None, FAILED_LOSS, 0.0, reason, per_evaluation)
     sign = objective.sign
     if objective.over_seeds == "mean":
         score = sum(values) / len(values)
     else:
         score = min(values) if sign > 0 else max(values)
     if violation > 0:
-        return Score("infeasible", score, INFEASIBLE_LOSS + violation, violation, "", per_seed)
-    return Score("ok", score, -sign * score, 0.0, "", per_seed)
+        return Score(
+            "infeasible", score, INFEASIBLE_LOSS + violation, violation, "", per_evaluation
+        )
+    return Score("ok", score, -sign * score, 0.0, "", per_evaluation)

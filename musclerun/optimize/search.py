@@ -56,6 +56,10 @@ class Search:
         generations: generations the budget allows.
         definition: the file's content after ``--set``, model path absolute (search.yaml).
         sets: the ``--set`` assignments that were applied.
+        scenarios: the overrides of each scenario (the points of the file's ``sweep:``
+            section, e.g. terrains), every candidate is scored on each, on every seed;
+            ``({},)`` without a sweep section.
+        scenario_ids: their run ids (``""`` without a sweep section).
     """
 
     path: Path
@@ -71,6 +75,8 @@ class Search:
     generations: int
     definition: dict[str, Any]
     sets: tuple[str, ...] = ()
+    scenarios: tuple[dict[str, Any], ...] = ({},)
+    scenario_ids: tuple[str, ...] = ("",)
 
     @property
     def config(self) -> OptimizeConfig:
@@ -82,8 +88,12 @@ class Search:
         return self.base.name
 
     @property
+    def evaluations_per_candidate(self) -> int:
+        return len(self.scenarios) * len(self.seeds)
+
+    @property
     def evaluations_per_generation(self) -> int:
-        return self.population * len(self.seeds)
+        return self.population * self.evaluations_per_candidate
 
     def values(self, u: npt.ArrayLike) -> dict[str, float]:
         """The parameter values of the normalised point ``u`` (clipped to [0, 1])."""
@@ -91,10 +101,19 @@ class Search:
         vals = self.low + u * (self.high - self.low)
         return {k: _tidy(float(v)) for k, v in zip(self.keys, vals, strict=True)}
 
-    def experiment(self, values: Mapping[str, Any], seed: int, label: str) -> Experiment:
-        """The experiment of one evaluation: the base with ``values``, ``seed``, the
-        search's duration, and no optimize or sweep section. ConfigError names ``label``."""
+    def experiment(
+        self,
+        values: Mapping[str, Any],
+        seed: int,
+        label: str,
+        scenario: Mapping[str, Any] | None = None,
+    ) -> Experiment:
+        """The experiment of one evaluation: the base with the ``scenario``'s overrides and
+        ``values``, ``seed``, the search's duration, and no optimize or sweep section.
+        ConfigError names ``label``."""
         data = copy.deepcopy(self.base_data)
+        for key, value in (scenario or {}).items():
+            apply_set(data, key.split("."), copy.deepcopy(value), f"{label}: {key}")
         for key, value in values.items():
             apply_set(data, key.split("."), value, f"{label}: {key}")
         data["seed"] = int(seed)
@@ -142,13 +161,10 @@ def expand_search(path: Path | str, sets: Sequence[str] | None = None) -> Search
             f"{source}: no optimize section; a search needs optimize: {{parameters, objective, "
             "budget}} (see the README's 'Searching for parameters')"
         )
-    if base.sweep is not None:
-        raise ConfigError(
-            f"{source}: sweep: a search file cannot also hold a sweep section; score the "
-            "candidates on several seeds with optimize.seeds"
-        )
     for key in opt.parameters:
         check_sweep_key(key, f"{source}: optimize.parameters.{key}")
+    base_data = {k: v for k, v in data.items() if k not in ("optimize", "sweep")}
+    scenarios, scenario_ids = _scenarios(base, base_data, source, tuple(opt.parameters))
     known = _metric_names()
     obj = opt.objective
     direction = "maximize" if obj.maximize is not None else "minimize"
@@ -173,7 +189,7 @@ def expand_search(path: Path | str, sets: Sequence[str] | None = None) -> Search
     d = len(keys)
     population = opt.method.population or 4 + int(3 * math.log(d))
     seeds = tuple(opt.seeds) if opt.seeds is not None else (base.seed,)
-    per_generation = population * len(seeds)
+    per_generation = population * len(seeds) * len(scenarios)
     if opt.budget.generations is not None:
         generations = opt.budget.generations
     else:
@@ -182,10 +198,10 @@ def expand_search(path: Path | str, sets: Sequence[str] | None = None) -> Search
         if generations < 1:
             raise ConfigError(
                 f"{source}: optimize.budget.evaluations: {opt.budget.evaluations} is less than "
-                f"one generation ({population} candidates x {len(seeds)} seeds = "
-                f"{per_generation} evaluations); valid: >= {per_generation}"
+                f"one generation ({population} candidates x {len(seeds)} seeds x "
+                f"{len(scenarios)} scenario(s) = {per_generation} evaluations); valid: >= "
+                f"{per_generation}"
             )
-    base_data = {k: v for k, v in data.items() if k not in ("optimize", "sweep")}
     definition = copy.deepcopy(data)
     definition["model"] = str(base.model)
     search = Search(
@@ -202,8 +218,42 @@ def expand_search(path: Path | str, sets: Sequence[str] | None = None) -> Search
         generations=generations,
         definition=definition,
         sets=tuple(sets or ()),
+        scenarios=scenarios,
+        scenario_ids=scenario_ids,
     )
     # every key must take a number: the centre of the bounds must build an experiment
     centre = search.values(np.full(d, 0.5))
-    search.experiment(centre, seeds[0], f"{source}: optimize.parameters (at the centre)")
+    for scenario, sid in zip(scenarios, scenario_ids, strict=True):
+        where = f"{source}: optimize.parameters (at the centre{', ' + sid if sid else ''})"
+        search.experiment(centre, seeds[0], where, scenario)
     return search
+
+
+def _scenarios(
+    base: Experiment, base_data: dict[str, Any], source: str, parameters: tuple[str, ...]
+) -> tuple[tuple[dict[str, Any], ...], tuple[str, ...]]:
+    """The points of the file's sweep section (grid, zip, random; not seeds: the search's
+    own ``seeds`` are used), each a scenario every candidate is scored on."""
+    import itertools
+
+    from musclerun.runid import format_run_id
+    from musclerun.sweep.study import _axes
+
+    if base.sweep is None:
+        return ({},), ("",)
+    if base.sweep.seeds is not None:
+        raise ConfigError(
+            f"{source}: sweep.seeds: a search scores every candidate on optimize.seeds; give "
+            "the seeds there, and the scenarios (terrains, pushes, ...) in the sweep section"
+        )
+    keys, axes = _axes(base.sweep, source, base_data)
+    clash = sorted(set(keys) & set(parameters))
+    if clash:
+        raise ConfigError(
+            f"{source}: sweep: {', '.join(clash)} is both searched (optimize.parameters) and a "
+            "scenario (sweep); give each key in one place"
+        )
+    points = [
+        {k: v for part in combo for k, v in part.items()} for combo in itertools.product(*axes)
+    ]
+    return tuple(points), tuple(format_run_id(p) for p in points)
