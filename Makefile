@@ -79,7 +79,8 @@ robustness: $(STAMP)
 mutation: $(STAMP)
 	$(PY) studies/mutation.py --json out/mutation.json
 
-## bench: pipeline vs raw MuJoCo speed, log cost, analysis time, sweep throughput
+## bench: issue 14's speed targets, before (7e477d0) and after side by side (about 3-5 min):
+## one run vs replay, per-period profile, sweeps (pool, Dask), start-up, compression, float32
 bench: $(STAMP)
 	$(PY) benchmarks/bench.py --json out/bench.json
 

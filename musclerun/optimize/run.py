@@ -238,7 +238,7 @@ def _tasks(
                     "experiment": exp_json,
                     "source": label,
                     "study": str(search.path),
-                    "run_dir": str(run_dir),
+                    "run_dir": str(run_dir.resolve()),  # absolute: a Dask worker runs elsewhere
                     "analyze": True,
                     "config_sha256": sha,
                     "keep_log": keep_logs,

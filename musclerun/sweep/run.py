@@ -110,7 +110,7 @@ def _task(study: Study, spec: RunSpec, out_dir: Path, analyze: bool) -> dict[str
         "experiment": exp_json,
         "source": run_label(study.path, spec.run_id),
         "study": str(study.path),
-        "run_dir": str(out_dir / spec.run_id),
+        "run_dir": str((out_dir / spec.run_id).resolve()),  # absolute: a Dask worker runs elsewhere
         "analyze": analyze,
         "config_sha256": _config_sha256(exp_json, analyze),
     }

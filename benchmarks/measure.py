@@ -1,0 +1,416 @@
+"""One measurement of the musclerun on ``sys.path``, printed as one line of JSON.
+
+Run by benchmarks/bench.py in a fresh process, once per repetition and per code tree
+(``PYTHONPATH=<tree> python benchmarks/measure.py KIND [options]``), so that "before" and
+"after" run the same code here against different ``musclerun`` packages. Only APIs that
+both trees have are used; whatever a tree lacks is reported as ``null`` (printed "n/a").
+
+Kinds:
+
+- ``run``: steps/s of raw ``mj_step`` (constant controls), of ``simulate`` (logging off,
+  default log rate, control and log at every physics step) and of the replay of each logged
+  run's muscle targets through ``mj_step`` (physics only, the same motion), interleaved.
+- ``profile``: ``simulate`` at the default log rate under cProfile; each function's own
+  time is attributed to a piece of the step loop (benchmarks/profile_loop.py).
+- ``compression``: bytes per simulated second of ``simulate`` logs with lz4, zstd and no
+  chunk compression, and the writer's cost per logged sample (the run's samples rewritten
+  offline by ``LogWriter`` with each compression).
+- ``precision``: what float32 would do to each logged field and to the analysis metrics.
+- ``sweep``: wall time of ``run_sweep`` of 16 hexapod runs (log and analysis included) on
+  a process pool or Dask local, twice in one process (the first starts the workers).
+- ``log``: write the 60 s hexapod log that ``musclerun analyze`` is timed on.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+import mujoco
+import numpy as np
+
+import musclerun
+from musclerun.config import load_experiment
+from musclerun.expand import resolve
+from musclerun.record import read_log
+
+HERE = Path(__file__).resolve().parent
+
+
+def tree() -> Path:
+    """The root of the musclerun tree imported (its experiments and models are used)."""
+    return Path(musclerun.__file__).resolve().parents[1]
+
+
+def experiment_path() -> Path:
+    return tree() / "experiments" / "hexapod_tripod.yaml"
+
+
+def resolved(sets: list[str]) -> Any:
+    path = experiment_path()
+    return resolve(load_experiment(path, sets), path)
+
+
+def simulate_case(sets: list[str], log: Path | None) -> dict[str, float]:
+    """steps/s and log bytes of one ``simulate``."""
+    from musclerun.simulate import simulate
+
+    run = resolved(sets)
+    result = simulate(run, log, log_enabled=log is not None)
+    return {
+        "steps_per_s": result.steps / result.wall_time_s,
+        "wall_s": result.wall_time_s,
+        "steps": result.steps,
+        "log_bytes": result.log_bytes,
+        "control_periods": round(run.experiment.duration_s / run.experiment.control_dt_s),
+    }
+
+
+def raw_steps_per_s(duration_s: float) -> float:
+    """mj_step alone on the hexapod with constant controls (robot standing)."""
+    run = resolved([])
+    m, d = run.body.model, run.body.data
+    mujoco.mj_resetData(m, d)
+    run.body.set_targets((run.s_min_m + run.s_max_m) / 2)
+    n = int(round(duration_s / m.opt.timestep))
+    t0 = time.perf_counter()
+    for _ in range(n):
+        mujoco.mj_step(m, d)
+    return n / (time.perf_counter() - t0)
+
+
+def replay_steps_per_s(sets: list[str], log: Path) -> float:
+    """mj_step replaying the logged muscle targets of a run open loop (physics only).
+
+    Needs a log at the control rate (one target row per control period)."""
+    run = resolved(sets)
+    body = run.body
+    m, d = body.model, body.data
+    targets = np.ascontiguousarray(read_log(log, ["/muscles"]).stream("/muscles").fields["target"])
+    acts = getattr(body, "actuator_ids", None)
+    substeps = run.experiment.substeps
+    mujoco.mj_resetData(m, d)
+    ctrl = d.ctrl
+    t0 = time.perf_counter()
+    if acts is None:
+        for row in targets:
+            ctrl[:] = row
+            for _ in range(substeps):
+                mujoco.mj_step(m, d)
+    else:
+        for row in targets:
+            ctrl[acts] = row
+            for _ in range(substeps):
+                mujoco.mj_step(m, d)
+    return len(targets) * substeps / (time.perf_counter() - t0)
+
+
+def run_cases(duration_s: float) -> dict[str, Any]:
+    exp = load_experiment(experiment_path())
+    dur = f"duration_s={duration_s}"
+    control_hz = 1.0 / exp.control_dt_s
+    physics_hz = 1.0 / exp.timestep_s
+    default = [dur]
+    physics = [dur, f"control_period_s={exp.timestep_s}", f"log.rate_hz={physics_hz}"]
+    out: dict[str, Any] = {
+        "timestep_s": exp.timestep_s,
+        "control_period_s": exp.control_dt_s,
+        "log_rate_hz": exp.log.rate_hz,
+        "physics_hz": physics_hz,
+        "control_hz": control_hz,
+        "duration_s": duration_s,
+    }
+    with tempfile.TemporaryDirectory() as tmp:
+        out["raw"] = raw_steps_per_s(duration_s)
+        out["off"] = simulate_case(default, None)
+        out["default"] = simulate_case(default, Path(tmp) / "default.mcap")
+        # the replay needs one target per control period: log at the control rate
+        targets = [*default, f"log.rate_hz={control_hz}"]
+        simulate_case(targets, Path(tmp) / "targets.mcap")
+        out["replay"] = replay_steps_per_s(default, Path(tmp) / "targets.mcap")
+        out["physics"] = simulate_case(physics, Path(tmp) / "physics.mcap")
+        out["replay_physics"] = replay_steps_per_s(physics, Path(tmp) / "physics.mcap")
+    return out
+
+
+def profile(duration_s: float) -> dict[str, Any]:
+    import cProfile
+
+    from musclerun.simulate import simulate
+
+    sys.path.insert(0, str(HERE))
+    from profile_loop import attribute
+
+    with tempfile.TemporaryDirectory() as tmp:
+        run = resolved([f"duration_s={duration_s}"])
+        plain = simulate(run, Path(tmp) / "plain.mcap")  # warm, and the unprofiled wall
+        prof = cProfile.Profile()
+        prof.enable()
+        t0 = time.perf_counter()
+        simulate(run, Path(tmp) / "profiled.mcap")
+        profiled_wall = time.perf_counter() - t0
+        prof.disable()
+    periods = round(run.experiment.duration_s / run.experiment.control_dt_s)
+    seconds = attribute(prof)
+    return {
+        "control_periods": periods,
+        "us_per_period": {k: v / periods * 1e6 for k, v in seconds.items()},
+        "profiled_us_per_period": profiled_wall / periods * 1e6,
+        "plain_us_per_period": plain.wall_time_s / periods * 1e6,
+    }
+
+
+def _mcap_messages(path: Path) -> int | None:
+    """Messages the standard reader (mcap's ``make_reader``) returns; None if it fails."""
+    from mcap.reader import make_reader
+
+    try:
+        with open(path, "rb") as f:
+            return sum(1 for _ in make_reader(f).iter_messages())
+    except Exception:  # noqa: BLE001 - "cannot read" is the answer
+        return None
+
+
+def _logwriter_with(compression: str) -> Any:
+    from musclerun.record import LogWriter
+
+    class Writer(LogWriter):
+        def __init__(self, *args: Any, **kwargs: Any) -> None:
+            kwargs["compression"] = compression
+            super().__init__(*args, **kwargs)
+
+    return Writer
+
+
+def compression(duration_s: float, reps: int) -> dict[str, Any]:
+    """Log bytes per simulated second with each chunk compression; writer cost per sample."""
+    import musclerun.simulate as sim
+    from musclerun.record import LogWriter
+
+    names = ("lz4", "zstd", "none")
+    out: dict[str, Any] = {}
+    original = sim.LogWriter
+    with tempfile.TemporaryDirectory() as tmp:
+        try:
+            for name in names:
+                sim.LogWriter = _logwriter_with(name)  # type: ignore[misc]
+                case = simulate_case([f"duration_s={duration_s}"], Path(tmp) / f"{name}.mcap")
+                out[name] = {
+                    "bytes_per_sim_s": case["log_bytes"] / duration_s,
+                    "mcap_reader_messages": _mcap_messages(Path(tmp) / f"{name}.mcap"),
+                    "read_log_messages": sum(
+                        len(s) for s in read_log(Path(tmp) / f"{name}.mcap").streams.values()
+                    ),
+                }
+        finally:
+            sim.LogWriter = original  # type: ignore[misc]
+        # the writer alone: the run's samples (all float64 streams, /tf left out) rewritten
+        run = resolved([f"duration_s={duration_s}"])
+        specs = _stream_specs(run)
+        log = read_log(Path(tmp) / "lz4.mcap", [s.topic for s in specs])
+        columns = [
+            [np.ascontiguousarray(log.stream(s.topic).fields[f]) for f, _ in s.fields]
+            for s in specs
+        ]
+        times = [np.round(log.stream(s.topic).time_s * 1e9).astype(np.int64) for s in specs]
+        samples = min(len(t) for t in times)
+        rows = [[[c[k] for c in cols] for cols in columns] for k in range(samples)]
+        topics = [s.topic for s in specs]
+        for name in names:
+            best = float("inf")
+            for _ in range(reps):
+                t0 = time.perf_counter()
+                with LogWriter(Path(tmp) / "rewrite.mcap", specs, compression=name) as w:  # type: ignore[arg-type]
+                    write = w.write
+                    for k in range(samples):
+                        row = rows[k]
+                        for j, topic in enumerate(topics):
+                            write(topic, int(times[j][k]), row[j])
+                best = min(best, time.perf_counter() - t0)
+            out[name]["writer_us_per_sample"] = best / samples * 1e6
+            out[name]["stream_bytes"] = (Path(tmp) / "rewrite.mcap").stat().st_size
+        out["samples"] = samples
+        out["topics_per_sample"] = len(topics)
+    return out
+
+
+def _stream_specs(run: Any) -> Any:
+    """The run's float64 stream specs: ``simulate.stream_specs(run)`` at 7e477d0, later
+    ``streams.stream_specs(body)`` (also imported into simulate)."""
+    import inspect
+
+    import musclerun.simulate as sim
+
+    first = next(iter(inspect.signature(sim.stream_specs).parameters))
+    return sim.stream_specs(run if first == "run" else run.body)
+
+
+def foreign_modules() -> list[str]:
+    """musclerun modules imported from outside the tree on sys.path.
+
+    The editable install's finder serves modules that the tree lacks (e.g. a module added
+    after 7e477d0) from the working tree: such a result would mix two trees."""
+    root = tree()
+    out = []
+    for name, module in list(sys.modules.items()):
+        file = getattr(module, "__file__", None)
+        if (name == "musclerun" or name.startswith("musclerun.")) and file:
+            if root not in Path(file).resolve().parents:
+                out.append(f"{name} ({file})")
+    return out
+
+
+def _round_log(log: Any) -> Any:
+    for stream in log.streams.values():
+        stream.fields = {
+            k: v.astype(np.float32).astype(np.float64) for k, v in stream.fields.items()
+        }
+    return log
+
+
+def _flat_metrics(value: Any, prefix: str = "") -> dict[str, float]:
+    out: dict[str, float] = {}
+    if isinstance(value, dict):
+        for k, v in value.items():
+            out.update(_flat_metrics(v, f"{prefix}{k}."))
+    elif isinstance(value, (list, tuple)):
+        for i, v in enumerate(value):
+            out.update(_flat_metrics(v, f"{prefix}{i}."))
+    elif isinstance(value, (int, float)) and not isinstance(value, bool):
+        out[prefix.rstrip(".")] = float(value)
+    return out
+
+
+def precision(log_path: Path) -> dict[str, Any]:
+    """float32 against float64: relative error per logged field, and the analysis metrics."""
+    import lz4.frame
+    import zstandard
+
+    import musclerun.analysis as analysis
+
+    log = read_log(log_path)
+    duration = max(float(s.time_s[-1]) for s in log.streams.values() if len(s))
+    fields: dict[str, Any] = {}
+    payload = {
+        "float64": {"lz4": 0, "zstd": 0, "raw": 0},
+        "float32": {"lz4": 0, "zstd": 0, "raw": 0},
+    }
+    zc = zstandard.ZstdCompressor(level=3)
+    for topic, stream in log.streams.items():
+        rows = int(len(stream))
+        block = max(1, round(rows / duration))  # ~1 s of messages per compressed block
+        for name, x in stream.fields.items():
+            x = np.asarray(x, dtype=np.float64)
+            x32 = x.astype(np.float32).astype(np.float64)
+            err = np.abs(x32 - x)
+            scale = float(np.abs(x).max()) if x.size else 0.0
+            nz = np.abs(x) > 0
+            fields[f"{topic}.{name}"] = {
+                "max_abs": scale,
+                "max_abs_error": float(err.max()) if x.size else 0.0,
+                "max_error_rel_to_range": float(err.max() / scale) if scale > 0 else 0.0,
+                "max_rel_error": float((err[nz] / np.abs(x[nz])).max()) if nz.any() else 0.0,
+                "unit": stream.units.get(name, ""),
+            }
+        whole = np.concatenate([np.asarray(v, np.float64) for v in stream.fields.values()], axis=1)
+        for dtype, key in ((np.float64, "float64"), (np.float32, "float32")):
+            data = whole.astype(dtype)
+            for k in range(0, rows, block):
+                chunk = data[k : k + block].tobytes()
+                payload[key]["raw"] += len(chunk)
+                payload[key]["lz4"] += len(lz4.frame.compress(chunk, compression_level=-1))
+                payload[key]["zstd"] += len(zc.compress(chunk))
+    with tempfile.TemporaryDirectory() as tmp:
+        exact = analysis.analyze_log(log_path, Path(tmp) / "a", figures=False).metrics
+        original = analysis.read_log
+        analysis.read_log = lambda *a, **k: _round_log(original(*a, **k))  # type: ignore[assignment]
+        try:
+            rounded = analysis.analyze_log(log_path, Path(tmp) / "b", figures=False).metrics
+        finally:
+            analysis.read_log = original  # type: ignore[assignment]
+    a, b = _flat_metrics(exact), _flat_metrics(rounded)
+    changes = {}
+    for key in sorted(set(a) | set(b)):
+        x, y = a.get(key), b.get(key)
+        if x is None or y is None:
+            changes[key] = {"float64": x, "float32": y}
+        elif not (x == y or (np.isnan(x) and np.isnan(y))):
+            changes[key] = {"float64": x, "float32": y, "rel": abs(y - x) / max(abs(x), 1e-300)}
+    return {
+        "duration_s": duration,
+        "file_bytes": log_path.stat().st_size,
+        "fields": fields,
+        "payload_bytes": payload,
+        "metrics": len(a),
+        "metrics_changed": changes,
+    }
+
+
+def sweep(workers: int, dask: str | None, duration_s: float, runs: int) -> dict[str, Any]:
+    import dataclasses
+
+    from musclerun.sweep import expand_study, run_sweep
+
+    study_file = tree() / "experiments" / "study_hexapod_coupling.yaml"
+    study = expand_study(study_file, [f"duration_s={duration_s:g}"])
+    study = dataclasses.replace(study, runs=study.runs[:runs])
+    walls = []
+    for _ in range(2):  # the first starts the fork server / the Dask cluster
+        with tempfile.TemporaryDirectory() as tmp:
+            result = run_sweep(study, Path(tmp), workers=workers, dask=dask, resume=False)
+            if not result.ok:
+                raise SystemExit(f"sweep failed: {result.counts}")
+            walls.append(result.wall_time_s)
+    return {
+        "runs": len(study.runs),
+        "duration_s": duration_s,
+        "first_s": walls[0],
+        "second_s": walls[1],
+    }
+
+
+def write_log(path: Path, duration_s: float) -> dict[str, Any]:
+    return simulate_case([f"duration_s={duration_s}"], path)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument(
+        "kind", choices=["run", "profile", "compression", "precision", "sweep", "log", "where"]
+    )
+    parser.add_argument("--duration", type=float, default=10.0)
+    parser.add_argument("--reps", type=int, default=3)
+    parser.add_argument("--workers", type=int, default=1)
+    parser.add_argument("--dask", default=None)
+    parser.add_argument("--runs", type=int, default=16)
+    parser.add_argument("--log", type=Path, default=None)
+    args = parser.parse_args()
+    result: Any
+    if args.kind == "where":
+        result = {"musclerun": musclerun.__file__}
+    elif args.kind == "run":
+        result = run_cases(args.duration)
+    elif args.kind == "profile":
+        result = profile(args.duration)
+    elif args.kind == "compression":
+        result = compression(args.duration, args.reps)
+    elif args.kind == "precision":
+        result = precision(args.log)
+    elif args.kind == "sweep":
+        result = sweep(args.workers, args.dask, args.duration, args.runs)
+    else:
+        result = write_log(args.log, args.duration)
+    foreign = foreign_modules()
+    if foreign:
+        raise SystemExit(f"modules from outside {tree()}: {', '.join(foreign)}")
+    result = {"musclerun": musclerun.__file__, "result": result}
+    print("BENCH-JSON " + json.dumps(result))
+
+
+if __name__ == "__main__":
+    main()

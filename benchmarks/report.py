@@ -1,0 +1,478 @@
+"""The tables bench.py prints: before and after side by side, median (min..max)."""
+
+from __future__ import annotations
+
+import statistics
+from collections.abc import Callable, Sequence
+from typing import Any
+
+from profile_loop import PIECES
+
+Cell = list[float]
+
+
+def _values(items: Sequence[Any], get: Callable[[Any], float | None]) -> Cell:
+    out = []
+    for item in items:
+        if item is None:
+            continue
+        try:
+            value = get(item)
+        except (KeyError, TypeError, ZeroDivisionError):
+            continue
+        if value is not None:
+            out.append(float(value))
+    return out
+
+
+def _num(x: float, digits: int) -> str:
+    if digits == 0:
+        return f"{x:,.0f}".replace(",", " ")
+    return f"{x:.{digits}f}"
+
+
+def cell(values: Cell, digits: int = 0) -> str:
+    if not values:
+        return "n/a"
+    med = statistics.median(values)
+    if len(values) == 1:
+        return _num(med, digits)
+    return f"{_num(med, digits)} ({_num(min(values), digits)}..{_num(max(values), digits)})"
+
+
+def _table(head: Sequence[str], rows: Sequence[Sequence[str]]) -> list[str]:
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    lines += ["| " + " | ".join(r) + " |" for r in rows]
+    return lines
+
+
+class Report:
+    """Builds the text and a JSON summary (label -> before/after medians) of one bench run."""
+
+    def __init__(
+        self,
+        info: dict[str, Any],
+        commits: dict[str, str],
+        data: dict[str, dict[str, list[Any]]],
+        precision: dict[str, Any] | None,
+        duration_s: float,
+    ) -> None:
+        self.info, self.commits, self.data = info, commits, data
+        self.precision, self.duration_s = precision, duration_s
+        self.summary: dict[str, Any] = {}
+        self.lines: list[str] = []
+
+    def _pair(self, key: str, get: Callable[[Any], float | None]) -> dict[str, Cell]:
+        return {label: _values(self.data[label].get(key, []), get) for label in ("before", "after")}
+
+    def _row(
+        self, name: str, key: str, get: Callable[[Any], float | None], digits: int, target: str = ""
+    ) -> list[str]:
+        pair = self._pair(key, get)
+        self.summary[name.strip("*")] = {
+            label: (
+                {"median": statistics.median(v), "min": min(v), "max": max(v), "n": len(v)}
+                if v
+                else None
+            )
+            for label, v in pair.items()
+        }
+        return [name, cell(pair["before"], digits), cell(pair["after"], digits), target]
+
+    # -- sections ---------------------------------------------------------------------------
+    def header(self) -> None:
+        i = self.info
+        self.lines += [
+            f"musclerun benchmark, {i['date']}: {i['cpu']}, {i['cores']} cores ({i['arch']}), "
+            f"Python {i['python']}, mujoco {i['mujoco']}, numpy {i['numpy']}",
+            f"before = {self.commits['before']}, after = {self.commits['after']}; "
+            f"load average {i['load_average_before']:.2f} before the bench, "
+            f"{i['load_average_after']:.2f} after; the whole bench took {i['bench_wall_s']:.0f} s",
+            "cells: median (min..max) over the repetitions, before and after interleaved",
+        ]
+
+    def one_run(self) -> None:
+        runs = [r for label in ("before", "after") for r in self.data[label].get("run", []) if r]
+        if not runs:
+            return
+        r0 = runs[0]
+        n = len(self.data["after"].get("run", []))
+        dt, control_hz, log_hz = r0["timestep_s"], r0["control_hz"], r0["log_rate_hz"]
+        physics_hz = r0["physics_hz"]
+        self.lines += [
+            "",
+            f"## One run: hexapod_tripod, dt {dt * 1e3:g} ms, control {control_hz:g} Hz, "
+            f"{self.duration_s:g} s simulated x {n} repetitions",
+            "",
+        ]
+        R = "run"
+        rows = [
+            self._row(
+                "raw mj_step, constant controls (standing) [steps/s]", R, lambda r: r["raw"], 0
+            ),
+            self._row(
+                f"replay of the run's targets, control {control_hz:g} Hz (physics only) [steps/s]",
+                R,
+                lambda r: r["replay"],
+                0,
+            ),
+            self._row("simulate, logging off [steps/s]", R, lambda r: r["off"]["steps_per_s"], 0),
+            self._row(
+                f"simulate, log {log_hz:g} Hz (default) [steps/s]",
+                R,
+                lambda r: r["default"]["steps_per_s"],
+                0,
+            ),
+            self._row(
+                "**simulate default / replay**",
+                R,
+                lambda r: r["default"]["steps_per_s"] / r["replay"],
+                2,
+                ">= 0.90",
+            ),
+            self._row(
+                "simulate logging off / replay",
+                R,
+                lambda r: r["off"]["steps_per_s"] / r["replay"],
+                2,
+            ),
+            self._row(
+                f"replay of the run's targets, control {physics_hz:g} Hz [steps/s]",
+                R,
+                lambda r: r["replay_physics"],
+                0,
+            ),
+            self._row(
+                f"simulate, control + log every physics step ({physics_hz:g} Hz) [steps/s]",
+                R,
+                lambda r: r["physics"]["steps_per_s"],
+                0,
+            ),
+            self._row(
+                "**simulate every physics step / its replay**",
+                R,
+                lambda r: r["physics"]["steps_per_s"] / r["replay_physics"],
+                2,
+                ">= 0.75",
+            ),
+            self._row(
+                "real-time factor, default log", R, lambda r: r["default"]["steps_per_s"] * dt, 0
+            ),
+            self._row(
+                "log bytes per simulated s, default",
+                R,
+                lambda r: r["default"]["log_bytes"] / r["duration_s"],
+                0,
+            ),
+            self._row(
+                f"log bytes per simulated s, {physics_hz:g} Hz",
+                R,
+                lambda r: r["physics"]["log_bytes"] / r["duration_s"],
+                0,
+            ),
+        ]
+        self.lines += _table(["case", "before", "after", "target"], rows)
+
+    def profile(self) -> None:
+        pair = {
+            label: [p for p in self.data[label].get("profile", []) if p]
+            for label in ("before", "after")
+        }
+        if not any(pair.values()):
+            return
+
+        def scaled(p: dict[str, Any]) -> dict[str, float]:
+            us = p["us_per_period"]
+            rest = sum(us.values()) - us["physics"]
+            factor = (p["plain_us_per_period"] - us["physics"]) / rest if rest > 0 else 1.0
+            return {k: v if k == "physics" else v * factor for k, v in us.items()}
+
+        self.lines += [
+            "",
+            "## Where the time goes per control period [us] (simulate, default log rate)",
+            "",
+            "cProfile of one whole simulate(); each function's own time goes to the first piece",
+            "its call chain reaches (benchmarks/profile_loop.py), divided by the control periods.",
+            "'scaled': the Python pieces scaled so that with physics as profiled they add up to",
+            "the unprofiled wall time (cProfile slows Python calls, hardly C calls).",
+            "",
+        ]
+        head = ["piece", "before cProfile", "before scaled", "after cProfile", "after scaled"]
+        rows = []
+        summary: dict[str, Any] = {}
+        for name in (*PIECES, "sum", "unprofiled wall"):
+            row = [name]
+            for label in ("before", "after"):
+                if name == "sum":
+                    raw = [sum(p["us_per_period"].values()) for p in pair[label]]
+                    sc = [sum(scaled(p).values()) for p in pair[label]]
+                elif name == "unprofiled wall":
+                    raw = [p["plain_us_per_period"] for p in pair[label]]
+                    sc = raw
+                else:
+                    raw = [p["us_per_period"].get(name, 0.0) for p in pair[label]]
+                    sc = [scaled(p).get(name, 0.0) for p in pair[label]]
+                row += [cell(raw, 1), cell(sc, 1)]
+                summary.setdefault(name, {})[label] = statistics.median(sc) if sc else None
+            rows.append(row)
+        self.summary["profile_us_per_control_period_scaled"] = summary
+        self.lines += _table(head, rows)
+        self.lines += [
+            "",
+            "pieces: physics = mj_step1/mj_step2/mj_step; controller = neuron.py; readouts =",
+            "body.py (lengths, targets, foot forces, poses); sampler = building a logged sample;",
+            "encoding = LogWriter.write/write_raw (records into buffers); writing = chunks,",
+            "compression, file writes, close; scene = /tf and /scene; checks = NaN/warning",
+            "checks; events = pushes and damage; loop = simulate()'s own lines; setup = opening",
+            "the log, metadata, attachments (once per run); other = the rest.",
+        ]
+
+    def sweeps(self) -> None:
+        keys = [k for k in self.data["after"] if k.startswith("sweep:")] + [
+            k for k in self.data["before"] if k.startswith("sweep:")
+        ]
+        if not keys:
+            return
+        run0 = next(
+            (
+                s
+                for label in ("after", "before")
+                for k in keys
+                for s in self.data[label].get(k, [])
+                if s
+            ),
+            None,
+        )
+        runs = run0["runs"] if run0 else 16
+        self.lines += [
+            "",
+            f"## Many runs: run_sweep of {runs} hexapod runs x {self.duration_s:g} s "
+            "(experiments/study_hexapod_coupling.yaml; simulate, 100 Hz log, analysis) [runs/min]",
+            "",
+            "'fresh': the first sweep in a new process (starting the fork server or the Dask",
+            "cluster included, as a fresh `musclerun sweep` pays it); 'again': the second sweep of",
+            "that process. Physics-only rate of one core: 60 s / (steps of one run / replay",
+            "steps/s).",
+            "",
+        ]
+
+        def physics_rate(label: str) -> list[float]:
+            out = []
+            for r in self.data[label].get("run", []):
+                if r:
+                    steps = r["duration_s"] / r["timestep_s"]
+                    out.append(60.0 * r["replay"] / steps * self.duration_s / r["duration_s"])
+            return out
+
+        rates = {label: physics_rate(label) for label in ("before", "after")}
+        rows = [
+            [
+                "physics only, one core (replay) [runs/min]",
+                cell(rates["before"]),
+                cell(rates["after"]),
+                "",
+            ]
+        ]
+        self.summary["physics_only_one_core_runs_per_min"] = {
+            k: statistics.median(v) if v else None for k, v in rates.items()
+        }
+        for name, workers, _ in SWEEPS:
+            key = f"sweep:{name}"
+            for when, field in (("fresh", "first_s"), ("again", "second_s")):
+                rows.append(
+                    self._row(
+                        f"{name}, {when} [runs/min]",
+                        key,
+                        lambda s, f=field: 60 * s["runs"] / s[f],
+                        0,
+                    )
+                )
+
+            for when, field in (("fresh", "first_s"), ("again", "second_s")):
+                label_row = [f"**{name}, {when} / ({workers} x physics-only)**"]
+                for label in ("before", "after"):
+                    phys = statistics.median(rates[label]) if rates[label] else None
+                    vals = _values(
+                        self.data[label].get(key, []),
+                        lambda s, f=field, p=phys, n=workers: (
+                            60 * s["runs"] / s[f] / (n * p) if p else None
+                        ),
+                    )
+                    label_row.append(cell(vals, 2))
+                    self.summary.setdefault(label_row[0].strip("*"), {})[label] = (
+                        statistics.median(vals) if vals else None
+                    )
+                label_row.append(">= 0.80")
+                rows.append(label_row)
+        self.lines += _table(["case", "before", "after", "target"], rows)
+
+    def start(self) -> None:
+        keys = [k for k in self.data["after"] if k.startswith("start:")]
+        if not keys:
+            return
+        targets = {
+            "musclerun --help": "< 0.10",
+            "musclerun analyze LOG --no-figures (60 s log)": "< 0.25",
+        }
+        self.lines += ["", "## Commands start: whole processes [s]", ""]
+        rows = [
+            self._row(
+                k.removeprefix("start:"),
+                k,
+                lambda x: x,
+                3,
+                targets.get(k.removeprefix("start:"), ""),
+            )
+            for k in keys
+        ]
+        self.lines += _table(["command", "before", "after", "target"], rows)
+
+    def compression(self) -> None:
+        key = "compression"
+        if not any(self.data[label].get(key) for label in ("before", "after")):
+            return
+        self.lines += [
+            "",
+            "## Log size: chunk compression (simulate at the default log rate)",
+            "",
+            "bytes per simulated s: of whole simulate() logs (all topics, /tf, metadata and",
+            "attachments). Writer cost: the run's float64 samples (every topic but /tf)",
+            "rewritten by LogWriter, close() included, best of 2, per logged sample (one",
+            "message on each topic).",
+            "",
+        ]
+        rows = []
+        for name in ("none", "lz4", "zstd"):
+            rows.append(
+                self._row(
+                    f"{name}: bytes per simulated s",
+                    key,
+                    lambda c, n=name: c[n]["bytes_per_sim_s"],
+                    0,
+                )
+            )
+            rows.append(
+                self._row(
+                    f"{name}: writer us per logged sample",
+                    key,
+                    lambda c, n=name: c[n]["writer_us_per_sample"],
+                    2,
+                )
+            )
+        rows.append(
+            self._row(
+                "zstd / lz4 bytes",
+                key,
+                lambda c: c["zstd"]["bytes_per_sim_s"] / c["lz4"]["bytes_per_sim_s"],
+                3,
+            )
+        )
+        rows.append(
+            self._row(
+                "zstd - lz4 bytes per simulated s",
+                key,
+                lambda c: c["zstd"]["bytes_per_sim_s"] - c["lz4"]["bytes_per_sim_s"],
+                0,
+            )
+        )
+        rows.append(
+            self._row(
+                "zstd - lz4 writer cost per simulated s [ms]",
+                key,
+                lambda c: (
+                    (c["zstd"]["writer_us_per_sample"] - c["lz4"]["writer_us_per_sample"])
+                    * c["samples"]
+                    / self.duration_s
+                    / 1e3
+                ),
+                2,
+            )
+        )
+        for name in ("none", "lz4", "zstd"):
+            row = [f"{name}: mcap's own reader (make_reader) reads every message"]
+            for label in ("before", "after"):
+                ok = [
+                    c[name].get("mcap_reader_messages") is not None
+                    and c[name]["mcap_reader_messages"] >= c[name].get("read_log_messages", 0)
+                    for c in self.data[label].get(key, [])
+                    if c and "mcap_reader_messages" in c.get(name, {})
+                ]
+                row.append(("yes" if all(ok) else "NO") if ok else "n/a")
+            rows.append([*row, "yes"])
+        self.lines += _table(["case", "before", "after", "target"], rows)
+
+    def float32(self) -> None:
+        p = self.precision
+        if not p:
+            self.lines += ["", "## float32 precision: n/a (the measurement failed)"]
+            return
+        self.lines += [
+            "",
+            f"## float32 instead of float64 (after tree, {p['duration_s']:.0f} s hexapod log at "
+            "the default rate; musclerun logs float64)",
+            "",
+            "error of rounding each value to float32; 'of max' = max |error| / max |value| of",
+            "the field",
+            "",
+        ]
+        rows = []
+        for name, f in p["fields"].items():
+            rows.append(
+                [
+                    name,
+                    f["unit"] or "-",
+                    f"{f['max_abs']:.3g}",
+                    f"{f['max_abs_error']:.2g}",
+                    f"{f['max_error_rel_to_range']:.1e}",
+                    f"{f['max_rel_error']:.1e}",
+                ]
+            )
+        self.lines += _table(
+            ["field", "unit", "max |value|", "max |error|", "of max", "max relative error"], rows
+        )
+        pay = p["payload_bytes"]
+        dur = p["duration_s"]
+        lines = []
+        for comp in ("raw", "lz4", "zstd"):
+            b64, b32 = pay["float64"][comp], pay["float32"][comp]
+            est = (p["file_bytes"] - pay["float64"]["lz4"] + pay["float32"][comp]) / dur
+            lines.append(
+                f"- stream payloads, {comp}: float64 {_num(b64 / dur, 0)} B/sim s, float32 "
+                f"{_num(b32 / dur, 0)} B/sim s ({b32 / b64:.2f}x); a float32 log with {comp} "
+                f"chunks: about {_num(est, 0)} B/sim s against {_num(p['file_bytes'] / dur, 0)} "
+                "today (lz4, float64)"
+            )
+        changed = p["metrics_changed"]
+        worst = sorted(
+            ((k, v) for k, v in changed.items() if "rel" in v), key=lambda kv: -kv[1]["rel"]
+        )[:8]
+        lines.append(
+            f"- analysis metrics (analyze_log, figures off) on the float32-rounded log: "
+            f"{len(changed)} of {p['metrics']} differ at all"
+            + (
+                "; largest relative changes: " + ", ".join(f"{k} {v['rel']:.1e}" for k, v in worst)
+                if worst
+                else ""
+            )
+        )
+        self.lines += ["", *lines]
+        self.summary["float32_metrics_changed"] = len(changed)
+
+    def text(self) -> str:
+        self.lines = []
+        self.header()
+        self.one_run()
+        self.profile()
+        self.sweeps()
+        self.start()
+        self.compression()
+        self.float32()
+        return "\n".join(self.lines)
+
+
+# (name, workers, dask) of the sweeps bench.py times
+SWEEPS = (
+    ("1 worker", 1, None),
+    ("2 workers", 2, None),
+    ("Dask local, 2 workers", 2, "local"),
+)
