@@ -8,6 +8,8 @@ first failure. A mutation that no test catches is a *survivor*: either a gap in 
 an equivalent change, to be explained. Nothing in the working tree is changed.
 
 Run: ``.venv/bin/python studies/mutation.py [--workers N] [--only ID ...] [--json PATH]``.
+``--only`` takes ids separated by spaces or commas (``--only a,b``); ``--tests`` the pytest
+paths each mutant runs (default: all of ``tests``); ``--list`` shows the ids.
 A mutation whose text no longer occurs exactly once in its file is reported as ``stale``
 (the code moved on: update the list).
 """
@@ -204,16 +206,16 @@ MUTATIONS: tuple[Mutation, ...] = (
     # ------------------------------------------------------------ the step loop and the log
     M(
         "neurons-x-b-swapped",
-        "musclerun/simulate.py",
-        'w.write("/neurons", t, (ctrl.x, ctrl.b, ctrl.y))',
-        'w.write("/neurons", t, (ctrl.b, ctrl.x, ctrl.y))',
+        "musclerun/streams.py",
+        's["x"], s["b"], s["y"] = ctrl.x, ctrl.b, ctrl.y',
+        's["x"], s["b"], s["y"] = ctrl.b, ctrl.x, ctrl.y',
         "x and b swapped in /neurons",
     ),
     M(
         "legs-swapped",
-        "musclerun/simulate.py",
-        'w.write("/legs", t, (body.protraction(), body.lift()))',
-        'w.write("/legs", t, (body.lift(), body.protraction()))',
+        "musclerun/streams.py",
+        '(("protraction", "protraction", "rad"), ("lift", "lift", "rad")),',
+        '(("protraction", "lift", "rad"), ("lift", "protraction", "rad")),',
         "protraction and lift swapped in /legs",
     ),
     M(
@@ -280,6 +282,130 @@ MUTATIONS: tuple[Mutation, ...] = (
         "        self._schedule()\n        f.flush()\n",
         "        self._schedule()\n",
         "a finished chunk is not handed to the OS (no file flush)",
+    ),
+    # ------------------------------------------------------------ the world (musclerun/world.py)
+    M(
+        "friction-no-priority",
+        "musclerun/world.py",
+        "            g.priority = 1",
+        "            g.priority = 0",
+        "the ground friction without priority: MuJoCo takes the larger of floor and feet",
+    ),
+    M(
+        "payload-offset-ignored",
+        "musclerun/world.py",
+        "        load.pos = list(env.payload_offset_m)",
+        "        load.pos = [0.0, 0.0, 0.0]",
+        "payload_offset_m ignored (the payload sits at the torso's origin)",
+    ),
+    M(
+        "obstacle-ignores-slope",
+        "musclerun/world.py",
+        "floor_z = ground + math.tan(math.radians(slope_deg)) * (cx - start[0])",
+        "floor_z = ground",
+        "an obstacle on a slope stands on the flat floor level, not on the slope",
+    ),
+    # ------------------------------------------------------------ events (musclerun/events.py)
+    M(
+        "push-one-period-long",
+        "musclerun/events.py",
+        'and k >= e.start_k + e.detail["periods"]',
+        'and k > e.start_k + e.detail["periods"]',
+        "a push acts one control period longer than its n periods (impulse too large)",
+    ),
+    M(
+        "amputated-leg-keeps-mass",
+        "musclerun/events.py",
+        "                    m.body_mass[b] = AMPUTATED_MASS_KG\n",
+        "\n",
+        "an amputated lower leg keeps its mass",
+    ),
+    M(
+        "leg-muscles-lift-only",
+        "musclerun/events.py",
+        "dofs = [int(m.jnt_dofadr[lift_joint]), int(m.jnt_dofadr[swing_joint])]",
+        "dofs = [int(m.jnt_dofadr[lift_joint])]",
+        "a lost leg's muscles: only those of its lift joint (the swing muscles keep pulling)",
+    ),
+    # ------------------------------------------------------------ robustness metrics
+    M(
+        "up-z-wrong-axis",
+        "musclerun/analysis.py",
+        "_, x, y, _ = (q / np.linalg.norm(q, axis=1, keepdims=True)).T",
+        "_, x, _, y = (q / np.linalg.norm(q, axis=1, keepdims=True)).T",
+        "torso up_z from (x, z) of the quaternion: yaw counts as tilt, pitch does not",
+    ),
+    M(
+        "recovery-ignores-coordination",
+        "musclerun/analysis.py",
+        "ok = (np.abs(speed - v_ref) <= band) & (np.abs(coord - c_ref) <= COORDINATION_BAND)",
+        "ok = np.abs(speed - v_ref) <= band",
+        "push recovery judged by the speed band alone (coordination band ignored)",
+    ),
+    M(
+        "damage-before-ignores-previous-event",
+        "musclerun/analysis.py",
+        "before0 = max(run.start_s, _previous_end(bounds, at))",
+        "before0 = run.start_s",
+        "the before-damage window reaches back over an earlier event",
+    ),
+    M(
+        "obstacle-threshold-no-g",
+        "musclerun/analysis.py",
+        "threshold = OBSTACLE_CONTACT_FRACTION * run.walk.mass_kg * gait.GRAVITY_M_PER_S2",
+        "threshold = OBSTACLE_CONTACT_FRACTION * run.walk.mass_kg",
+        "the obstacle contact threshold in kg, not N (5% of the mass, not of the weight)",
+    ),
+    # ------------------------------------------------------------ optimize
+    M(
+        "over-seeds-min-is-best",
+        "musclerun/optimize/score.py",
+        "score = min(values) if sign > 0 else max(values)",
+        "score = max(values) if sign > 0 else min(values)",
+        "over_seeds: min takes the best seed instead of the worst",
+    ),
+    M(
+        "failed-before-infeasible",
+        "musclerun/optimize/score.py",
+        "FAILED_LOSS = 1e15",
+        "FAILED_LOSS = 1e11",
+        "failed candidates rank before infeasible ones",
+    ),
+    M(
+        "constraint-le-is-ge",
+        "musclerun/optimize/score.py",
+        '"<=": operator.le,',
+        '"<=": operator.ge,',
+        "a '<=' constraint checks '>='",
+    ),
+    M(
+        "method-seed-ignored",
+        "musclerun/optimize/method.py",
+        "rng = np.random.default_rng(seed)",
+        "rng = np.random.default_rng(0)",
+        "method.seed ignored (every search draws the same candidates)",
+    ),
+    M(
+        "search-values-ignore-low",
+        "musclerun/optimize/search.py",
+        "vals = self.low + u * (self.high - self.low)",
+        "vals = self.low + u * self.high",
+        "normalised coordinates mapped as low + u high (not low + u (high - low))",
+    ),
+    # ------------------------------------------------------------ pose readouts, quadruped
+    M(
+        "pose-protraction-sign-dropped",
+        "musclerun/body.py",
+        'out["protraction"] = out["protraction"] * self.swing_sign',
+        'out["protraction"] = out["protraction"]',
+        "the logged protraction ignores body.legs' joint sign",
+    ),
+    M(
+        "quadruped-hind-sole-across",
+        "models/quadruped.xml",
+        'name="LH_foot_geom" type="capsule" fromto="-0.035 0.05 -0.07 0.035 0.05 -0.07"',
+        'name="LH_foot_geom" type="capsule" fromto="0 0.015 -0.07 0 0.085 -0.07"',
+        "the left hind sole runs across the body instead of fore-aft",
     ),
 )
 
@@ -356,12 +482,16 @@ def run_one(
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--workers", type=int, default=max(1, (os.cpu_count() or 2) // 2))
-    parser.add_argument("--only", nargs="*", default=None, help="mutation ids to run")
+    parser.add_argument(
+        "--only", nargs="*", default=None, help="mutation ids to run (ID ID ... or ID,ID,...)"
+    )
     parser.add_argument("--timeout", type=float, default=900.0, help="per mutant [s]")
     parser.add_argument("--json", type=Path, default=None, help="write the results here")
     parser.add_argument("--list", action="store_true", help="list the mutations and exit")
     parser.add_argument("--tests", nargs="*", default=["tests"], help="pytest paths")
     args = parser.parse_args(argv)
+    if args.only is not None:
+        args.only = [i for part in args.only for i in part.split(",") if i]
     chosen = [m for m in MUTATIONS if args.only is None or m.id in args.only]
     if args.list:
         for m in chosen:

@@ -305,3 +305,89 @@ def test_an_environment_the_model_cannot_have_is_one_line(tmp_path) -> None:
         )
         assert done.returncode != 0 and "Traceback" not in done.stderr
         assert len(done.stderr.strip().splitlines()) == 1 and "environment" in done.stderr
+
+
+def test_a_payload_sits_at_its_offset_and_moves_the_centre_of_mass() -> None:
+    offset = np.array([0.04, -0.01, 0.03])
+    plain = built({})
+    loaded = built({"payload_kg": 0.5, "payload_offset_m": offset.tolist()})
+    b = mujoco.mj_name2id(loaded, mujoco.mjtObj.mjOBJ_BODY, "musclerun_payload")
+    np.testing.assert_allclose(loaded.body_pos[b], offset, atol=1e-9)  # in the torso's frame
+    # the robot's centre of mass moves towards the payload by m_p / M_total of its offset
+    # (the torso starts unrotated, so the offset is also the world offset)
+    states = []
+    for model in (plain, loaded):
+        d = mujoco.MjData(model)
+        mujoco.mj_forward(model, d)
+        states.append(d)
+    com_plain, com_loaded = (np.array(d.subtree_com[1]) for d in states)
+    torso = mujoco.mj_name2id(loaded, mujoco.mjtObj.mjOBJ_BODY, "torso")
+    at = states[1].xpos[torso] + offset  # where the payload is
+    total = float(loaded.body_subtreemass[1])
+    np.testing.assert_allclose(com_loaded, com_plain + 0.5 / total * (at - com_plain), atol=1e-9)
+
+
+@pytest.mark.parametrize("kind", ["wall", "box"])
+def test_an_obstacle_on_a_slope_stands_on_the_slope(kind) -> None:
+    deg, distance = 10.0, 0.5
+    env = {
+        "terrain": {"kind": "slope", "slope_deg": deg},
+        "obstacles": [{"kind": kind, "distance_m": distance}],
+    }
+    model = built(env)
+    info = world_info(model, EnvironmentConfig.model_validate(env), 0)
+    (o,) = info.obstacles
+    g = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "musclerun_obstacle_0")
+    d = mujoco.MjData(model)
+    mujoco.mj_forward(model, d)
+    centre_x = float(d.geom_xpos[g][0])
+    bottom = float(d.geom_xpos[g][2]) - float(model.geom_size[g][2])
+    # the hexapod starts at x = 0 on the floor's pivot: the floor's level there is tan(deg) x
+    assert o["near_face_x_m"] == pytest.approx(distance, abs=1e-9)
+    assert bottom == pytest.approx(math.tan(math.radians(deg)) * centre_x, abs=1e-6)
+
+
+def test_a_push_delivers_exactly_its_impulse_over_its_control_periods() -> None:
+    from musclerun.events import Schedule
+
+    impulse = np.array([0.3, -0.2, 1.2])
+    for duration in (0.05, 0.1, 0.001):  # 5, 10 and (at least) one control period
+        sets = [
+            f"environment.pushes=[{{time_s: 0.5, impulse_N_s: {impulse.tolist()}, "
+            f"duration_s: {duration}}}]"
+        ]
+        run = load_run(HEXAPOD, sets, duration_s=1.0)
+        exp, body = run.experiment, run.body
+        dt = exp.control_dt_s
+        sched = Schedule.of(exp.environment, body, dt, "test")
+        total = np.zeros(3)
+        acting = 0
+        for k in range(int(round(1.0 / dt))):
+            sched.apply(k, k * dt)
+            force = np.array(body.data.xfrc_applied[body.torso_id, :3])
+            total += force * dt  # held over the control period
+            acting += bool(np.any(force != 0.0))
+        periods = max(1, round(duration / dt))
+        assert acting == periods, duration
+        np.testing.assert_allclose(total, impulse, rtol=1e-12)
+        sched.restore()
+
+
+def test_an_amputated_lower_leg_loses_its_mass_and_the_rest_is_kept() -> None:
+    from musclerun.events import AMPUTATED_MASS_KG, Schedule, leg_parts
+
+    run = load_run(HEXAPOD, ["environment.damage=[{leg: L2, time_s: 0.2}]"], duration_s=1.0)
+    exp, body = run.experiment, run.body
+    m = body.model
+    before = np.array(m.body_mass)
+    lower = leg_parts(body, "L2")["bodies"]
+    assert lower and before[lower].sum() > 0.01  # the lower leg weighs something
+    sched = Schedule.of(exp.environment, body, exp.control_dt_s, "test")
+    sched.apply(20, 0.2)
+    after = np.array(m.body_mass)
+    np.testing.assert_allclose(after[lower], AMPUTATED_MASS_KG)
+    kept = [b for b in range(m.nbody) if b not in lower]
+    np.testing.assert_array_equal(after[kept], before[kept])
+    assert before.sum() - after.sum() == pytest.approx(before[lower].sum(), abs=1e-5)
+    sched.restore()
+    np.testing.assert_array_equal(m.body_mass, before)

@@ -19,6 +19,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 
@@ -417,3 +418,101 @@ def test_a_scenario_key_cannot_also_be_searched(tmp_path) -> None:
     path = search_file(tmp_path, AMPLITUDE, sweep={"grid": {"muscle.K_s_N": [60.0]}, "seeds": 2})
     done = cli("optimize", str(path), "-o", str(tmp_path / "o"))
     assert done.returncode != 0 and "optimize.seeds" in done.stderr
+
+
+# ------------------------------------------------------------- scoring, method and bounds
+
+
+def _evaluations(*rows: dict | None) -> list:
+    """One completed evaluation per metrics row (None: a run that went unstable)."""
+    from musclerun.optimize.score import Evaluation
+
+    return [
+        Evaluation(i, "completed", "", row)
+        if row is not None
+        else Evaluation(i, "unstable", "NaN", {})
+        for i, row in enumerate(rows)
+    ]
+
+
+def test_scores_rank_ok_before_infeasible_before_failed() -> None:
+    from musclerun.config import ObjectiveConfig
+    from musclerun.optimize.score import score_candidate
+
+    objective = ObjectiveConfig.model_validate(
+        {"maximize": "speed", "constraints": {"tcs": "<= 0.1", "r_tri": ">= 0.9"}}
+    )
+
+    def score(*rows):
+        return score_candidate(objective, _evaluations(*rows))
+
+    good = score({"speed": 0.2, "tcs": 0.05, "r_tri": 0.95})
+    slow = score({"speed": 0.1, "tcs": 0.1, "r_tri": 0.9})  # on the bounds: feasible
+    near = score({"speed": 5.0, "tcs": 0.15, "r_tri": 0.95})  # misses tcs <= 0.1 by 0.05
+    far = score({"speed": 9.0, "tcs": 0.5, "r_tri": 0.5})  # misses both: 0.4 + 0.4
+    undefined = score({"speed": None, "tcs": 0.0, "r_tri": 1.0})
+    crashed = score({"speed": 1.0, "tcs": 0.0, "r_tri": 1.0}, None)
+    assert [s.status for s in (good, slow, near, far, undefined, crashed)] == [
+        "ok",
+        "ok",
+        "infeasible",
+        "infeasible",
+        "failed",
+        "failed",
+    ]
+    assert near.violation == pytest.approx(0.05) and far.violation == pytest.approx(0.8)
+    assert "seed 1: unstable" in crashed.reason and "speed undefined" in undefined.reason
+    ranked = sorted([crashed, far, near, slow, undefined, good], key=lambda s: s.loss)
+    assert ranked[:4] == [good, slow, near, far]  # the failed two last, in either order
+    # minimizing: the smaller score ranks first; "<" and ">" are strict
+    strict = ObjectiveConfig.model_validate(
+        {"minimize": "tcs", "constraints": {"speed": "> 0.1", "r_tri": "< 1"}}
+    )
+    low = score_candidate(strict, _evaluations({"tcs": 0.01, "speed": 0.2, "r_tri": 0.9}))
+    high = score_candidate(strict, _evaluations({"tcs": 0.02, "speed": 0.2, "r_tri": 0.9}))
+    edge = score_candidate(strict, _evaluations({"tcs": 0.0, "speed": 0.1, "r_tri": 1.0}))
+    assert low.status == high.status == "ok" and low.loss < high.loss
+    assert edge.status == "infeasible"
+
+
+def test_over_seeds_mean_or_the_worst_seed() -> None:
+    from musclerun.config import ObjectiveConfig
+    from musclerun.optimize.score import score_candidate
+
+    rows = ({"speed": 0.1}, {"speed": 0.4}, {"speed": 0.25})
+    for direction, worst in (("maximize", 0.1), ("minimize", 0.4)):
+        mean = ObjectiveConfig.model_validate({direction: "speed"})
+        least = ObjectiveConfig.model_validate({direction: "speed", "over_seeds": "min"})
+        assert score_candidate(mean, _evaluations(*rows)).score == pytest.approx(0.25)
+        assert score_candidate(least, _evaluations(*rows)).score == pytest.approx(worst)
+
+
+def test_the_method_seed_decides_the_candidates_and_keeps_them_in_the_box() -> None:
+    from musclerun.optimize.method import CMAES
+
+    def generations(seed: int) -> list:
+        es = CMAES([0.05, 0.95, 0.5], 0.6, 8, seed)  # near the edges, with a wide step
+        out = []
+        for _ in range(3):
+            asked = es.ask()
+            out.append(asked)
+            es.tell(asked, [float(np.sum((u - 0.3) ** 2)) for u in asked])
+        return out
+
+    a, again, b = generations(1), generations(1), generations(2)
+    for x, y in zip(a, again, strict=True):
+        np.testing.assert_array_equal(x, y)
+    assert not np.allclose(a[0], b[0])
+    for gen in a + b:
+        assert gen.shape == (8, 3) and np.all((gen >= 0.0) & (gen <= 1.0))
+
+
+def test_normalised_coordinates_map_onto_the_bounds(tmp_path) -> None:
+    optimize = {**AMPLITUDE, "parameters": {"neuron.w_s": [0.1, 0.5], "neuron.w_y": [0.05, 0.1]}}
+    search = expand_search(search_file(tmp_path, optimize))
+    assert search.values([0.0, 0.0]) == {"neuron.w_s": 0.1, "neuron.w_y": 0.05}
+    assert search.values([1.0, 1.0]) == {"neuron.w_s": 0.5, "neuron.w_y": 0.1}
+    assert search.values([0.5, 0.2]) == pytest.approx({"neuron.w_s": 0.3, "neuron.w_y": 0.06})
+    # the start is the file's own values (w_s 0.2, w_y 0.05) in normalised coordinates
+    np.testing.assert_allclose(search.x0, [0.25, 0.0])
+    assert search.values(search.x0) == pytest.approx({"neuron.w_s": 0.2, "neuron.w_y": 0.05})

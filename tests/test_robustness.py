@@ -391,3 +391,93 @@ def test_the_readme_robustness_table_is_what_the_ladders_measured(tmp_path) -> N
                 assert metrics[key] == pytest.approx(first[key], abs=1e-12), (ladder.name, key)
             else:
                 assert metrics[key] == first[key], (ladder.name, key)
+
+
+# --------------------------------------------------------------------------------------------
+# further checks: signals and rules on arrays with known answers, and two more runs
+# --------------------------------------------------------------------------------------------
+
+
+def test_up_z_ignores_the_heading_and_sees_pitch() -> None:
+    def about(axis: int, deg: float) -> list[float]:
+        a = math.radians(deg) / 2
+        q = [math.cos(a), 0.0, 0.0, 0.0]
+        q[1 + axis] = math.sin(a)
+        return q
+
+    yawed = [about(2, d) for d in (30.0, 90.0, 180.0)]  # turning: still upright
+    pitched = [about(1, 60.0), about(1, 90.0), about(1, 180.0)]  # nose up / over
+    np.testing.assert_allclose(torso_up_z(np.array(yawed)), 1.0, atol=1e-12)
+    np.testing.assert_allclose(torso_up_z(np.array(pitched)), [0.5, 0.0, -1.0], atol=1e-12)
+
+
+def _synthetic_torso(speed_after: float, pattern_after: np.ndarray, push_s: float):
+    """A 20 s walk at 0.1 m/s with a 1 s stride in the tripod pattern, sampled at 100 Hz;
+    from ``push_s`` on it walks at ``speed_after`` with ``pattern_after``."""
+    from musclerun.analysis import _Torso
+
+    t = np.arange(0.0, 20.0, 0.01)
+    v = np.where(t < push_s, 0.1, speed_after)
+    x = np.concatenate([[0.0], np.cumsum(v[:-1] * np.diff(t))])
+    pos = np.stack([x, np.zeros_like(t), np.full_like(t, 0.09)], axis=1)
+    tripod = np.array([0.0, math.pi, 0.0, math.pi, 0.0, math.pi])
+    offsets = np.where(t[:, None] < push_s, tripod, pattern_after)
+    phase = 2 * math.pi * t[:, None] + offsets
+    n = t.size
+    tor = _Torso(t, pos, np.zeros(n), np.ones(n), pos[:, 2], 0.09, None, None, 1.0, 50, 0.2)
+    return tor, phase, tripod
+
+
+def test_a_push_is_recovered_only_when_speed_and_coordination_return() -> None:
+    from musclerun.analysis import _push_response
+
+    push_s, duration = 10.0, 0.1
+    tripod = np.array([0.0, math.pi, 0.0, math.pi, 0.0, math.pi])
+    wave = 2 * math.pi * np.arange(6) / 6  # order 0 against the tripod
+    cases = {
+        "nothing changes": (0.1, tripod, True),
+        "the tripod is lost, the speed kept": (0.1, wave, False),
+        "the speed halves, the tripod kept": (0.05, tripod, False),
+    }
+    for name, (speed, pattern, recovered) in cases.items():
+        tor, phase, offsets = _synthetic_torso(speed, pattern, push_s)
+        out = _push_response(tor, phase, offsets, push_s, duration, 0.0)
+        assert out["coordination_before"] == pytest.approx(1.0), name
+        assert out["speed_before_m_per_s"] == pytest.approx(0.1), name
+        assert out["recovered"] is recovered, name
+        if recovered:  # in the band from the push's end on
+            assert out["recovery_time_s"] == pytest.approx(duration, abs=1e-9), name
+        else:
+            assert out["recovery_time_s"] is None, name
+
+
+def test_the_gait_before_damage_starts_after_an_earlier_push(tmp_path) -> None:
+    push_s, damage_s = 6.0, 10.0
+    log = _run(
+        tmp_path,
+        "push_then_amputate",
+        [
+            f"environment.pushes=[{{time_s: {push_s}, impulse_N_s: [0, 0.5, 0]}}]",
+            f"environment.damage=[{{leg: R2, time_s: {damage_s}}}]",
+        ],
+    )
+    m = analyze_log(log, figures=False, write=False).metrics
+    (push,) = m["pushes"]
+    (d,) = m["damage"]
+    push_end = push["applied_at_s"] + push["duration_s"]
+    assert m["window_s"][0] < push_s  # the analysed window holds the push
+    # the undisturbed gait before the damage: from the push's end to the damage
+    assert d["before"]["window_s"][0] == pytest.approx(push_end, abs=0.011)
+    assert d["before"]["window_s"][1] == pytest.approx(damage_s, abs=0.011)
+
+
+def test_an_obstacle_is_touched_above_five_percent_of_the_robot_s_weight(metrics, logs) -> None:
+    m = metrics["wall"]
+    (o,) = m["obstacles"]
+    weight = m["mass_kg"] * 9.81
+    assert o["contact_threshold_N"] == pytest.approx(0.05 * weight, rel=1e-3)
+    stream = read_log(logs["wall"], ["/obstacles"]).stream("/obstacles")
+    force = stream.fields["contact_force"][:, 0]
+    first = int(np.argmax(force > 0.05 * weight))
+    assert force[first] > 0.05 * weight
+    assert o["first_contact_s"] == pytest.approx(float(stream.time_s[first]), abs=1e-9)
