@@ -252,7 +252,8 @@ class Report:
             "'fresh': the first sweep in a new process (starting the fork server or the Dask",
             "cluster included, as a fresh `musclerun sweep` pays it); 'again': the second sweep of",
             "that process. Physics-only rate of one core: 60 s / (steps of one run / replay",
-            "steps/s).",
+            "steps/s), the median over both trees' measurements (the same MuJoCo physics: one",
+            "reference for both ratios, so that a noisy replay does not move a tree's ratio).",
             "",
         ]
 
@@ -290,8 +291,9 @@ class Report:
 
             for when, field in (("fresh", "first_s"), ("again", "second_s")):
                 label_row = [f"**{name}, {when} / ({workers} x physics-only)**"]
+                pooled = rates["before"] + rates["after"]
                 for label in ("before", "after"):
-                    phys = statistics.median(rates[label]) if rates[label] else None
+                    phys = statistics.median(pooled) if pooled else None
                     vals = _values(
                         self.data[label].get(key, []),
                         lambda s, f=field, p=phys, n=workers: (
