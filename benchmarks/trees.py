@@ -35,6 +35,10 @@ class Tree:
         env = dict(os.environ)
         env["PYTHONPATH"] = str(self.root)
         env.pop("PYTHONSTARTUP", None)
+        # as a user's Python does: compiled modules are cached in __pycache__ (a machine
+        # that sets PYTHONDONTWRITEBYTECODE would otherwise recompile every module of the
+        # tree in every process, and the start-up times would measure the compiler)
+        env.pop("PYTHONDONTWRITEBYTECODE", None)
         return env
 
     def entry_point(self) -> tuple[str, str]:
