@@ -37,6 +37,17 @@ SetOption = Annotated[
 SeedOption = Annotated[int | None, typer.Option(help="override the seed")]
 DurationOption = Annotated[float | None, typer.Option(help="override duration_s (s)")]
 QuietOption = Annotated[bool, typer.Option("-q", "--quiet", help="no progress bar")]
+# the options of the commands that run many runs (sweep, optimize)
+OutDirOption = Annotated[
+    Path | None, typer.Option("-o", "--output", help="output folder (default: out/<name>)")
+]
+WorkersOption = Annotated[
+    int | None, typer.Option(min=1, help="parallel runs (default: the number of cores)")
+]
+DaskOption = Annotated[
+    str | None,
+    typer.Option(help="run on Dask: 'local' (a LocalCluster) or a scheduler tcp://host:port"),
+]
 FormatOption = Annotated[
     str, typer.Option("--format", help="figure formats, comma separated: png,svg,pdf")
 ]
@@ -492,20 +503,13 @@ def render(
 @app.command()
 def sweep(
     experiment: Annotated[Path, typer.Argument(help="experiment YAML file with a sweep section")],
-    output: Annotated[
-        Path | None, typer.Option("-o", "--output", help="output folder (default: out/<name>)")
-    ] = None,
+    output: OutDirOption = None,
     set_: Annotated[
         list[str] | None,
         typer.Option("--set", help="override a key of the base experiment (repeatable)"),
     ] = None,
-    workers: Annotated[
-        int | None, typer.Option(min=1, help="parallel runs (default: the number of cores)")
-    ] = None,
-    dask: Annotated[
-        str | None,
-        typer.Option(help="run on Dask: 'local' (a LocalCluster) or a scheduler tcp://host:port"),
-    ] = None,
+    workers: WorkersOption = None,
+    dask: DaskOption = None,
     no_resume: Annotated[
         bool, typer.Option("--no-resume", help="re-run runs that completed before")
     ] = False,
@@ -561,20 +565,13 @@ def optimize(
     experiment: Annotated[
         Path, typer.Argument(help="experiment YAML file with an optimize section")
     ],
-    output: Annotated[
-        Path | None, typer.Option("-o", "--output", help="output folder (default: out/<name>)")
-    ] = None,
+    output: OutDirOption = None,
     set_: Annotated[
         list[str] | None,
         typer.Option("--set", help="override a key of the file, e.g. the budget (repeatable)"),
     ] = None,
-    workers: Annotated[
-        int | None, typer.Option(min=1, help="parallel runs (default: the number of cores)")
-    ] = None,
-    dask: Annotated[
-        str | None,
-        typer.Option(help="run on Dask: 'local' (a LocalCluster) or a scheduler tcp://host:port"),
-    ] = None,
+    workers: WorkersOption = None,
+    dask: DaskOption = None,
     resume: Annotated[
         bool, typer.Option("--resume", help="continue the search in OUT from its last generation")
     ] = False,

@@ -237,7 +237,7 @@ def _scenarios(
     import itertools
 
     from musclerun.runid import format_run_id
-    from musclerun.sweep.study import _axes
+    from musclerun.sweep.study import sweep_axes
 
     if base.sweep is None:
         return ({},), ("",)
@@ -246,7 +246,7 @@ def _scenarios(
             f"{source}: sweep.seeds: a search scores every candidate on optimize.seeds; give "
             "the seeds there, and the scenarios (terrains, pushes, ...) in the sweep section"
         )
-    keys, axes = _axes(base.sweep, source, base_data)
+    keys, axes = sweep_axes(base.sweep, source, base_data)
     clash = sorted(set(keys) & set(parameters))
     if clash:
         raise ConfigError(

@@ -99,7 +99,7 @@ def _check_sweep_key(
     apply_set(copy.deepcopy(base_data), key.split("."), copy.deepcopy(value), label)
 
 
-def _axes(
+def sweep_axes(
     sweep: SweepConfig, source: str, base_data: dict[str, Any]
 ) -> tuple[list[str], list[list[dict[str, Any]]]]:
     """The override keys and the factors of the product (each a list of partial points)."""
@@ -222,7 +222,7 @@ def expand_study(path: Path | str, sets: Sequence[str] | None = None) -> Study:
         )
     sweep = base.sweep if base.sweep is not None else SweepConfig()
     base_data = {k: v for k, v in data.items() if k != "sweep"}
-    keys, axes = _axes(sweep, source, base_data)
+    keys, axes = sweep_axes(sweep, source, base_data)
 
     runs: list[RunSpec] = []
     seen: dict[str, dict[str, Any]] = {}
