@@ -59,7 +59,15 @@ def piece(key: Key) -> str | None:
     if module == "streams.py":
         return "setup" if name in ("stream_specs", "topics", "part_names") else "sampler"
     if module == "record.py":
-        if name in ("_end_chunk", "flush", "close", "_summary_and_footer", "_emit", "group"):
+        if name in (
+            "_end_chunk",
+            "end_chunk",
+            "flush",
+            "close",
+            "_summary_and_footer",
+            "_emit",
+            "group",
+        ):
             return "writing"
         if name in ("__init__", "add_metadata", "add_attachment", "_register_schema"):
             return "setup"

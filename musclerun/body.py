@@ -37,7 +37,7 @@ from pathlib import Path
 
 import mujoco
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from musclerun.config import BodyConfig
 from musclerun.errors import ModelError
@@ -215,6 +215,34 @@ def _name(model: mujoco.MjModel, obj: mujoco.mjtObj, i: int) -> str:
     return mujoco.mj_id2name(model, obj, i) or ""
 
 
+@dataclass(frozen=True)
+class Gather:
+    """One gather from an ``MjData`` array: ``source[index]``, the concatenation of the
+    readouts ``parts`` (quantity name, number of values), in order; a quantity in ``signs``
+    is its part multiplied by that sign per element (a leg angle whose joint turns the other
+    way). See :meth:`Body.gathers`."""
+
+    source: FloatArray  # a view of the MjData array (valid for the life of the data)
+    index: NDArray[np.intp]
+    parts: tuple[tuple[str, int], ...]
+    signs: dict[str, FloatArray]
+
+    @classmethod
+    def of(
+        cls,
+        source: FloatArray,
+        parts: Sequence[tuple[str, ArrayLike]],
+        signs: dict[str, FloatArray] | None = None,
+    ) -> Gather:
+        index = [np.asarray(adr, dtype=np.intp).reshape(-1) for _, adr in parts]
+        return cls(
+            source,
+            np.concatenate(index) if index else np.zeros(0, dtype=np.intp),
+            tuple((name, adr.size) for (name, _), adr in zip(parts, index, strict=True)),
+            {k: v for k, v in (signs or {}).items() if k in {name for name, _ in parts}},
+        )
+
+
 class Body:
     """A compiled MuJoCo model with its muscles, joints, legs and named readouts."""
 
@@ -300,8 +328,6 @@ class Body:
         if not np.isfinite(self.body_length_m) and self.torso_id is not None:
             self.body_length_m = self._torso_length_x()
         self._find_obstacles()
-        self._pose_index: NDArray[np.intp] | None = None
-        self._pose_slices: dict[str, slice] = {}
 
     def _map_legs(self, cfg: BodyConfig) -> None:
         """Legs, their joints (with signs), feet and muscles from ``body.legs``."""
@@ -639,36 +665,44 @@ class Body:
                 total += float(f6[0])
         return total
 
-    def pose_readouts(self) -> dict[str, FloatArray]:
-        """Joint positions, leg protraction and lift, torso position and orientation in one
-        gather from ``qpos`` (the readouts of the same names, for the logging loop: one
-        numpy call instead of five). The torso is left out when it is not the free joint's
-        body (its pose is then read from the kinematics, :meth:`torso_position`)."""
-        if self._pose_index is None:
-            parts = [("joint_position", self.joint_qpos)]
-            if self.legs:
-                parts += [("protraction", self.swing_qpos), ("lift", self.lift_qpos)]
-            if self.free_qpos is not None and not self._torso_by_frame:
-                q = self.free_qpos
-                parts += [
-                    ("torso_position", np.arange(q, q + 3)),
-                    ("torso_quat", np.arange(q + 3, q + 7)),
-                ]
-            index, slices, start = [], {}, 0
-            for name, adr in parts:
-                adr = np.asarray(adr, dtype=np.intp)
-                index.append(adr)
-                slices[name] = slice(start, start + adr.size)
-                start += adr.size
-            self._pose_index = np.concatenate(index) if index else np.zeros(0, dtype=np.intp)
-            self._pose_slices = slices
-        q = self.data.qpos[self._pose_index]
-        out = {name: q[sl] for name, sl in self._pose_slices.items()}
-        if self.swing_sign is not None and "protraction" in out:
-            out["protraction"] = out["protraction"] * self.swing_sign
-        if self.lift_sign is not None and "lift" in out:
-            out["lift"] = out["lift"] * self.lift_sign
-        return out
+    def gathers(self) -> list[Gather]:
+        """The readouts that are one gather from an ``MjData`` array (for the logging loop:
+        one numpy call per gather instead of one per readout).
+
+        Joint positions, leg protraction and lift and the torso pose come from one gather
+        of ``qpos`` (the torso is left out when it is not the free joint's body: its pose is
+        then read from the kinematics, :meth:`torso_position`); muscle velocities from
+        ``ten_velocity``, joint velocities from ``qvel``, muscle forces from
+        ``actuator_force`` and foot forces from ``sensordata`` when every foot is a touch
+        sensor. Each part is named by its readout's quantity (``joint_position``,
+        ``protraction``, ``lift``, ``torso_position``, ``torso_quat``, ``velocity``,
+        ``joint_velocity``, ``force``, ``foot_force``); parts with a :attr:`Gather.signs`
+        entry are that readout only once multiplied by the sign.
+        """
+        d = self.data
+        pose = [("joint_position", self.joint_qpos)]
+        if self.legs:
+            pose += [("protraction", self.swing_qpos), ("lift", self.lift_qpos)]
+        if self.free_qpos is not None and not self._torso_by_frame:
+            q = self.free_qpos
+            pose += [
+                ("torso_position", np.arange(q, q + 3)),
+                ("torso_quat", np.arange(q + 3, q + 7)),
+            ]
+        signs = {}
+        if self.legs and self.swing_sign is not None:
+            signs["protraction"] = self.swing_sign
+        if self.legs and self.lift_sign is not None:
+            signs["lift"] = self.lift_sign
+        out = [
+            Gather.of(d.qpos, pose, signs),
+            Gather.of(d.ten_velocity, [("velocity", self.tendon_ids)]),
+            Gather.of(d.qvel, [("joint_velocity", self.joint_dof)]),
+            Gather.of(d.actuator_force, [("force", self.actuator_ids)]),
+        ]
+        if self.foot_names and not self.foot_geoms:
+            out.append(Gather.of(d.sensordata, [("foot_force", self.foot_sensor_adr)]))
+        return [g for g in out if g.index.size]
 
     def protraction(self) -> FloatArray:
         """Leg swing angles [rad], positive = foot forward, shape (n_legs,)."""

@@ -78,9 +78,10 @@ def hopf_margin(params: NeuronParams) -> FloatArray:
 class NeuronController:
     """Vectorised neuron dynamics for n muscles with a fixed control period.
 
-    The state (x, b, y) and the outputs live in preallocated arrays that are updated in
-    place (``step`` allocates nothing), because at 24 muscles the cost of a control step
-    is the number of numpy calls, not the arithmetic.
+    The state (x, b, y) and the outputs (s_rel, target) are the rows of one preallocated
+    block, :attr:`state` (shape (5, n)), updated in place (``step`` allocates nothing),
+    because at 24 muscles the cost of a control step is the number of numpy calls, not the
+    arithmetic.
     """
 
     def __init__(
@@ -101,14 +102,18 @@ class NeuronController:
         self.s_min = np.asarray(s_min_m, dtype=np.float64)
         self.span = np.asarray(s_max_m, dtype=np.float64) - self.s_min
         self.dt = float(dt_s)
-        self.x = np.array(x0, dtype=np.float64)
-        self.b = np.array(b0, dtype=np.float64)
-        self.y = sigmoid_activity(self.x, self.b, params.a)
-        self.s_rel = np.zeros(n)
-        self.target = self.s_min + self.span * (self.mixing @ self.y)
+        # x, b, y, s_rel and target are the rows of one block (``state``), so that a logged
+        # sample copies the controller's state with one call
+        self.state = np.zeros((5, n))
+        self.x, self.b, self.y, self.s_rel, self.target = self.state
+        self.x[:] = np.asarray(x0, dtype=np.float64)
+        self.b[:] = np.asarray(b0, dtype=np.float64)
+        self.y[:] = sigmoid_activity(self.x, self.b, params.a)
+        self.target[:] = self.s_min + self.span * (self.mixing @ self.y)
         # constants of the update, precomputed once
         self._decay = np.exp(-self.dt / params.tau_x_s)
         self._db_gain = self.dt / params.tau_b_s
+        self._half_a = params.a * 0.5
         self._inv_span = 1.0 / self.span
         self._mix_span = np.ascontiguousarray(self.span[:, None] * self.mixing)
         self._u = np.empty(n)
@@ -139,8 +144,7 @@ class NeuronController:
         self.b += tmp
         # y = 1 / (1 + exp(a (b - x))) = (1 + tanh(a (x - b) / 2)) / 2
         np.subtract(x, self.b, out=tmp)
-        tmp *= p.a
-        tmp *= 0.5
+        tmp *= self._half_a  # a (x - b) / 2: the same bits as * a then * 0.5 (exact halving)
         np.tanh(tmp, out=tmp)
         tmp += 1.0
         np.multiply(tmp, 0.5, out=y)

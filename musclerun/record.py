@@ -258,6 +258,7 @@ class _OutStream:
         "_pub_col",
         "_index",
         "_offsets",
+        "_fields",
     )
 
     def __init__(self, channel_id: int, spec: StreamSpec, capacity: int) -> None:
@@ -286,17 +287,42 @@ class _OutStream:
         # message index entries (log time, offset in the chunk) of the buffered rows
         self._index = np.zeros((capacity, 2), dtype="<u8")
         self._offsets = np.arange(capacity, dtype=np.uint64) * np.uint64(size)
-        self.put: Any = self.put_checked
-        self.rows: list[tuple[Any, ...]] = []
+        self._fields = [buf[f"f{i}"] for i in range(len(self.lengths))]  # (capacity, n) each
+        self.rows: list[tuple[Any, ...]] = []  # per-row field views: built by the first put
+        self.put: Any = self._first_put
+
+    def _first_put(self, time_ns: Any, values: Any) -> None:
+        """Builds the fast ``put`` (:func:`_make_put`) on the first message, then uses it.
+
+        Streams written only in blocks (:meth:`put_block`) never pay for the row views.
+        """
+        self.put = self.put_checked
         if sys.byteorder == "little":  # memoryview "d" is native; the records little-endian
-            fields = dtype.fields
+            fields = self.buf.dtype.fields
             assert fields is not None
+            size = self.record_size
             spans = [(fields[f"f{i}"][1], 8 * n) for i, n in enumerate(self.lengths)]
             self.rows = [
                 tuple(self._bytes[r0 + a : r0 + a + b].cast("d") for a, b in spans)
-                for r0 in range(0, capacity * size, size)
+                for r0 in range(0, self.capacity * size, size)
             ]
-            self.put = _make_put(capacity, self.rows, self.times, self.spill)
+            self.put = _make_put(self.capacity, self.rows, self.times, self.spill)
+        self.put(time_ns, values)
+
+    def put_block(self, times: npt.NDArray[np.uint64], arrays: Sequence[FloatArray]) -> None:
+        """Buffers ``len(times)`` messages at once: field ``i`` of message ``j`` is
+        ``arrays[i][j]`` (checked by :meth:`LogWriter.write_block`)."""
+        n, j = len(times), 0
+        while j < n:
+            k = len(self.times)
+            if k == self.capacity:
+                self.spill()
+                k = 0
+            m = min(n - j, self.capacity - k)
+            for column, a in zip(self._fields, arrays, strict=True):
+                column[k : k + m] = a[j : j + m]
+            self.times.frombytes(times[j : j + m].tobytes())
+            j += m
 
     def __len__(self) -> int:
         """Messages waiting for the chunk."""
@@ -400,6 +426,7 @@ class _OutStream:
         self.times.append(t)
 
 
+@functools.cache  # reading the package metadata costs ~1 ms: once per process
 def _library_identifier() -> str:
     try:
         own = version("musclerun")
@@ -567,8 +594,8 @@ class LogWriter:
             self._streams[spec.topic] = _OutStream(channel_id, spec, max(1, min(_MAX_ROWS, limit)))
         self._stream_list = list(self._streams.values())
         self._max_record = max((s.record_size for s in self._stream_list), default=1)
-        # the put function of each topic that accepts writes (emptied by close())
-        self._puts: dict[str, Any] = {s.topic: s.put for s in self._stream_list}
+        # the streams that accept writes, by topic (emptied by close())
+        self._open: dict[str, _OutStream] = dict(self._streams)
         # write() counts this down and calls _check_chunk() at 0: the messages until the next
         # periodic flush, or fewer, so that the chunk cannot outgrow chunk_size unnoticed
         self._left = 0
@@ -672,19 +699,70 @@ class LogWriter:
         serialised with numpy when it ends.
         """
         try:
-            put = self._puts[topic]
+            stream = self._open[topic]
         except KeyError:
             self._require_open()
             raise ValueError(
                 f"{self.path}: unknown topic {topic!r}; streams: {sorted(self._streams)}"
             ) from None
         try:
-            put(time_ns, values)
+            stream.put(time_ns, values)
         except (ValueError, TypeError, OverflowError):  # not a float64 array of that length
-            self._streams[topic].put_checked(time_ns, values)
+            stream.put_checked(time_ns, values)
         self._left -= 1
         if self._left <= 0:
             self._check_chunk()
+
+    def write_block(
+        self, topic: str, times_ns: npt.ArrayLike, values: Sequence[npt.ArrayLike]
+    ) -> None:
+        """Logs ``len(times_ns)`` messages of ``topic`` at once, the same as that many
+        :meth:`write` calls in order (chunks end where they would), at a fraction of the
+        cost per message.
+
+        ``times_ns``: 1-D integers >= 0 (nanoseconds); ``values``: one 2-D array per field,
+        in the order of the stream's fields, of shape ``(len(times_ns), field length)``:
+        row ``j`` is message ``j``'s field. Values are copied (else ``ValueError``,
+        ``TypeError``).
+        """
+        try:
+            stream = self._open[topic]
+        except KeyError:
+            self._require_open()
+            raise ValueError(
+                f"{self.path}: unknown topic {topic!r}; streams: {sorted(self._streams)}"
+            ) from None
+        times = np.asarray(times_ns)
+        if times.ndim != 1 or not (times.size == 0 or np.issubdtype(times.dtype, np.integer)):
+            raise TypeError(
+                f"{topic}: times_ns must be a 1-D array of integers (nanoseconds), got "
+                f"{times.dtype} of shape {times.shape}"
+            )
+        n = len(times)
+        if n and (int(times.min()) < 0 or int(times.max()) >= 1 << 64):
+            raise ValueError(f"{topic}: times_ns must be in [0, 2**64)")
+        times = times.astype(np.uint64)
+        if len(values) != len(stream.lengths):
+            raise ValueError(
+                f"{topic}: expected {len(stream.lengths)} field arrays {stream.field_names}, "
+                f"got {len(values)}"
+            )
+        arrays = []
+        for name, width, v in zip(stream.field_names, stream.lengths, values, strict=True):
+            a = np.asarray(v, dtype=np.float64)
+            if a.shape != (n, width):
+                raise ValueError(
+                    f"{topic}: field {name!r} needs shape ({n}, {width}), got {a.shape}"
+                )
+            arrays.append(a)
+        j = 0
+        while j < n:  # up to the next chunk check, as n write() calls would go
+            m = min(n - j, max(1, self._left))
+            stream.put_block(times[j : j + m], [a[j : j + m] for a in arrays])
+            j += m
+            self._left -= m
+            if self._left <= 0:
+                self._check_chunk()
 
     # ---- raw channels: messages the caller encodes (e.g. protobuf for Foxglove) ----------
 
@@ -747,6 +825,40 @@ class LogWriter:
             self._left -= 1
             if self._left <= 0:
                 self._check_chunk()
+
+    def write_raw_many(
+        self, channel_id: int, times_ns: Sequence[int], messages: Sequence[bytes]
+    ) -> None:
+        """Logs pre-encoded messages on a channel of :meth:`add_raw_channel`, in order: the
+        same records as :meth:`write_raw` for each, with one chunk check for all of them."""
+        self._require_open()
+        seq = self._raw_seq.get(channel_id)
+        if seq is None:
+            raise ValueError(f"{self.path}: {channel_id} is not a raw channel of this log")
+        if len(times_ns) != len(messages):
+            raise ValueError(
+                f"channel {channel_id}: {len(times_ns)} times for {len(messages)} messages"
+            )
+        times = [operator.index(t) for t in times_ns]
+        for t in times:
+            if not 0 <= t < 1 << 64:
+                raise ValueError(f"channel {channel_id}: time_ns must be in [0, 2**64), got {t}")
+        pairs = self._raw_index.get(channel_id)
+        if pairs is None:
+            pairs = self._raw_index[channel_id] = array("Q")
+        pack, records, offset = _RAW_MESSAGE_HEAD.pack, self._raw_records, self._raw_bytes
+        for t, data in zip(times, messages, strict=True):
+            data = bytes(data)
+            seq = (seq + 1) & 0xFFFFFFFF
+            record = pack(_MESSAGE, 22 + len(data), channel_id, seq, t, t) + data
+            pairs.append(t)
+            pairs.append(offset)  # offset among the raw records of the chunk
+            records.append(record)
+            offset += len(record)
+        self._raw_seq[channel_id] = seq
+        self._raw_bytes = offset
+        self._left -= len(messages)
+        self._check_chunk()
 
     # ---- end of raw channels --------------------------------------------------------------
 
@@ -855,6 +967,12 @@ class LogWriter:
         self._schedule()
         f.flush()
 
+    def end_chunk(self) -> None:
+        """Writes the messages buffered so far as one chunk and hands it to the OS (a killed
+        process loses nothing written before; no fsync: see :meth:`flush`). For writers that
+        choose their own chunk boundaries (``flush_interval_messages=0``)."""
+        self._end_chunk()
+
     def flush(self) -> None:
         """Closes the current chunk and forces everything written so far to disk (fsync).
 
@@ -921,7 +1039,7 @@ class LogWriter:
         f = self._file
         if f is None:
             return
-        self._puts = {}
+        self._open = {}
         try:
             self._end_chunk()
             if self._defs:  # channels without messages: their records go outside chunks

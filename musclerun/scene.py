@@ -499,22 +499,27 @@ class SceneRecorder:
         translation, rotation = relative_poses(
             self._xpos[:k], self._xquat[:k], self._xmat[:k], self._parents
         )
-        write, tf_id = self._writer.write_raw, self._tf_id
         messages = self.encoder.encode(self._times, translation, rotation)
-        for t, msg in zip(self._times, messages, strict=True):
-            write(tf_id, t, msg)
+        self._writer.write_raw_many(self._tf_id, self._times, messages)
         self._times = []
 
 
 def open_scene(
-    model: mujoco.MjModel, writer: LogWriter | None, rate_hz: float, control_dt_s: float
+    model: mujoco.MjModel,
+    writer: LogWriter | None,
+    rate_hz: float,
+    control_dt_s: float,
+    flush_every: int = 0,
 ) -> SceneRecorder | None:
     """A :class:`SceneRecorder` on ``writer``, or None (no log, or ``rate_hz == 0``).
 
     ``/tf`` is sampled every ``round(1 / (rate_hz * control_dt_s))`` control periods (at
-    least every period). Meant for robots with a free body.
+    least every period). Meant for robots with a free body. ``flush_every``: the control
+    periods between the caller's flushes; a batch then holds the samples between two
+    (at most 256; default 25).
     """
     if writer is None or rate_hz <= 0:
         return None
     every = max(1, int(round(1.0 / (rate_hz * control_dt_s))))
-    return SceneRecorder(model, writer, every)
+    batch = min(256, -(-flush_every // every)) if flush_every > 0 else 25
+    return SceneRecorder(model, writer, every, batch)

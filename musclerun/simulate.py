@@ -30,7 +30,7 @@ from musclerun.interrupt import stop_on_signals
 from musclerun.neuron import NeuronController
 from musclerun.provenance import EXPERIMENT_RECORD, attachments, experiment_record
 from musclerun.record import LogWriter
-from musclerun.scene import open_scene
+from musclerun.scene import SceneRecorder, open_scene
 from musclerun.streams import Sampler, stream_specs
 
 ENVIRONMENT_RECORD = "musclerun.environment"  # the environment as run, and what was built
@@ -71,11 +71,9 @@ def versions() -> dict[str, str]:
 
 
 def _open_log(run: ResolvedRun, path: Path) -> LogWriter:
-    exp = run.experiment
-    specs = stream_specs(run.body)
-    # the writer hands a finished chunk to the OS every flush_interval_s of simulated time
-    per_flush = exp.log.flush_interval_s * exp.log.rate_hz * len(specs)
-    writer = LogWriter(path, specs, flush_interval_messages=max(1, round(per_flush)))
+    # simulate() ends a chunk (hands it to the OS) every log.flush_interval_s of simulated
+    # time; the writer itself only at chunk_size
+    writer = LogWriter(path, stream_specs(run.body), flush_interval_messages=0)
     writer.add_metadata(EXPERIMENT_RECORD, experiment_record(run))
     writer.add_metadata("musclerun.resolved", {"json": json.dumps(run.summary())})
     writer.add_metadata("musclerun.versions", versions())
@@ -124,12 +122,16 @@ def simulate(
     logging_on = exp.log.enabled if log_enabled is None else log_enabled
     path = (log_path or default_log_path(run)) if logging_on else None
     writer = _open_log(run, path) if path is not None else None
-    n_control = int(round(exp.duration_s / exp.control_dt_s))
+    dt = exp.control_dt_s
+    n_control = int(round(exp.duration_s / dt))
     substeps = exp.substeps
     log_every = exp.log_every
     report_every = max(1, n_control // 100)
     check_every = max(1, int(round(CHECK_INTERVAL_S / exp.control_dt_s)))
-    sampler = Sampler(body, ctrl, writer) if writer is not None else None
+    # every flush_every control periods the samples go to the writer, which ends a chunk
+    flush_every = max(1, int(round(exp.log.flush_interval_s / exp.control_dt_s)))
+    batch = min(4096, -(-flush_every // log_every))  # samples per flush interval, at most
+    sampler = Sampler(body, ctrl, writer, batch) if writer is not None else None
     schedule = Schedule.of(exp.environment, body, exp.control_dt_s, run.source)
     if writer is not None:
         schedule.open_log(writer)
@@ -137,14 +139,14 @@ def simulate(
     status, message, steps, sim_t = "completed", "", 0, 0.0
     # Foxglove 3D scene (musclerun.scene): /scene once, /tf at log.scene_rate_hz
     scene_rate = exp.log.scene_rate_hz if body.torso_id is not None else 0.0  # free body only
-    scene = open_scene(m, writer, scene_rate, exp.control_dt_s)
+    scene = open_scene(m, writer, scene_rate, exp.control_dt_s, flush_every)
     t0 = time.perf_counter()
     error: SimulationUnstable | None = None
     try:
         with stop_on_signals() as stop, _capture_mujoco_warnings() as mj_warnings:
             for k in range(n_control):
                 if events is not None:
-                    events.apply(k, k * exp.control_dt_s)  # pushes and damage due now
+                    events.apply(k, k * dt)  # pushes and damage due now
                 mujoco.mj_step1(m, d)
                 if scene is not None and k % scene.every == 0:
                     scene.record(d)  # body poses of this instant (kinematics of mj_step1)
@@ -153,7 +155,7 @@ def simulate(
                 body.set_targets(target)
                 log_now = k % log_every == 0
                 if sampler is not None and log_now:
-                    sampler.capture(d.time, length, target)  # the state before the step
+                    sampler.capture(d.time, length)  # the state before the step
                 mujoco.mj_step2(m, d)
                 steps += 1
                 if sampler is not None and log_now:
@@ -161,7 +163,9 @@ def simulate(
                 if substeps > 1:
                     mujoco.mj_step(m, d, substeps - 1)  # the rest of the period, in C
                     steps += substeps - 1
-                sim_t = (k + 1) * exp.control_dt_s  # MuJoCo resets d.time on a bad state
+                sim_t = (k + 1) * dt  # MuJoCo resets d.time on a bad state
+                if writer is not None and (k + 1) % flush_every == 0:
+                    _end_chunk(writer, sampler, scene)
                 if k % check_every == 0 or k == n_control - 1:
                     problem = _instability(body, ctrl)
                     if problem:
@@ -184,6 +188,8 @@ def simulate(
         wall = time.perf_counter() - t0
         nbytes = 0
         if writer is not None:
+            if sampler is not None:
+                sampler.flush()  # the last samples
             if scene is not None:
                 scene.flush()  # the last /tf samples
             if events is not None:
@@ -206,6 +212,15 @@ def simulate(
     if error is not None:
         raise error
     return result
+
+
+def _end_chunk(writer: LogWriter, sampler: Sampler | None, scene: SceneRecorder | None) -> None:
+    """The samples so far go to the writer, which writes them as one chunk (to the OS)."""
+    if sampler is not None:
+        sampler.flush()
+    if scene is not None:
+        scene.flush()
+    writer.end_chunk()
 
 
 @contextmanager

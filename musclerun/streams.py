@@ -15,10 +15,10 @@ written after that step, all others at the state before it.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from functools import cached_property
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import numpy.typing as npt
@@ -31,6 +31,7 @@ if TYPE_CHECKING:
     from musclerun.record import LogWriter
 
 Sample = Mapping[str, npt.ArrayLike]
+FloatArray = npt.NDArray[np.float64]
 
 
 @dataclass(frozen=True)
@@ -157,58 +158,123 @@ def write_topics(writer: LogWriter, chosen: Sequence[Topic], time_ns: int, sampl
 
 
 class Sampler:
-    """Writes one logged sample of every stream from the body's readouts.
+    """Logs one sample of every stream per logged control period, in blocks.
 
-    ``capture`` runs after ``mj_step1`` and writes the topics of the current state (the
-    writer copies the values at once); ``write`` runs after ``mj_step2`` and writes the
-    topics that hold what MuJoCo applied from that state (:data:`APPLIED`).
+    A sample is one row of a preallocated block with a column range per quantity.
+    ``capture`` runs after ``mj_step1`` and copies the state before the step into the row:
+    the controller's state (x, b, y, s_rel and target: one block,
+    :attr:`~musclerun.neuron.NeuronController.state`) in one copy, the muscle lengths, and
+    each of the body's gathers (:meth:`~musclerun.body.Body.gathers`: joint and leg angles
+    and the torso pose from ``qpos`` in one call, ...); ``write`` runs after ``mj_step2``
+    and adds what MuJoCo applied from that state (:data:`APPLIED`: muscle and foot forces).
+    Every ``batch`` samples, and at :meth:`flush`, the block goes to the writer: one
+    :meth:`~musclerun.record.LogWriter.write_block` per topic, with the leg angles' signs
+    applied per column and the times converted to nanoseconds in one call. The logged
+    values are the readouts' to the bit; what a sample costs in the step loop is a handful
+    of copies.
     """
 
-    def __init__(self, body: Body, ctrl: NeuronController, writer: LogWriter) -> None:
-        self.body, self.ctrl, self.writer = body, ctrl, writer
-        chosen = topics(body)
-        self.state = [t for t in chosen if not APPLIED.intersection(t.quantities)]
-        self.applied = [t for t in chosen if APPLIED.intersection(t.quantities)]
-        has = {q for t in chosen for q in t.quantities}
+    def __init__(self, body: Body, ctrl: NeuronController, writer: LogWriter, batch: int) -> None:
+        self.writer, self.batch = writer, max(1, int(batch))
+        self.topics = topics(body)
+        parts = part_names(body)
+        width: dict[str, int] = {}
+        for t in self.topics:
+            spec = t.spec(parts[t.part])
+            width.update(zip(t.quantities, (n for _, n in spec.fields), strict=True))
+        columns: dict[str, slice] = {}
+
+        def place(quantities: Sequence[tuple[str, int]]) -> slice:
+            start = stop = sum(sl.stop - sl.start for sl in columns.values())
+            for q, n in quantities:
+                columns[q] = slice(stop, stop + n)
+                stop += n
+            return slice(start, stop)
+
+        n = len(body.muscle_names)
+        # the controller's state block, rows x, b, y, s_rel, target (NeuronController.state)
+        ctrl_cols = place([(q, n) for q in ("x", "b", "y", "length_rel", "target")])
+        length_cols = place([("length", n)])
+        self._ctrl_flat = ctrl.state.reshape(-1)  # a view: the state as it is at each capture
+        state: list[tuple[slice, FloatArray, npt.NDArray[np.intp]]] = []
+        applied: list[tuple[slice, FloatArray, npt.NDArray[np.intp]]] = []
+        self._signs: list[tuple[slice, FloatArray]] = []
+        for g in body.gathers():
+            names = [q for q, _ in g.parts]
+            if not width.keys() & set(names):
+                continue
+            cols = place(g.parts)
+            (applied if APPLIED & set(names) else state).append((cols, g.source, g.index))
+            self._signs += [(columns[q], sign) for q, sign in g.signs.items()]
         readouts = {
-            "joint_position": body.joint_positions,
-            "joint_velocity": body.joint_velocities,
-            "protraction": body.protraction,
-            "lift": body.lift,
             "torso_position": body.torso_position,
             "torso_quat": body.torso_quat,
             "obstacle_position": body.obstacle_positions,
+            "foot_force": body.foot_forces,
+            "obstacle_force": body.obstacle_forces,
         }
-        self.readouts = {q: f for q, f in readouts.items() if q in has}
-        # the pose quantities come from one gather of qpos (Body.pose_readouts)
-        pose = set(body.pose_readouts())
-        self.pose = bool(pose & has)
-        for q in pose:
-            self.readouts.pop(q, None)
-        self.has_feet = "foot_force" in has
-        self.has_obstacles = "obstacle_force" in has
-        self.sample: dict[str, npt.ArrayLike] = {}
-        self.t_ns = 0
+        self._state_reads: list[tuple[slice, Callable[[], FloatArray]]] = []
+        self._applied_reads: list[tuple[slice, Callable[[], FloatArray]]] = []
+        for q in width:
+            if q not in columns:
+                cols = place([(q, width[q])])
+                reads = self._applied_reads if q in APPLIED else self._state_reads
+                reads.append((cols, readouts[q]))
+        self.columns = columns
+        self.rows = np.zeros((self.batch, sum(sl.stop - sl.start for sl in columns.values())))
+        self.times = np.zeros(self.batch)  # simulation time of each row [s]
+        self.n = 0  # rows filled
+        # per row, a float64 memoryview of each copy's columns (slice assignment to a
+        # memoryview is the cheapest copy Python has)
+        flat = self.rows.reshape(-1).data  # a float64 memoryview of the rows
+        w = self.rows.shape[1]
 
-    def capture(self, time_s: float, length: np.ndarray, target: np.ndarray) -> None:
+        def views(spans: Sequence[slice]) -> list[tuple[Any, ...]]:  # memoryviews
+            return [
+                tuple(flat[r * w + c.start : r * w + c.stop] for c in spans)
+                for r in range(self.batch)
+            ]
+
+        self._state_rows = views([ctrl_cols, length_cols] + [c for c, _, _ in state])
+        self._applied_rows = views([c for c, _, _ in applied])
+        self._state_gathers = [(src, idx) for _, src, idx in state]
+        self._applied_gathers = [(src, idx) for _, src, idx in applied]
+
+    def capture(self, time_s: float, length: FloatArray) -> None:
         """The state before the step: neurons, muscle lengths and targets, joints, torso."""
-        ctrl, s = self.ctrl, self.sample
-        self.t_ns = int(round(time_s * 1e9))
-        s["x"], s["b"], s["y"] = ctrl.x, ctrl.b, ctrl.y
-        s["length"], s["length_rel"], s["target"] = length, ctrl.s_rel, target
-        s["velocity"] = self.body.muscle_velocities()  # a copy: mj_step2 integrates
-        if self.pose:
-            s.update(self.body.pose_readouts())
-        for q, read in self.readouts.items():
-            s[q] = read()
-        write_topics(self.writer, self.state, self.t_ns, s)
+        r = self.n
+        self.times[r] = time_s
+        ctrl_view, length_view, *gathered = self._state_rows[r]
+        ctrl_view[:] = self._ctrl_flat
+        length_view[:] = length
+        for view, (source, index) in zip(gathered, self._state_gathers, strict=True):
+            view[:] = source[index]
+        for cols, read in self._state_reads:
+            self.rows[r, cols] = read()
 
     def write(self) -> None:
-        """What MuJoCo applied from the captured state: muscle and foot forces."""
-        s = self.sample
-        s["force"] = self.body.muscle_forces()
-        if self.has_feet:
-            s["foot_force"] = self.body.foot_forces()
-        if self.has_obstacles:
-            s["obstacle_force"] = self.body.obstacle_forces()
-        write_topics(self.writer, self.applied, self.t_ns, s)
+        """What MuJoCo applied from the captured state (muscle and foot forces); the row
+        is complete."""
+        r = self.n
+        for view, (source, index) in zip(self._applied_rows[r], self._applied_gathers, strict=True):
+            view[:] = source[index]
+        for cols, read in self._applied_reads:
+            self.rows[r, cols] = read()
+        self.n = r + 1
+        if self.n == self.batch:
+            self.flush()
+
+    def flush(self) -> None:
+        """Hands the complete rows to the writer (one block per topic)."""
+        n = self.n
+        if not n:
+            return
+        block = self.rows[:n]
+        for cols, sign in self._signs:
+            block[:, cols] *= sign
+        times_ns = np.rint(self.times[:n] * 1e9).astype(np.uint64)  # = round(t * 1e9) per row
+        for t in self.topics:
+            self.writer.write_block(
+                t.topic, times_ns, [block[:, self.columns[q]] for q in t.quantities]
+            )
+        self.n = 0

@@ -892,3 +892,74 @@ def test_an_mcap_of_another_program_is_refused(tmp_path: Path) -> None:
     with pytest.raises(LogFormatError) as err:
         check_musclerun_log(log_summary(path))
     assert "not a musclerun log" in str(err.value) and "/points" in str(err.value)
+
+
+# ---- block writes: write_block and write_raw_many --------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("flush_interval", "chunk_size"), [(0, 1 << 20), (7, 1 << 20), (0, 3000), (1000, 1 << 20)]
+)
+def test_a_block_write_is_the_same_file_as_its_messages_one_by_one(
+    tmp_path: Path, rng: np.random.Generator, flush_interval: int, chunk_size: int
+) -> None:
+    """write_block of n messages gives the bytes of n write() calls: the same records, and
+    chunks ending where they would (flush interval, chunk size, more than a buffer's rows)."""
+    n = 600  # more than the 256 rows a stream buffers before spilling
+    times = np.sort(rng.integers(0, 10**10, n)).astype(np.uint64)
+    fields = {s.topic: [rng.normal(size=(n, k)) for _, k in s.fields] for s in SPECS}
+    one, block = tmp_path / "one.mcap", tmp_path / "block.mcap"
+    options = {"flush_interval_messages": flush_interval, "chunk_size": chunk_size}
+    with LogWriter(one, SPECS, **options) as w:
+        for spec in SPECS:
+            for j in range(n):
+                w.write(spec.topic, int(times[j]), [f[j] for f in fields[spec.topic]])
+    with LogWriter(block, SPECS, **options) as w:
+        for spec in SPECS:
+            w.write_block(spec.topic, times[:250], [f[:250] for f in fields[spec.topic]])
+            w.write_block(spec.topic, times[250:], [f[250:] for f in fields[spec.topic]])
+    assert block.read_bytes() == one.read_bytes()
+    log = read_log(block)
+    for spec in SPECS:
+        for (name, _), values in zip(spec.fields, fields[spec.topic], strict=True):
+            assert np.array_equal(log.stream(spec.topic).fields[name], values)
+
+
+def test_write_block_refuses_what_write_refuses(tmp_path: Path) -> None:
+    with LogWriter(tmp_path / "a.mcap", SPECS) as w:
+        body = [np.zeros((2, 3)), np.zeros((2, 4))]
+        with pytest.raises(ValueError, match=r"field 'orientation' needs shape \(2, 4\)"):
+            w.write_block("/body", [0, 1], [np.zeros((2, 3)), np.zeros((2, 3))])
+        with pytest.raises(ValueError, match="expected 2 field arrays"):
+            w.write_block("/body", [0, 1], body[:1])
+        with pytest.raises(TypeError, match="integers"):
+            w.write_block("/body", [0.0, 1.0], body)
+        with pytest.raises(ValueError, match=r"in \[0, 2\*\*64\)"):
+            w.write_block("/body", [-1, 1], body)
+        with pytest.raises(ValueError, match="unknown topic"):
+            w.write_block("/nope", [0, 1], body)
+        w.write_block("/body", [5, 6], body)
+    assert len(read_log(tmp_path / "a.mcap").stream("/body")) == 2
+
+
+def test_write_raw_many_is_write_raw_for_each(tmp_path: Path, rng: np.random.Generator) -> None:
+    messages = [rng.bytes(int(k)) for k in rng.integers(1, 400, 50)]
+    times = [int(t) for t in np.sort(rng.integers(0, 10**9, 50))]
+    paths = []
+    for many in (False, True):
+        path = tmp_path / f"raw{many}.mcap"
+        with LogWriter(path, SPECS, flush_interval_messages=0) as w:
+            cid = w.add_raw_channel("/raw", "x.Raw", "protobuf", b"\x00", "protobuf")
+            if many:
+                w.write_raw_many(cid, times[:20], messages[:20])
+                w.write_raw_many(cid, times[20:], messages[20:])
+            else:
+                for t, m in zip(times, messages, strict=True):
+                    w.write_raw(cid, t, m)
+            with pytest.raises(ValueError, match="time_ns must be in"):
+                w.write_raw_many(cid, [-5], [b"x"])
+        paths.append(path)
+    assert paths[0].read_bytes() == paths[1].read_bytes()
+    with open(paths[1], "rb") as f:
+        got = [(m.log_time, m.sequence, m.data) for _, _, m in make_reader(f).iter_messages()]
+    assert got == [(t, i + 1, m) for i, (t, m) in enumerate(zip(times, messages, strict=True))]

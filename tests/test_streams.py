@@ -113,3 +113,30 @@ def test_the_log_s_body_poses_the_logged_model(tmp_path) -> None:
     mujoco.mj_kinematics(body.model, body.data)
     np.testing.assert_allclose(body.protraction(), log.stream("/legs").fields["protraction"][i])
     np.testing.assert_allclose(body.lift(), log.stream("/legs").fields["lift"][i])
+
+
+def test_samples_are_the_same_whatever_the_flush_interval(tmp_path) -> None:
+    """The sampler hands its rows to the writer in blocks, one per flush interval; the logged
+    values do not depend on where the blocks end, and a chunk ends every interval."""
+    from mcap.reader import make_reader
+
+    logs = []
+    for interval in (1.0, 0.37):
+        run = load_run(
+            ROOT / "experiments" / "hexapod_tripod.yaml",
+            ["log.rate_hz=50", f"log.flush_interval_s={interval}"],
+            duration_s=2.0,
+        )
+        path = simulate(run, tmp_path / f"f{interval}.mcap").log_path
+        logs.append(read_log(path))
+    for topic in logs[0].streams:
+        a, b = logs[0].stream(topic), logs[1].stream(topic)
+        assert len(a) == 100
+        assert np.array_equal(a.time_s, b.time_s)
+        for name in a.fields:
+            assert np.array_equal(a.fields[name], b.fields[name]), (topic, name)
+    with open(path, "rb") as f:
+        chunks = make_reader(f).get_summary().chunk_indexes
+    assert len(chunks) == 6  # 0.37 s of 2 s: five full intervals and the rest
+    for i, c in enumerate(chunks):
+        assert i * 0.37e9 - 1 <= c.message_start_time <= c.message_end_time < (i + 1) * 0.37e9
