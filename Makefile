@@ -79,10 +79,11 @@ robustness: $(STAMP)
 mutation: $(STAMP)
 	$(PY) studies/mutation.py --json out/mutation.json
 
-## bench: issue 14's speed targets, before (7e477d0) and after side by side (about 3-5 min):
-## one run vs replay, per-period profile, sweeps (pool, Dask), start-up, compression, float32
+## bench: the speed targets, before (7e477d0) and after side by side (about 3-5 min), into
+## figures/bench.json and the README's Speed table: one run vs replay, per-period profile,
+## sweeps (pool, Dask), start-up, compression, float32
 bench: $(STAMP)
-	$(PY) benchmarks/bench.py --json out/bench.json
+	$(PY) benchmarks/bench.py --json out/bench.json --readme
 
 clean:
 	rm -rf out .pytest_cache .mypy_cache .ruff_cache

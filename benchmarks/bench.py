@@ -1,4 +1,4 @@
-"""musclerun benchmark: the speed targets of issue 14, before and after, in one run.
+"""musclerun benchmark: the speed targets (README, Speed), before and after, in one run.
 
 Run with ``make bench`` (or ``python benchmarks/bench.py [--reps N] [--json PATH]``).
 
@@ -27,7 +27,7 @@ from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from report import SWEEPS, Report  # noqa: E402
+from report import SWEEPS, Report, speed_block  # noqa: E402
 from trees import BASE_COMMIT, Tree, checkout_base, measure, process_seconds, remove, working_tree  # noqa: E402
 
 
@@ -65,6 +65,11 @@ def main() -> None:
     parser.add_argument("--base", default=BASE_COMMIT, help="the 'before' commit")
     parser.add_argument("--json", type=Path, default=None, help="also write the results here")
     parser.add_argument("--no-sweep", action="store_true", help="skip the sweeps")
+    parser.add_argument(
+        "--readme",
+        action="store_true",
+        help="also write figures/bench.json and the README's Speed table from it",
+    )
     args = parser.parse_args()
     t_start = time.perf_counter()
     info = machine()
@@ -133,6 +138,34 @@ def main() -> None:
         }
         args.json.write_text(json.dumps(out, indent=2))
         print(f"\nwrote {args.json}")
+    if args.readme:
+        write_readme(info, {t.label: t.commit for t in trees}, report, args.duration, precision)
+
+
+def write_readme(
+    info: dict[str, Any],
+    commits: dict[str, str],
+    report: Report,
+    duration_s: float,
+    precision: dict[str, Any] | None,
+) -> None:
+    """figures/bench.json (the measurement, no paths) and the README block drawn from it."""
+    root = Path(__file__).resolve().parents[1]
+    sys.path.insert(0, str(root / "studies"))
+    from results import replace_block
+
+    record = {
+        "machine": info,
+        "trees": commits,
+        "simulated_s_per_run": duration_s,
+        "summary": report.summary,
+        "float32": precision,
+    }
+    path = root / "figures" / "bench.json"
+    path.write_text(json.dumps(record, indent=2) + "\n")
+    readme = root / "README.md"
+    readme.write_text(replace_block(readme.read_text(), "speed", speed_block(record)))
+    print(f"wrote {path} and the README's Speed table")
 
 
 if __name__ == "__main__":

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import statistics
+import textwrap
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -478,3 +479,77 @@ SWEEPS = (
     ("2 workers", 2, None),
     ("Dask local, 2 workers", 2, "local"),
 )
+
+
+# the README's Speed table (``<!-- results:speed -->``): (summary key, label, digits, target)
+README_ROWS = (
+    (
+        "simulate default / replay",
+        "`simulate`, default 100 Hz log / replay of the same motion",
+        2,
+        ">= 0.90",
+    ),
+    ("simulate logging off / replay", "`simulate`, logging off / the same replay", 2, ""),
+    (
+        "simulate every physics step / its replay",
+        "`simulate`, control and log every physics step / its replay",
+        2,
+        ">= 0.75",
+    ),
+    (
+        "1 worker, again / (1 x physics-only)",
+        "sweep of 16 x 10 s hexapod runs, 1 worker / (physics-only rate of a core)",
+        2,
+        "",
+    ),
+    (
+        "2 workers, again / (2 x physics-only)",
+        "the same, 2 workers / (2 x physics-only rate)",
+        2,
+        ">= 0.80",
+    ),
+    (
+        "Dask local, 2 workers, again / (2 x physics-only)",
+        "the same on Dask `local`, 2 workers",
+        2,
+        ">= 0.80",
+    ),
+    ("musclerun --help", "`musclerun --help`, whole process [s]", 3, "< 0.10"),
+    (
+        "musclerun analyze LOG --no-figures (60 s log)",
+        "`musclerun analyze LOG --no-figures`, 60 s log, whole process [s]",
+        3,
+        "< 0.25",
+    ),
+    ("log bytes per simulated s, default", "log bytes per simulated s (lz4, float64)", 0, ""),
+)
+
+
+def speed_block(bench: dict[str, Any]) -> str:
+    """The README's Speed table from a bench JSON (``make bench``: figures/bench.json)."""
+    m, trees, summary = bench["machine"], bench["trees"], bench["summary"]
+
+    def median(value: Any) -> float | None:
+        if isinstance(value, dict):
+            return value.get("median")
+        return value
+
+    intro = (
+        f"Measured {m['date']} by `make bench` on this {m['cores']}-core {m['arch']} machine "
+        f"({m['cpu']}, Python {m['python']}, mujoco {m['mujoco']}, numpy {m['numpy']}); "
+        f"before = `{trees['before']}`, after = `{trees['after']}`; medians of fresh processes:"
+    )
+    lines = [
+        *textwrap.wrap(intro, 88, break_on_hyphens=False),
+        "",
+        "| case | before | after | target |",
+        "|---|---|---|---|",
+    ]
+    for key, label, digits, target in README_ROWS:
+        pair = summary.get(key, {})
+        cells = []
+        for side in ("before", "after"):
+            v = median(pair.get(side)) if pair else None
+            cells.append("n/a" if v is None else _num(v, digits))
+        lines.append(f"| {label} | {cells[0]} | {cells[1]} | {target} |")
+    return "\n".join(lines) + "\n"

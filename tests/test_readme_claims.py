@@ -179,3 +179,16 @@ def test_readme_metric_thresholds_are_the_code_s() -> None:
     assert f"two nearest templates ({gait.label_max_distance():.2f} rad)" in text
     assert f"fewer than {settings.min_window_strides:g} strides" in text.replace("three", "3")
     assert f"fewer than {settings.min_samples_per_stride:g} samples per stride" in text
+
+
+def test_readme_speed_table_is_the_committed_bench() -> None:
+    """The Speed table is drawn from figures/bench.json, the measurement `make bench` wrote."""
+    import json
+
+    benchmarks = str(ROOT / "benchmarks")
+    if benchmarks not in sys.path:
+        sys.path.insert(0, benchmarks)
+    report = importlib.import_module("report")
+    bench = json.loads((ROOT / "figures" / "bench.json").read_text())
+    assert _results().read_block(README.read_text(), "speed") == report.speed_block(bench)
+    assert set(bench["trees"]) == {"before", "after"} and "summary" in bench
