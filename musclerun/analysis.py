@@ -272,6 +272,20 @@ def _require(log: Log, kind: str) -> None:
             )
 
 
+def _sorted_unique(x: FloatArray) -> FloatArray:
+    """``np.unique`` of a 1-D float array (sorted, each value once, NaNs as one NaN), without
+    the import of ``numpy.ma`` that ``np.unique`` makes (10 ms of ``musclerun analyze``)."""
+    s = np.sort(np.asarray(x).ravel())
+    if s.size < 2:
+        return s
+    keep = np.empty(s.size, dtype=bool)
+    keep[0] = True
+    np.not_equal(s[1:], s[:-1], out=keep[1:])
+    if np.isnan(s[-1]):  # NaNs sort last: keep the first of them only
+        keep[int(np.argmax(np.isnan(s))) + 1 :] = False
+    return s[keep]
+
+
 def _aligned(log: Log, topics: Sequence[str]) -> tuple[FloatArray, dict[str, Stream]]:
     """The streams of ``topics`` restricted to their common sample times.
 
@@ -286,7 +300,7 @@ def _aligned(log: Log, topics: Sequence[str]) -> tuple[FloatArray, dict[str, Str
         common = streams[0].time_s
         for s in streams[1:]:
             common = np.intersect1d(common, s.time_s)
-    common = np.unique(common)  # sorted, strictly increasing
+    common = _sorted_unique(common)  # sorted, strictly increasing
     if common.size < 2:
         raise LogFormatError(
             f"{log.path}: topics {list(topics)} share {common.size} sample time(s); "
@@ -1195,7 +1209,7 @@ def _torso(run: _Run, world: Mapping[str, Any]) -> _Torso:
     kind = None if failure is None else ("flip" if up[failure] <= 0.0 else "collapse")
     period = run.walk.analysis.metrics.get("stride_period_s")
     period = float(period) if period is not None else math.nan
-    dt = float(np.median(np.diff(t)))
+    dt = float(gait.np_median(np.diff(t)))
     half = int(round(period / 2.0 / dt)) if math.isfinite(period) else 0
     return _Torso(
         t,
@@ -1370,7 +1384,7 @@ def _push_response(
         return out
     ok = (np.abs(speed - v_ref) <= band) & (np.abs(coord - c_ref) <= COORDINATION_BAND)
     ok[min(tor.end, tor.index(until_s)) :] = False
-    hold = int(round(tor.strides(RECOVERY_HOLD_STRIDES) / float(np.median(np.diff(t)))))
+    hold = int(round(tor.strides(RECOVERY_HOLD_STRIDES) / float(gait.np_median(np.diff(t)))))
     start = tor.index(time_s + duration_s)
     ok = ok[start:]
     out["recovered"] = False
@@ -1475,7 +1489,7 @@ def _segment(run: _Run, start_s: float, end_s: float) -> dict[str, Any] | None:
         "heading_drift_deg_per_s": m["heading_drift_deg_per_s"],
         "lateral_drift_m": m["lateral_drift_m"],
         "stepping_legs": stepping,
-        "stride_frequency_hz": float(np.median(freqs)) if freqs else None,
+        "stride_frequency_hz": float(gait.np_median(freqs)) if freqs else None,
         "duty_factor": float(np.mean(duties)) if duties else None,
         "plv_mean": float(np.mean(pairs)) if pairs.size else None,
         "r_tri": m.get("r_tri"),
@@ -1895,7 +1909,7 @@ def analyze_log(
         "experiment": _experiment_name(log),
         "run_status": log.metadata.get("musclerun.run", {}).get("status"),
         "duration_s": float(t[-1] - t[0]),
-        "sample_rate_hz": float(1.0 / np.median(np.diff(t))),
+        "sample_rate_hz": float(1.0 / gait.np_median(np.diff(t))),
         "window_s": [float(tw[0]), float(tw[-1])],
     }
     for part in run.parts:

@@ -4,8 +4,6 @@ Heavy imports (mujoco, matplotlib) happen inside the commands. Every user error 
 :class:`~musclerun.errors.MusclerunError` and is printed as one line with exit code 2.
 """
 
-from __future__ import annotations
-
 import json
 import shlex
 import sys
@@ -16,7 +14,7 @@ from typing import Annotated, Any
 
 import typer
 
-from musclerun.cli_errors import OneLineErrors
+from musclerun.cli_errors import OneLineErrors, PlainCommand
 from musclerun.errors import MusclerunError
 
 app = typer.Typer(
@@ -117,7 +115,7 @@ def _progress(total_s: float, label: str) -> tuple[Callable[[float], None], Call
     return update, close
 
 
-@app.command()
+@app.command(cls=PlainCommand)
 def simulate(
     experiment: Annotated[Path, typer.Argument(help="experiment YAML file")],
     output: Annotated[Path | None, typer.Option("-o", "--output", help="MCAP log path")] = None,
@@ -173,7 +171,7 @@ def _run_and_report(run: Any, output: Path | None, *, no_log: bool, quiet: bool)
         raise typer.Exit(130)
 
 
-@app.command()
+@app.command(cls=PlainCommand)
 def rerun(
     log: Annotated[Path, typer.Argument(help="MCAP log written by simulate or sweep")],
     output: Annotated[
@@ -212,7 +210,7 @@ def _print_gamma(run: Any) -> None:
         )
 
 
-@app.command()
+@app.command(cls=PlainCommand)
 def validate(
     experiment: Annotated[Path, typer.Argument(help="experiment YAML file")],
     set_: SetOption = None,
@@ -309,7 +307,7 @@ def format_mixing(names: list[str], mixing: Any) -> str:
     return "\n".join(lines)
 
 
-@app.command()
+@app.command(cls=PlainCommand)
 def info(
     log: Annotated[Path, typer.Argument(help="MCAP log written by simulate")],
     as_json: Annotated[bool, typer.Option("--json", help="print as JSON")] = False,
@@ -377,7 +375,7 @@ def _check_log_input(log: Path, from_s: float | None, to_s: float | None) -> Non
     check_window(log, from_s, to_s, (summary["start_s"], summary["end_s"]))
 
 
-@app.command()
+@app.command(cls=PlainCommand)
 def analyze(
     log: Annotated[Path, typer.Argument(help="MCAP log written by simulate")],
     output: Annotated[
@@ -418,7 +416,7 @@ def analyze(
             typer.echo(f"figure: {fig}", err=as_json)
 
 
-@app.command()
+@app.command(cls=PlainCommand)
 def render(
     log: Annotated[Path, typer.Argument(help="MCAP log written by simulate")],
     output: Annotated[
@@ -500,7 +498,7 @@ def render(
         )
 
 
-@app.command()
+@app.command(cls=PlainCommand)
 def sweep(
     experiment: Annotated[Path, typer.Argument(help="experiment YAML file with a sweep section")],
     output: OutDirOption = None,
@@ -560,7 +558,7 @@ def sweep(
             raise typer.Exit(1)
 
 
-@app.command()
+@app.command(cls=PlainCommand)
 def optimize(
     experiment: Annotated[
         Path, typer.Argument(help="experiment YAML file with an optimize section")
@@ -644,7 +642,7 @@ def optimize(
             raise typer.Exit(130)
 
 
-@app.command("plot-sweep")
+@app.command("plot-sweep", cls=PlainCommand)
 def plot_sweep_command(
     out_dir: Annotated[Path, typer.Argument(help="folder written by musclerun sweep")],
     x: Annotated[str, typer.Option("--x", help="swept key on the x axis, e.g. neuron.w_s")],
@@ -669,7 +667,7 @@ def plot_sweep_command(
             typer.echo(f"figure: {path}")
 
 
-@app.command()
+@app.command(cls=PlainCommand)
 def compare(
     logs: Annotated[list[Path], typer.Argument(help="MCAP logs written by simulate")],
     from_s: Annotated[

@@ -44,6 +44,102 @@ FloatArray = npt.NDArray[np.float64]
 BoolArray = npt.NDArray[np.bool_]
 IntArray = npt.NDArray[np.intp]
 
+
+# np.median, np.percentile and np.nanpercentile import numpy.ma on their first call (it
+# checks for masked arrays), some 10 ms of a ``musclerun analyze`` run. These three give
+# exactly numpy's result (the same partition, mean and interpolation) for the inputs the
+# analysis passes (finite float64 values); any other input goes to numpy itself.
+
+
+def np_median(x: npt.ArrayLike) -> Any:
+    """``np.median(x)`` (no ``axis``); numpy's own steps for a finite float64 array."""
+    a = np.asanyarray(x)
+    if type(a) is not np.ndarray or a.dtype != np.float64 or a.ndim == 0 or a.size == 0:
+        return np.median(a)
+    sz = a.size
+    kth = [sz // 2 - 1, sz // 2, -1] if sz % 2 == 0 else [(sz - 1) // 2, -1]
+    part = np.partition(a, kth, axis=None)
+    index = sz // 2
+    middle = part[index : index + 1] if sz % 2 else part[index - 1 : index + 1]
+    last = part.take(-1, axis=0)
+    if np.isnan(last):  # NaNs sort last; numpy's median is then that NaN
+        return last
+    return np.mean(middle, axis=0)
+
+
+def np_percentile(x: npt.ArrayLike, q: Sequence[float]) -> Any:
+    """``np.percentile(x, q)`` (no ``axis``, q a sequence, linear method); numpy's own steps
+    for a finite float64 array."""
+    a = np.asanyarray(x)
+    if type(a) is not np.ndarray or a.dtype != np.float64 or a.size == 0:
+        return np.percentile(a, q)
+    if not np.all(np.isfinite(a)):
+        return np.percentile(a, q)
+    qs = np.asanyarray(np.true_divide(q, 100))
+    if qs.ndim != 1 or not bool(np.all((qs >= 0) & (qs <= 1))):
+        return np.percentile(a, q)
+    return _percentile_1d(a.ravel(), qs)
+
+
+def np_nanpercentile(x: npt.ArrayLike, q: Sequence[float], axis: int = 0) -> Any:
+    """``np.nanpercentile(x, q, axis=0)`` of a 2-D array (q a sequence); numpy's own steps
+    where every column holds a number and no value is infinite."""
+    a = np.asanyarray(x)
+    qs = np.asanyarray(np.true_divide(q, 100))
+    if (
+        type(a) is not np.ndarray
+        or a.dtype != np.float64
+        or a.ndim != 2
+        or axis != 0
+        or a.shape[0] == 0
+        or qs.ndim != 1
+        or not bool(np.all((qs >= 0) & (qs <= 1)))
+        or np.any(np.isinf(a))
+    ):
+        return np.nanpercentile(a, q, axis=axis)
+    nan = np.isnan(a)
+    if np.any(np.all(nan, axis=0)):  # an all-NaN column: numpy warns
+        return np.nanpercentile(a, q, axis=axis)
+    out = np.empty((qs.size, a.shape[1]), dtype=np.float64)
+    for j in range(a.shape[1]):
+        out[:, j] = _percentile_1d(a[~nan[:, j], j], qs)
+    return out
+
+
+def _percentile_1d(arr: FloatArray, quantiles: FloatArray) -> FloatArray:
+    """numpy's linear-method ``_quantile`` of a finite 1-D float64 array (q in [0, 1])."""
+    n = arr.size
+    virtual = (n - 1) * quantiles
+    previous = np.floor(virtual)
+    following = np.add(previous, 1)
+    above = virtual >= n - 1
+    if above.any():
+        previous[above] = -1
+        following[above] = -1
+    below = virtual < 0
+    if below.any():
+        previous[below] = 0
+        following[below] = 0
+    prev_i = previous.astype(np.intp)
+    next_i = following.astype(np.intp)
+    kth = sorted({int(k) % n for k in (0, -1, *prev_i.tolist(), *next_i.tolist())})
+    part = np.partition(arr, kth)
+    lo = part[prev_i]
+    hi = part[next_i]
+    gamma = np.asanyarray(np.asanyarray(virtual - prev_i), dtype=virtual.dtype)
+    diff = hi - lo
+    result = np.add(lo, diff * gamma)
+    np.subtract(
+        hi,
+        diff * (1 - gamma),
+        out=result,
+        where=gamma >= 0.5,
+        casting="unsafe",
+        dtype=type(result.dtype),
+    )
+    return result
+
+
 LEGS: tuple[str, ...] = ("L1", "L2", "L3", "R1", "R2", "R3")
 N_LEGS = len(LEGS)
 TRIPOD_A: tuple[str, ...] = ("L1", "R2", "L3")
@@ -340,7 +436,7 @@ def _check_shape(name: str, arr: npt.ArrayLike, n: int, cols: int | None) -> Flo
 
 
 def _sample_period(t: FloatArray) -> float:
-    return float(np.median(np.diff(t)))
+    return float(np_median(np.diff(t)))
 
 
 def _window_bounds(t: FloatArray, start_s: float | None, end_s: float | None) -> tuple[int, int]:
@@ -555,7 +651,7 @@ def lift_thresholds(
         (low, high), each shape (legs,).
     """
     lift = np.asarray(lift_rad, dtype=float)
-    p2, p98 = np.nanpercentile(lift, [2.0, 98.0], axis=0)
+    p2, p98 = np_nanpercentile(lift, [2.0, 98.0], axis=0)
     low = p2 + low_fraction * (p98 - p2)
     high = np.maximum(p2 + high_fraction * (p98 - p2), low + min_hysteresis_rad)
     return np.asarray(low, dtype=float), np.asarray(high, dtype=float)
@@ -768,8 +864,8 @@ def leg_strides(
     return LegStrides(
         periods_s=periods,
         duty_factors=duty.astype(float),
-        frequency_hz=float(1.0 / np.median(periods)),
-        duty_factor_median=float(np.median(duty)),
+        frequency_hz=float(1.0 / np_median(periods)),
+        duty_factor_median=float(np_median(duty)),
         duty_factor_mean=float(np.mean(duty)),
     )
 
@@ -1099,9 +1195,9 @@ def tripod_coordination_strength(
     periods = []
     for j in range(N_LEGS):
         td = np.flatnonzero(~s[:-1, j] & s[1:, j]) + 1
-        periods.append(float(np.median(np.diff(t[td]))) if td.size >= 2 else math.nan)
+        periods.append(float(np_median(np.diff(t[td]))) if td.size >= 2 else math.nan)
     finite_periods = [p for p in periods if math.isfinite(p)]
-    fallback_period = float(np.median(finite_periods)) if finite_periods else math.nan
+    fallback_period = float(np_median(finite_periods)) if finite_periods else math.nan
     values: list[float] = []
     for tripod in (TRIPOD_A, TRIPOD_B):
         ref_j, *other_j = (_LEG_INDEX[leg] for leg in tripod)
@@ -1252,7 +1348,7 @@ def cost_of_transport(
 def _half_range(x: FloatArray) -> float:
     if x.size == 0:
         return math.nan
-    p2, p98 = np.percentile(x, [2.0, 98.0])
+    p2, p98 = np_percentile(x, [2.0, 98.0])
     return 0.5 * float(p98 - p2)
 
 
@@ -1289,7 +1385,7 @@ def oscillation(
     freq = math.nan
     n_cycles = 0
     if oscillates:
-        p2, p98 = np.percentile(x, [2.0, 98.0])
+        p2, p98 = np_percentile(x, [2.0, 98.0])
         xc = x - 0.5 * (p2 + p98)
         h = 0.25 * amp
         state = np.where(xc > h, 1, np.where(xc < -h, -1, 0))
@@ -1375,7 +1471,7 @@ def protraction_frequency(
         for j in range(prot.shape[1])
     ]
     finite = [f for f in freqs if math.isfinite(f) and f > 0]
-    return float(np.median(finite)) if finite else math.nan
+    return float(np_median(finite)) if finite else math.nan
 
 
 @dataclass(frozen=True)
@@ -1567,7 +1663,7 @@ def analyse_gait(
     phase = event_phase(t, [t[i] for i in td_idx])
     strides = [leg_strides(t, stance[:, j], i0, i1) for j in range(n_legs)]
     freqs = np.array([s.frequency_hz for s in strides])
-    f_stride = float(np.median(freqs[np.isfinite(freqs)])) if np.any(np.isfinite(freqs)) else 0.0
+    f_stride = float(np_median(freqs[np.isfinite(freqs)])) if np.any(np.isfinite(freqs)) else 0.0
     a_phase = analytic_phase(t, prot, f_stride if f_stride > 0 else math.nan)
 
     w_phase = phase[i0:i1]

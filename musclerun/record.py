@@ -41,7 +41,6 @@ import zlib
 from array import array
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from types import TracebackType
 from typing import IO, Any, Literal
@@ -63,7 +62,6 @@ from mcap.records import (
     Statistics,
     SummaryOffset,
 )
-from mcap.writer import LIBRARY_IDENTIFIER
 
 from musclerun.errors import LogFormatError
 
@@ -428,6 +426,10 @@ class _OutStream:
 
 @functools.cache  # reading the package metadata costs ~1 ms: once per process
 def _library_identifier() -> str:
+    from importlib.metadata import PackageNotFoundError, version  # ~13 ms: only for writing
+
+    from mcap.writer import LIBRARY_IDENTIFIER
+
     try:
         own = version("musclerun")
     except PackageNotFoundError:
