@@ -28,9 +28,11 @@ play no part, unlike MuJoCo's simulation-based ``mj_setLengthRange``.
 
 from __future__ import annotations
 
+import copy
 import fnmatch
 import hashlib
 import itertools
+import re
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -50,6 +52,7 @@ LENGTH_RANGE_CACHE = 16  # models whose muscle length ranges a process keeps
 _LENGTH_RANGES: dict[
     tuple[str, tuple[int, ...]], tuple[NDArray[np.float64], NDArray[np.float64]]
 ] = {}
+MODEL_CACHE = 8  # model files a process keeps compiled (load_model)
 
 
 @dataclass(frozen=True)
@@ -90,8 +93,11 @@ class ModelSource:
             raise ModelError(f"{label}: MuJoCo could not compile the model: {msg}") from None
 
 
-def _asset_files(spec: mujoco.MjSpec, model_dir: Path) -> dict[str, bytes]:
-    """Bytes of every file a model's meshes, textures, heightfields and skins reference."""
+def _asset_files(
+    spec: mujoco.MjSpec, model_dir: Path, read: dict[Path, bytes] | None = None
+) -> dict[str, bytes]:
+    """Bytes of every file a model's meshes, textures, heightfields and skins reference
+    (``read`` gets each file read, by path; a name with no file is left out of both)."""
     found: dict[str, bytes] = {}
     groups = (
         (spec.meshes, spec.meshdir),
@@ -107,8 +113,47 @@ def _asset_files(spec: mujoco.MjSpec, model_dir: Path) -> dict[str, bytes]:
             for candidate in (model_dir / folder / name, model_dir / name, Path(name)):
                 if candidate.is_file():
                     found[name] = candidate.read_bytes()
+                    if read is not None:
+                        read[candidate] = found[name]
                     break
     return found
+
+
+def _asset_names(spec: mujoco.MjSpec) -> set[str]:
+    """The file names a model's meshes, heightfields, skins and textures reference."""
+    elements = (*spec.meshes, *spec.hfields, *spec.skins, *spec.textures)
+    return {str(getattr(e, "file", "") or "") for e in elements} - {""}
+
+
+@dataclass(frozen=True)
+class _LoadedModel:
+    """A model file as :func:`load_model` read and compiled it (the process's cache)."""
+
+    source: ModelSource
+    model: mujoco.MjModel  # never simulated: load_model hands out copies
+    files: tuple[tuple[Path, bytes], ...]  # the asset files read, with their bytes
+
+
+# (resolved path, text) -> the file compiled as written; only for a file whose every
+# referenced asset file was found and that names no other files (includes, attached models,
+# cube-map faces), so that the text and those files are all the compiled model depends on
+# (they are compared on every hit)
+_MODELS: dict[tuple[str, str], _LoadedModel] = {}
+_OTHER_FILES = re.compile(r"<include\b|<model\b|\bfile\w+\s*=")
+
+
+def _cached_model(key: tuple[str, str]) -> tuple[ModelSource, mujoco.MjModel] | None:
+    """A copy of the model compiled from the same text, if its asset files are unchanged."""
+    hit = _MODELS.get(key)
+    if hit is None:
+        return None
+    for path, data in hit.files:
+        try:
+            if path.read_bytes() != data:
+                return None
+        except OSError:
+            return None
+    return ModelSource(hit.source.xml, dict(hit.source.assets)), copy.copy(hit.model)
 
 
 def model_source(path: Path) -> ModelSource:
@@ -134,17 +179,30 @@ def load_model(path: Path) -> tuple[ModelSource, mujoco.MjModel]:
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as err:
         raise ModelError(f"{path}: cannot read the model as UTF-8 text ({err})") from None
+    key = (str(path.resolve()), text)
+    cached = _cached_model(key)
+    if cached is not None:
+        return cached
     try:
         spec = mujoco.MjSpec.from_file(str(path))
     except ValueError as err:
         msg = " ".join(str(err).split())
         raise ModelError(f"{path}: MuJoCo could not read the model: {msg}") from None
-    assets = _asset_files(spec, path.resolve().parent)
+    read: dict[Path, bytes] = {}
+    assets = _asset_files(spec, path.resolve().parent, read)
     as_written = ModelSource(text, assets)
     try:
-        return as_written, as_written.compile(path)
+        compiled = as_written.compile(path)
     except ModelError as err:
         first = err
+    else:
+        if not _OTHER_FILES.search(text) and len(assets) == len(_asset_names(spec)):
+            if len(_MODELS) >= MODEL_CACHE:
+                _MODELS.pop(next(iter(_MODELS)))
+            _MODELS[key] = _LoadedModel(
+                ModelSource(text, dict(assets)), copy.copy(compiled), tuple(read.items())
+            )
+        return as_written, compiled
     try:
         flat = ModelSource(str(spec.to_xml()), assets)
         return flat, flat.compile(path)

@@ -8,6 +8,7 @@ convex mixing weights) are done in :mod:`musclerun.expand` when a run is resolve
 
 from __future__ import annotations
 
+import json
 import math
 import re
 import types
@@ -656,6 +657,56 @@ StrictLoader.add_implicit_resolver(
 def load_yaml_text(text: str) -> Any:
     """Parse YAML text with :class:`StrictLoader` (raises ``yaml.YAMLError``)."""
     return yaml.load(text, Loader=StrictLoader)  # noqa: S506 - a SafeLoader subclass
+
+
+YAML_SECTION_CACHE = 512  # top-level sections whose YAML text dump_yaml keeps
+_YAML_SECTIONS: dict[tuple[bool | None, str], str] = {}
+_PLAIN_SCALARS = (str, int, float, bool, type(None))
+
+
+def _plain_tree(value: Any, seen: set[int]) -> bool:
+    """Whether ``value`` is made of dicts with str keys, lists and str, int, float, bool and
+    None (exact types), with no dict or list in it twice (``yaml.safe_dump`` would write an
+    anchor and an alias)."""
+    kind = type(value)
+    if kind is dict:
+        if id(value) in seen:
+            return False
+        seen.add(id(value))
+        return all(type(k) is str and _plain_tree(v, seen) for k, v in value.items())
+    if kind is list:
+        if id(value) in seen:
+            return False
+        seen.add(id(value))
+        return all(_plain_tree(v, seen) for v in value)
+    return kind in _PLAIN_SCALARS
+
+
+def dump_yaml(data: Any, *, allow_unicode: bool = False) -> str:
+    """``yaml.safe_dump(data, sort_keys=False, allow_unicode=allow_unicode)``, the same text,
+    faster when the sections of ``data`` repeat from call to call (the runs of a study).
+
+    In block style a mapping's document is the concatenation of the documents of its
+    top-level entries, each dumped alone; each entry's text is kept (per process, keyed by
+    its exact JSON text), so only the sections that differ from earlier calls are emitted.
+    Data of other kinds (tuples, other types, shared lists or dicts) is dumped as a whole.
+    """
+    if type(data) is not dict or not data or not _plain_tree(data, set()):
+        return yaml.safe_dump(data, sort_keys=False, allow_unicode=allow_unicode)
+    parts = []
+    for name, value in data.items():
+        section = {name: value}
+        text = json.dumps(section, ensure_ascii=False)
+        # ASCII-only text is dumped alike with and without allow_unicode
+        key = (None if text.isascii() else allow_unicode, text)
+        dumped = _YAML_SECTIONS.get(key)
+        if dumped is None:
+            dumped = yaml.safe_dump(section, sort_keys=False, allow_unicode=allow_unicode)
+            if len(_YAML_SECTIONS) >= YAML_SECTION_CACHE:
+                _YAML_SECTIONS.pop(next(iter(_YAML_SECTIONS)))
+            _YAML_SECTIONS[key] = dumped
+        parts.append(dumped)
+    return "".join(parts)
 
 
 def read_yaml(path: Path) -> dict[str, Any]:

@@ -30,10 +30,15 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from musclerun.body import Body, ModelSource
-from musclerun.config import BodyConfig, Experiment, apply_sets, build_experiment, parse_set
+from musclerun.config import (
+    BodyConfig,
+    Experiment,
+    apply_sets,
+    build_experiment,
+    dump_yaml,
+    parse_set,
+)
 from musclerun.errors import ConfigError, LogFormatError
 from musclerun.expand import ResolvedRun, resolve
 from musclerun.runid import format_run_id
@@ -97,7 +102,7 @@ def effective_yaml(exp: Experiment, header: str = "") -> str:
     """The experiment as a complete YAML file beside its ``model.xml`` (no sweep section)."""
     data: dict[str, Any] = exp.model_dump(mode="json", exclude={"sweep"})
     data["model"] = MODEL_ATTACHMENT
-    return header + yaml.safe_dump(data, sort_keys=False, allow_unicode=True)
+    return header + dump_yaml(data, allow_unicode=True)
 
 
 def experiment_record(run: ResolvedRun) -> dict[str, str]:

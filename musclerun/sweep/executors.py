@@ -20,12 +20,16 @@ from musclerun.errors import (
 )
 from musclerun.sweep.task import _failed_record, _one_line, run_task
 
-# Modules a worker needs, imported once in the fork server (not per worker or per run).
+# Modules a worker needs, imported once in the fork server (not per worker or per run);
+# numpy.fft and numpy.ma are imported lazily by the analysis (~10 ms in each worker's first
+# run otherwise).
 WORKER_MODULES = (
     "musclerun.sweep.task",
     "musclerun.simulate",
     "musclerun.expand",
     "musclerun.analysis",
+    "numpy.fft",
+    "numpy.ma",
 )
 
 

@@ -13,10 +13,10 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
 from musclerun.config import (
     Experiment,
+    dump_yaml,
 )
 from musclerun.errors import (
     ConfigError,
@@ -54,8 +54,7 @@ def _write_text_atomic(path: Path, text: str) -> None:
 def config_yaml(exp: Experiment, header: str = "") -> str:
     """An experiment as a complete YAML file (every default explicit, no sweep, no search)."""
     data = exp.model_dump(mode="json", exclude={"sweep", "optimize"})
-    body = yaml.safe_dump(data, sort_keys=False)
-    return header + body
+    return header + dump_yaml(data)
 
 
 def _analyze(log_path: Path, run_dir: Path) -> dict[str, Any]:
