@@ -28,7 +28,16 @@ from typing import Any
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from report import SWEEPS, Report, speed_block  # noqa: E402
-from trees import BASE_COMMIT, Tree, checkout_base, measure, process_seconds, remove, working_tree  # noqa: E402
+from trees import (  # noqa: E402
+    BASE_COMMIT,
+    Tree,
+    checkout_base,
+    measure,
+    measure_together,
+    process_seconds,
+    remove,
+    working_tree,
+)
 
 
 def machine() -> dict[str, Any]:
@@ -112,6 +121,10 @@ def main() -> None:
                         add(t, f"start:{name}", process_seconds(t, cmd(t)))
         if not args.no_sweep:
             for rep in range(args.sweep_reps):
+                step(f"physics only on 2 cores at once, repetition {rep + 1}/{args.sweep_reps}")
+                start_at = f"{time.time() + 8:.3f}"  # after both have simulated their run
+                together = measure_together(after, 2, "replay", *dur, "--start-at", start_at)
+                add(after, "replay_together", together)
                 step(f"sweeps, repetition {rep + 1}/{args.sweep_reps}")
                 for t in trees:
                     for name, workers, dask in SWEEPS:

@@ -19,6 +19,8 @@ Kinds:
 - ``sweep``: wall time of ``run_sweep`` of 16 hexapod runs (log and analysis included) on
   a process pool or Dask local, twice in one process (the first starts the workers).
 - ``log``: write the 60 s hexapod log that ``musclerun analyze`` is timed on.
+- ``replay``: the replay alone, started at a given wall-clock time: bench.py starts several
+  at once to measure what that many cores of physics reach together.
 """
 
 from __future__ import annotations
@@ -374,6 +376,19 @@ def sweep(workers: int, dask: str | None, duration_s: float, runs: int) -> dict[
     }
 
 
+def replay_at(duration_s: float, start_at: float) -> dict[str, Any]:
+    """Replay steps/s of the default run, the replay starting at wall-clock ``start_at``
+    (time.time()), so that processes started together replay at the same time."""
+    with tempfile.TemporaryDirectory() as tmp:
+        dur = f"duration_s={duration_s}"
+        control_hz = 1.0 / load_experiment(experiment_path()).control_dt_s
+        sets = [dur, f"log.rate_hz={control_hz}"]
+        simulate_case(sets, Path(tmp) / "targets.mcap")
+        time.sleep(max(0.0, start_at - time.time()))
+        passes = [replay_steps_per_s([dur], Path(tmp) / "targets.mcap") for _ in range(5)]
+        return {"replay": float(np.median(passes)), "passes": passes}
+
+
 def write_log(path: Path, duration_s: float) -> dict[str, Any]:
     return simulate_case([f"duration_s={duration_s}"], path)
 
@@ -381,8 +396,10 @@ def write_log(path: Path, duration_s: float) -> dict[str, Any]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument(
-        "kind", choices=["run", "profile", "compression", "precision", "sweep", "log", "where"]
+        "kind",
+        choices=["run", "profile", "compression", "precision", "sweep", "log", "where", "replay"],
     )
+    parser.add_argument("--start-at", type=float, default=0.0, help="replay: wall-clock start")
     parser.add_argument("--duration", type=float, default=10.0)
     parser.add_argument("--reps", type=int, default=3)
     parser.add_argument("--workers", type=int, default=1)
@@ -403,6 +420,8 @@ def main() -> None:
         result = precision(args.log)
     elif args.kind == "sweep":
         result = sweep(args.workers, args.dask, args.duration, args.runs)
+    elif args.kind == "replay":
+        result = replay_at(args.duration, args.start_at)
     else:
         result = write_log(args.log, args.duration)
     foreign = foreign_modules()

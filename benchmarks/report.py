@@ -278,6 +278,29 @@ class Report:
         self.summary["physics_only_one_core_runs_per_min"] = {
             k: statistics.median(v) if v else None for k, v in rates.items()
         }
+        # the replay in 2 processes at once (after tree only: the physics is the same)
+        steps = [
+            r["duration_s"] / r["timestep_s"]
+            for label in ("before", "after")
+            for r in self.data[label].get("run", [])
+            if r
+        ]
+        together = [
+            60.0 * sum(x["replay"] for x in pair) / steps[0]
+            for pair in self.data["after"].get("replay_together", [])
+            if pair and steps
+        ]
+        if together:
+            pooled = rates["before"] + rates["after"]
+            one = statistics.median(pooled) if pooled else None
+            rows.append(["physics only, 2 processes at once [runs/min]", "", cell(together), ""])
+            ratio = [x / (2 * one) for x in together] if one else []
+            name = "physics only, 2 processes at once / (2 x one core)"
+            rows.append([f"**{name}**", "", cell(ratio, 2), ""])
+            self.summary[name] = {
+                "before": None,
+                "after": statistics.median(ratio) if ratio else None,
+            }
         for name, workers, _ in SWEEPS:
             key = f"sweep:{name}"
             for when, field in (("fresh", "first_s"), ("again", "second_s")):
@@ -507,6 +530,12 @@ README_ROWS = (
         "the same, 2 workers / (2 x physics-only rate)",
         2,
         ">= 0.80",
+    ),
+    (
+        "physics only, 2 processes at once / (2 x one core)",
+        "physics only (the replay), 2 processes at once / (2 x one core)",
+        2,
+        "",
     ),
     (
         "Dask local, 2 workers, again / (2 x physics-only)",

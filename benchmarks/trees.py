@@ -106,6 +106,34 @@ def measure(tree: Tree, kind: str, *args: str, timeout: float = 300) -> Any:
     return out["result"]
 
 
+def measure_together(tree: Tree, n: int, kind: str, *args: str, timeout: float = 300) -> Any:
+    """The results of ``n`` processes of ``measure.py KIND ARGS`` started at once (a list;
+    None when any fails)."""
+    cmd = [sys.executable, str(MEASURE), kind, *args]
+    with tempfile.TemporaryDirectory() as cwd:
+        procs = [
+            subprocess.Popen(
+                cmd,
+                env=tree.env(),
+                cwd=cwd,
+                stdout=subprocess.PIPE,
+                stderr=subprocess.PIPE,
+                text=True,
+            )
+            for _ in range(n)
+        ]
+        outs = [p.communicate(timeout=timeout) for p in procs]
+    results = []
+    for proc, (stdout, stderr) in zip(procs, outs, strict=True):
+        lines = [x for x in stdout.splitlines() if x.startswith("BENCH-JSON ")]
+        if proc.returncode != 0 or not lines:
+            tail = (stderr or stdout).strip().splitlines()[-3:]
+            print(f"  [{tree.label}] {kind} x{n} failed (n/a): {' | '.join(tail)}", file=sys.stderr)
+            return None
+        results.append(json.loads(lines[-1].removeprefix("BENCH-JSON "))["result"])
+    return results
+
+
 def process_seconds(tree: Tree, cmd: list[str]) -> float | None:
     """Wall time of one whole process (start, imports, work, exit); None if it fails."""
     with tempfile.TemporaryDirectory() as cwd:
