@@ -130,14 +130,16 @@ def main() -> None:
                     for name, workers, dask in SWEEPS:
                         extra = ["--workers", str(workers)] + (["--dask", dask] if dask else [])
                         add(t, f"sweep:{name}", measure(t, "sweep", *dur, *extra))
-        step("float32 precision (the after tree's 60 s log)")
+        step("float32 precision (the after tree's 60 s log); numpy's tanh against libm's")
         precision = measure(after, "precision", "--log", str(logs["after"]))
+        tanh = measure(after, "tanh")
     finally:
         remove(before)
         shutil.rmtree(tmp, ignore_errors=True)
     info["load_average_after"] = os.getloadavg()[0]
     info["bench_wall_s"] = time.perf_counter() - t_start
     report = Report(info, {t.label: t.commit for t in trees}, data, precision, args.duration)
+    report.summary["tanh_numpy_vs_libm"] = tanh
     print(report.text())
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)

@@ -19,6 +19,8 @@ Kinds:
 - ``sweep``: wall time of ``run_sweep`` of 16 hexapod runs (log and analysis included) on
   a process pool or Dask local, twice in one process (the first starts the workers).
 - ``log``: write the 60 s hexapod log that ``musclerun analyze`` is timed on.
+- ``tanh``: how often numpy's tanh and the C library's differ (compiled code would use the
+  latter).
 - ``replay``: the replay alone, started at a given wall-clock time: bench.py starts several
   at once to measure what that many cores of physics reach together.
 """
@@ -389,6 +391,22 @@ def replay_at(duration_s: float, start_at: float) -> dict[str, Any]:
         return {"replay": float(np.median(passes)), "passes": passes}
 
 
+def tanh_agreement(n: int = 200_000) -> dict[str, Any]:
+    """How often numpy's tanh (the controller's) and the C library's (``math.tanh``, what
+    compiled code calls) differ, on uniform values in [-6, 6]."""
+    import math
+
+    x = np.random.default_rng(0).uniform(-6.0, 6.0, n)
+    ours = np.tanh(x)
+    libm = np.array([math.tanh(v) for v in x])
+    differ = ours != libm
+    return {
+        "values": n,
+        "differ": int(differ.sum()),
+        "max_abs_difference": float(np.abs(ours - libm).max()),
+    }
+
+
 def write_log(path: Path, duration_s: float) -> dict[str, Any]:
     return simulate_case([f"duration_s={duration_s}"], path)
 
@@ -397,7 +415,17 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument(
         "kind",
-        choices=["run", "profile", "compression", "precision", "sweep", "log", "where", "replay"],
+        choices=[
+            "run",
+            "profile",
+            "compression",
+            "precision",
+            "sweep",
+            "log",
+            "where",
+            "replay",
+            "tanh",
+        ],
     )
     parser.add_argument("--start-at", type=float, default=0.0, help="replay: wall-clock start")
     parser.add_argument("--duration", type=float, default=10.0)
@@ -422,6 +450,8 @@ def main() -> None:
         result = sweep(args.workers, args.dask, args.duration, args.runs)
     elif args.kind == "replay":
         result = replay_at(args.duration, args.start_at)
+    elif args.kind == "tanh":
+        result = tanh_agreement()
     else:
         result = write_log(args.log, args.duration)
     foreign = foreign_modules()

@@ -484,6 +484,15 @@ class Report:
         self.lines += ["", *lines]
         self.summary["float32_metrics_changed"] = len(changed)
 
+    def tanh(self) -> None:
+        t = self.summary.get("tanh_numpy_vs_libm")
+        if t:
+            self.lines += [
+                "",
+                f"numpy's tanh (the controller's) and the C library's differ in {t['differ']} of "
+                f"{t['values']} values in [-6, 6] (by at most {t['max_abs_difference']:.1e})",
+            ]
+
     def text(self) -> str:
         self.lines = []
         self.header()
@@ -493,6 +502,7 @@ class Report:
         self.start()
         self.compression()
         self.float32()
+        self.tanh()
         return "\n".join(self.lines)
 
 
@@ -523,25 +533,25 @@ README_ROWS = (
         "1 worker, again / (1 x physics-only)",
         "sweep of 16 x 10 s hexapod runs, 1 worker / (physics-only rate of a core)",
         2,
-        "",
+        ">= 0.80",
     ),
     (
         "2 workers, again / (2 x physics-only)",
-        "the same, 2 workers / (2 x physics-only rate)",
+        "the same sweep, 2 workers / (2 x physics-only rate of a core)",
+        2,
+        ">= 0.80",
+    ),
+    (
+        "Dask local, 2 workers, again / (2 x physics-only)",
+        "the same sweep on Dask `local`, 2 workers / (2 x physics-only rate of a core)",
         2,
         ">= 0.80",
     ),
     (
         "physics only, 2 processes at once / (2 x one core)",
-        "physics only (the replay), 2 processes at once / (2 x one core)",
+        "physics only (the replay) in 2 processes at once / (2 x physics-only rate of a core)",
         2,
         "",
-    ),
-    (
-        "Dask local, 2 workers, again / (2 x physics-only)",
-        "the same on Dask `local`, 2 workers",
-        2,
-        ">= 0.80",
     ),
     ("musclerun --help", "`musclerun --help`, whole process [s]", 3, "< 0.10"),
     (
@@ -581,4 +591,53 @@ def speed_block(bench: dict[str, Any]) -> str:
             v = median(pair.get(side)) if pair else None
             cells.append("n/a" if v is None else _num(v, digits))
         lines.append(f"| {label} | {cells[0]} | {cells[1]} | {target} |")
+    pieces = summary.get("profile_us_per_control_period_scaled", {})
+    if pieces:
+        lines += [
+            "",
+            "Where the time of a default run goes, per control period of 5 physics steps [us]",
+            "(cProfile of one `simulate`, each piece scaled so that they add up to the",
+            "unprofiled wall time; `benchmarks/profile_loop.py` says which code is which piece):",
+            "",
+            "| piece | before | after |",
+            "|---|---|---|",
+        ]
+        for name in (*PIECES, "unprofiled wall"):
+            pair = pieces.get(name, {})
+            if name in ("events", "other") or not pair:
+                continue
+            cells = [
+                "n/a" if pair.get(k) is None else f"{pair[k]:.1f}" for k in ("before", "after")
+            ]
+            lines.append(f"| {name} | {cells[0]} | {cells[1]} |")
+    comp = [
+        (
+            name,
+            summary.get(f"{name}: bytes per simulated s", {}).get("after"),
+            summary.get(f"{name}: writer us per logged sample", {}).get("after"),
+        )
+        for name in ("none", "lz4", "zstd")
+    ]
+    if all(b and w for _, b, w in comp):
+        lines += [
+            "",
+            *textwrap.wrap(
+                "Chunk compression (after): "
+                + "; ".join(
+                    f"{name} {_num(b['median'], 0)} bytes per simulated s, "
+                    f"{w['median']:.1f} us per logged sample"
+                    for name, b, w in comp
+                )
+                + ".",
+                88,
+            ),
+        ]
+    tanh = summary.get("tanh_numpy_vs_libm")
+    if tanh:
+        text = (
+            f"numpy's `tanh` (the controller's) and the C library's (what compiled code calls) "
+            f"differ in {tanh['differ']} of {tanh['values']} values in [-6, 6], by one rounding "
+            f"step (at most {tanh['max_abs_difference']:.1e})."
+        )
+        lines += ["", *textwrap.wrap(text, 88)]
     return "\n".join(lines) + "\n"
