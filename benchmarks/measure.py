@@ -9,7 +9,8 @@ Kinds:
 
 - ``run``: steps/s of raw ``mj_step`` (constant controls), of ``simulate`` (logging off,
   default log rate, control and log at every physics step) and of the replay of each logged
-  run's muscle targets through ``mj_step`` (physics only, the same motion), interleaved.
+  run's muscle targets through ``mj_step`` (physics only, the same motion), interleaved,
+  the best of ``PASSES`` passes each (the machine's other load only ever slows a case).
 - ``profile``: ``simulate`` at the default log rate under cProfile; each function's own
   time is attributed to a piece of the step loop (benchmarks/profile_loop.py).
 - ``compression``: bytes per simulated second of ``simulate`` logs with lz4, zstd and no
@@ -44,6 +45,7 @@ from musclerun.expand import resolve
 from musclerun.record import read_log
 
 HERE = Path(__file__).resolve().parent
+PASSES = 3  # run: passes over the cases in one process, each case's best is reported
 
 
 def tree() -> Path:
@@ -129,16 +131,27 @@ def run_cases(duration_s: float) -> dict[str, Any]:
         "control_hz": control_hz,
         "duration_s": duration_s,
     }
+
+    def best(a: Any, b: Any) -> Any:  # the faster of two passes (noise only slows down)
+        if isinstance(a, dict):
+            return a if a["steps_per_s"] >= b["steps_per_s"] else b
+        return max(a, b)
+
     with tempfile.TemporaryDirectory() as tmp:
-        out["raw"] = raw_steps_per_s(duration_s)
-        out["off"] = simulate_case(default, None)
-        out["default"] = simulate_case(default, Path(tmp) / "default.mcap")
         # the replay needs one target per control period: log at the control rate
         targets = [*default, f"log.rate_hz={control_hz}"]
         simulate_case(targets, Path(tmp) / "targets.mcap")
-        out["replay"] = replay_steps_per_s(default, Path(tmp) / "targets.mcap")
-        out["physics"] = simulate_case(physics, Path(tmp) / "physics.mcap")
-        out["replay_physics"] = replay_steps_per_s(physics, Path(tmp) / "physics.mcap")
+        for _ in range(PASSES):  # interleaved passes; each case keeps its best
+            now = {
+                "raw": raw_steps_per_s(duration_s),
+                "off": simulate_case(default, None),
+                "default": simulate_case(default, Path(tmp) / "default.mcap"),
+                "replay": replay_steps_per_s(default, Path(tmp) / "targets.mcap"),
+                "physics": simulate_case(physics, Path(tmp) / "physics.mcap"),
+                "replay_physics": replay_steps_per_s(physics, Path(tmp) / "physics.mcap"),
+            }
+            for key, value in now.items():
+                out[key] = best(out[key], value) if key in out else value
     return out
 
 

@@ -632,6 +632,15 @@ def speed_block(bench: dict[str, Any]) -> str:
                 88,
             ),
         ]
+    f32 = bench.get("float32")
+    if f32:
+        worst = max(f["max_rel_error"] for f in f32["fields"].values())
+        changed = len(f32["metrics_changed"])
+        text = (
+            f"float32 instead of float64: the largest relative error of any logged field would "
+            f"be {worst:.1e}, and {changed} of {f32['metrics']} analysis metrics would change."
+        )
+        lines += ["", *textwrap.wrap(text, 88)]
     tanh = summary.get("tanh_numpy_vs_libm")
     if tanh:
         text = (
