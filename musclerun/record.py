@@ -490,7 +490,8 @@ class LogWriter:
         flush_interval_messages: after this many messages (all topics together) the current
             chunk is closed and handed to the OS, so a killed process loses at most this many
             messages (plus the ``chunk_size`` limit, whichever comes first). ``0``: only at
-            ``chunk_size``, :meth:`flush` and :meth:`close`. Each flush ends a chunk, which
+            ``chunk_size``, :meth:`end_chunk`, :meth:`flush` and :meth:`close` (``simulate``
+            ends a chunk every ``log.flush_interval_s``). Each flush ends a chunk, which
             costs ~100 bytes of index per topic.
         chunk_size: uncompressed chunk size in bytes at which a chunk is closed.
         compression: chunk compression. ``None`` (default) picks ``"lz4"`` when the lz4
