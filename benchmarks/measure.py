@@ -344,12 +344,13 @@ def precision(log_path: Path) -> dict[str, Any]:
                 payload[key]["zstd"] += len(zc.compress(chunk))
     with tempfile.TemporaryDirectory() as tmp:
         exact = analysis.analyze_log(log_path, Path(tmp) / "a", figures=False).metrics
-        original = analysis.read_log
-        analysis.read_log = lambda *a, **k: _round_log(original(*a, **k))  # type: ignore[assignment]
+        where = sys.modules[analysis.analyze_log.__module__]  # the module that reads the log
+        original = where.read_log
+        where.read_log = lambda *a, **k: _round_log(original(*a, **k))
         try:
             rounded = analysis.analyze_log(log_path, Path(tmp) / "b", figures=False).metrics
         finally:
-            analysis.read_log = original  # type: ignore[assignment]
+            where.read_log = original
     a, b = _flat_metrics(exact), _flat_metrics(rounded)
     changes = {}
     for key in sorted(set(a) | set(b)):

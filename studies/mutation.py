@@ -330,28 +330,28 @@ MUTATIONS: tuple[Mutation, ...] = (
     # ------------------------------------------------------------ robustness metrics
     M(
         "up-z-wrong-axis",
-        "musclerun/analysis.py",
+        "musclerun/analysis/robustness.py",
         "_, x, y, _ = (q / np.linalg.norm(q, axis=1, keepdims=True)).T",
         "_, x, _, y = (q / np.linalg.norm(q, axis=1, keepdims=True)).T",
         "torso up_z from (x, z) of the quaternion: yaw counts as tilt, pitch does not",
     ),
     M(
         "recovery-ignores-coordination",
-        "musclerun/analysis.py",
+        "musclerun/analysis/robustness.py",
         "ok = (np.abs(speed - v_ref) <= band) & (np.abs(coord - c_ref) <= COORDINATION_BAND)",
         "ok = np.abs(speed - v_ref) <= band",
         "push recovery judged by the speed band alone (coordination band ignored)",
     ),
     M(
         "damage-before-ignores-previous-event",
-        "musclerun/analysis.py",
+        "musclerun/analysis/robustness.py",
         "before0 = max(run.start_s, _previous_end(bounds, at))",
         "before0 = run.start_s",
         "the before-damage window reaches back over an earlier event",
     ),
     M(
         "obstacle-threshold-no-g",
-        "musclerun/analysis.py",
+        "musclerun/analysis/robustness.py",
         "threshold = OBSTACLE_CONTACT_FRACTION * run.walk.mass_kg * gait.GRAVITY_M_PER_S2",
         "threshold = OBSTACLE_CONTACT_FRACTION * run.walk.mass_kg",
         "the obstacle contact threshold in kg, not N (5% of the mass, not of the weight)",

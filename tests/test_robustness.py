@@ -414,7 +414,7 @@ def test_up_z_ignores_the_heading_and_sees_pitch() -> None:
 def _synthetic_torso(speed_after: float, pattern_after: np.ndarray, push_s: float):
     """A 20 s walk at 0.1 m/s with a 1 s stride in the tripod pattern, sampled at 100 Hz;
     from ``push_s`` on it walks at ``speed_after`` with ``pattern_after``."""
-    from musclerun.analysis import _Torso
+    from musclerun.analysis.robustness import _Torso
 
     t = np.arange(0.0, 20.0, 0.01)
     v = np.where(t < push_s, 0.1, speed_after)
@@ -429,7 +429,7 @@ def _synthetic_torso(speed_after: float, pattern_after: np.ndarray, push_s: floa
 
 
 def test_a_push_is_recovered_only_when_speed_and_coordination_return() -> None:
-    from musclerun.analysis import _push_response
+    from musclerun.analysis.robustness import _push_response
 
     push_s, duration = 10.0, 0.1
     tripod = np.array([0.0, math.pi, 0.0, math.pi, 0.0, math.pi])

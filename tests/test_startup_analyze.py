@@ -200,6 +200,6 @@ def test_sorted_unique_is_np_unique() -> None:
     for trial in range(2000):
         n = int(rng.integers(0, 30))
         x = rng.choice(pool, n) if trial % 2 else np.round(rng.random(n) * 5, 1)
-        assert _same(analysis._sorted_unique(x), np.unique(x)), x
+        assert _same(analysis.part._sorted_unique(x), np.unique(x)), x
     t = np.arange(0.0, 5.0, 0.01)
-    assert _same(analysis._sorted_unique(t), np.unique(t))
+    assert _same(analysis.part._sorted_unique(t), np.unique(t))
