@@ -146,3 +146,19 @@ def test_load_model_does_not_cache_a_model_that_includes(tmp_path: Path) -> None
     part.write_text('<mujoco><worldbody><geom name="a" size="0.3"/></worldbody></mujoco>')
     _, second = load_model(path)
     assert second.geom_size[0][0] == 0.3 != first.geom_size[0][0]
+
+
+def test_pool_workers_use_one_blas_thread(monkeypatch) -> None:
+    """A sweep worker is one simulation on one core: its numpy BLAS starts no threads of its
+    own (they took the other workers' cores), unless the user chose otherwise."""
+    import os
+    from concurrent.futures import ProcessPoolExecutor
+
+    from musclerun.sweep import executors
+
+    monkeypatch.setenv("MKL_NUM_THREADS", "3")  # the user's setting stands
+    executors.limit_worker_threads()
+    assert os.environ["MKL_NUM_THREADS"] == "3"
+    with ProcessPoolExecutor(1, mp_context=executors._mp_context()) as pool:
+        got = pool.submit(os.getenv, "OPENBLAS_NUM_THREADS").result(timeout=60)
+    assert got == "1"
