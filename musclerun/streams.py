@@ -6,11 +6,12 @@ part it describes is there (``/joints`` with hinge or slide joints, ``/legs`` wi
 ``/body`` with a torso, ``/contacts`` with feet, ``/obstacles`` in a world with obstacles
 (musclerun.world); ``/neurons`` and ``/muscles`` always).
 
-A *sample* is a mapping from quantity names (:data:`QUANTITIES`) to arrays: the step loop
-fills it from the body's named readouts (:class:`Sampler`), a batched stepper from its own
-arrays; :func:`write_topics` turns it into messages. Quantities MuJoCo computes in
-``mj_step2`` from the state (the forces it applied) are :data:`APPLIED`: their topics are
-written after that step, all others at the state before it.
+A *sample* holds one value array per quantity (:data:`QUANTITIES`). The step loop's
+:class:`Sampler` fills one row of a block per sample from the body's readouts and writes
+the block once per flush interval; a batched stepper passes a mapping from quantity names
+to its own arrays to :func:`write_topics`. Quantities MuJoCo computes in ``mj_step2`` from
+the state (the forces it applied) are :data:`APPLIED`: they are read after that step, all
+others at the state before it.
 """
 
 from __future__ import annotations
