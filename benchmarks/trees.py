@@ -94,12 +94,9 @@ def measure(tree: Tree, kind: str, *args: str, timeout: float = 300) -> Any:
         except subprocess.TimeoutExpired:
             print(f"  [{tree.label}] {kind}: timed out after {timeout:.0f} s", file=sys.stderr)
             return None
-    lines = [x for x in proc.stdout.splitlines() if x.startswith("BENCH-JSON ")]
-    if proc.returncode != 0 or not lines:
-        tail = (proc.stderr or proc.stdout).strip().splitlines()[-3:]
-        print(f"  [{tree.label}] {kind} failed (n/a): {' | '.join(tail)}", file=sys.stderr)
+    out = _output(tree, kind, proc.returncode, proc.stdout, proc.stderr)
+    if out is None:
         return None
-    out = json.loads(lines[-1].removeprefix("BENCH-JSON "))
     imported = Path(out["musclerun"]).resolve()
     if tree.root.resolve() not in imported.parents:
         raise RuntimeError(f"{tree.label}: imported {imported}, not the tree {tree.root}")
@@ -125,13 +122,21 @@ def measure_together(tree: Tree, n: int, kind: str, *args: str, timeout: float =
         outs = [p.communicate(timeout=timeout) for p in procs]
     results = []
     for proc, (stdout, stderr) in zip(procs, outs, strict=True):
-        lines = [x for x in stdout.splitlines() if x.startswith("BENCH-JSON ")]
-        if proc.returncode != 0 or not lines:
-            tail = (stderr or stdout).strip().splitlines()[-3:]
-            print(f"  [{tree.label}] {kind} x{n} failed (n/a): {' | '.join(tail)}", file=sys.stderr)
+        out = _output(tree, f"{kind} x{n}", proc.returncode, stdout, stderr)
+        if out is None:
             return None
-        results.append(json.loads(lines[-1].removeprefix("BENCH-JSON "))["result"])
+        results.append(out["result"])
     return results
+
+
+def _output(tree: Tree, kind: str, returncode: int, stdout: str, stderr: str) -> Any:
+    """The ``BENCH-JSON`` record a measure.py process printed; None (said why) if it failed."""
+    lines = [x for x in stdout.splitlines() if x.startswith("BENCH-JSON ")]
+    if returncode != 0 or not lines:
+        tail = (stderr or stdout).strip().splitlines()[-3:]
+        print(f"  [{tree.label}] {kind} failed (n/a): {' | '.join(tail)}", file=sys.stderr)
+        return None
+    return json.loads(lines[-1].removeprefix("BENCH-JSON "))
 
 
 def process_seconds(tree: Tree, cmd: list[str]) -> float | None:

@@ -701,13 +701,7 @@ class LogWriter:
         sorts). Costs ~1 us per message: the copy into the chunk buffer; the chunk is
         serialised with numpy when it ends.
         """
-        try:
-            stream = self._open[topic]
-        except KeyError:
-            self._require_open()
-            raise ValueError(
-                f"{self.path}: unknown topic {topic!r}; streams: {sorted(self._streams)}"
-            ) from None
+        stream = self._stream(topic)
         try:
             stream.put(time_ns, values)
         except (ValueError, TypeError, OverflowError):  # not a float64 array of that length
@@ -715,6 +709,17 @@ class LogWriter:
         self._left -= 1
         if self._left <= 0:
             self._check_chunk()
+
+    def _stream(self, topic: str) -> _OutStream:
+        """The open stream of ``topic`` (ValueError when there is none; closed: see
+        :meth:`_require_open`)."""
+        try:
+            return self._open[topic]
+        except KeyError:
+            self._require_open()
+            raise ValueError(
+                f"{self.path}: unknown topic {topic!r}; streams: {sorted(self._streams)}"
+            ) from None
 
     def write_block(
         self, topic: str, times_ns: npt.ArrayLike, values: Sequence[npt.ArrayLike]
@@ -728,13 +733,7 @@ class LogWriter:
         row ``j`` is message ``j``'s field. Values are copied (else ``ValueError``,
         ``TypeError``).
         """
-        try:
-            stream = self._open[topic]
-        except KeyError:
-            self._require_open()
-            raise ValueError(
-                f"{self.path}: unknown topic {topic!r}; streams: {sorted(self._streams)}"
-            ) from None
+        stream = self._stream(topic)
         times = np.asarray(times_ns)
         if times.ndim != 1 or not (times.size == 0 or np.issubdtype(times.dtype, np.integer)):
             raise TypeError(
