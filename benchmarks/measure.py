@@ -8,7 +8,8 @@ both trees have are used; whatever a tree lacks is reported as ``null`` (printed
 Kinds:
 
 - ``run``: steps/s of raw ``mj_step`` (constant controls), of ``simulate`` (logging off,
-  default log rate, control and log at every physics step) and of the replay of each logged
+  default log rate, control and log at every physics step; the last two also on the Python
+  step loop where the tree has two, musclerun.steploop) and of the replay of each logged
   run's muscle targets through ``mj_step`` (physics only, the same motion), interleaved,
   the best of ``PASSES`` passes each (the machine's other load only ever slows a case).
 - ``profile``: ``simulate`` at the default log rate under cProfile; each function's own
@@ -20,8 +21,8 @@ Kinds:
 - ``sweep``: wall time of ``run_sweep`` of 16 hexapod runs (log and analysis included) on
   a process pool or Dask local, twice in one process (the first starts the workers).
 - ``log``: write the 60 s hexapod log that ``musclerun analyze`` is timed on.
-- ``tanh``: how often numpy's tanh and the C library's differ (compiled code would use the
-  latter).
+- ``tanh``: how often numpy's tanh and the C library's differ (why the compiled step loop
+  calls numpy's).
 - ``replay``: the replay alone, started at a given wall-clock time: bench.py starts several
   at once to measure what that many cores of physics reach together.
 """
@@ -30,9 +31,12 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import tempfile
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -116,6 +120,34 @@ def replay_steps_per_s(sets: list[str], log: Path) -> float:
     return len(targets) * substeps / (time.perf_counter() - t0)
 
 
+def has_step_loops() -> bool:
+    """Whether this tree has the compiled and the Python step loop (musclerun.steploop)."""
+    import importlib.util
+
+    return importlib.util.find_spec("musclerun.steploop") is not None
+
+
+@contextmanager
+def python_step_loop() -> Iterator[None]:
+    old = os.environ.get("MUSCLERUN_STEP_LOOP")
+    os.environ["MUSCLERUN_STEP_LOOP"] = "python"
+    try:
+        yield
+    finally:
+        if old is None:
+            del os.environ["MUSCLERUN_STEP_LOOP"]
+        else:
+            os.environ["MUSCLERUN_STEP_LOOP"] = old
+
+
+def step_loop_kind() -> str:
+    """Which step loop ``simulate`` runs by default here, and why when it is Python's."""
+    from musclerun import steploop
+
+    why = steploop.compiled_status()
+    return "compiled" if not why else f"python ({why})"
+
+
 def run_cases(duration_s: float) -> dict[str, Any]:
     exp = load_experiment(experiment_path())
     dur = f"duration_s={duration_s}"
@@ -150,6 +182,11 @@ def run_cases(duration_s: float) -> dict[str, Any]:
                 "physics": simulate_case(physics, Path(tmp) / "physics.mcap"),
                 "replay_physics": replay_steps_per_s(physics, Path(tmp) / "physics.mcap"),
             }
+            if has_step_loops():  # the same runs on the Python step loop (the fallback)
+                with python_step_loop():
+                    now["default_python"] = simulate_case(default, Path(tmp) / "default.mcap")
+                    now["physics_python"] = simulate_case(physics, Path(tmp) / "physics.mcap")
+                now["step_loop"] = step_loop_kind()
             for key, value in now.items():
                 out[key] = best(out[key], value) if key in out else value
     return out
@@ -406,8 +443,8 @@ def replay_at(duration_s: float, start_at: float) -> dict[str, Any]:
 
 
 def tanh_agreement(n: int = 200_000) -> dict[str, Any]:
-    """How often numpy's tanh (the controller's) and the C library's (``math.tanh``, what
-    compiled code calls) differ, on uniform values in [-6, 6]."""
+    """How often numpy's tanh (the controller's) and the C library's (``math.tanh``) differ,
+    on uniform values in [-6, 6]: a C loop on the C library's would change results."""
     import math
 
     x = np.random.default_rng(0).uniform(-6.0, 6.0, n)

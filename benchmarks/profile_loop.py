@@ -3,10 +3,12 @@
 Each function's own time (cProfile ``tottime``) goes to the first piece its call chain
 reaches (the function itself, else its callers, split by the time each caller spent in
 it): numpy called from ``Body.foot_forces`` counts as a readout, ``lz4`` called from the
-chunk writer as writing. Divided by the control periods of the run this gives
-microseconds per control period. cProfile slows Python calls down (C calls such as
-``mj_step`` much less), so the pieces' sum exceeds the unprofiled wall time: bench.py
-also prints them scaled so that, physics kept as profiled, they add up to the
+chunk writer as writing. The compiled step loop (musclerun.steploop) is one piece: its
+physics, neuron step, readouts and sample copies; the chunks a log's worker thread writes
+are not in the profile (cProfile sees the main thread). Divided by the control periods
+of the run this gives microseconds per control period. cProfile slows Python calls down
+(C calls such as ``mj_step`` much less), so the pieces' sum exceeds the unprofiled wall
+time: bench.py also prints them scaled so that, physics kept as profiled, they add up to the
 unprofiled wall time.
 """
 
@@ -18,6 +20,7 @@ from typing import Any
 
 PIECES = (
     "physics",
+    "compiled loop",
     "controller",
     "readouts",
     "sampler",
@@ -39,6 +42,8 @@ def piece(key: Key) -> str | None:
     file, _, name = key
     module = file.replace("\\", "/").rsplit("/", 1)[-1]
     if file == "~":  # a C function
+        if "_steploop" in name:  # musclerun.steploop's compiled periods: physics and the rest
+            return "compiled loop"
         return "physics" if "mujoco" in name and "mj_step" in name else None
     if "/musclerun/" not in file.replace("\\", "/"):
         return None
@@ -61,6 +66,9 @@ def piece(key: Key) -> str | None:
     if module == "record.py":
         if name in (
             "_end_chunk",
+            "_write_chunk",
+            "_drain",
+            "submit",
             "end_chunk",
             "flush",
             "close",
@@ -76,6 +84,8 @@ def piece(key: Key) -> str | None:
         return "scene"
     if module == "events.py":
         return "events"
+    if module == "steploop.py":
+        return "checks" if name == "unstable" else "loop"
     if module in ("provenance.py", "expand.py", "config.py", "world.py"):
         return "setup"
     return None

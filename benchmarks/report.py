@@ -138,6 +138,12 @@ class Report:
                 2,
             ),
             self._row(
+                "simulate default, Python step loop / replay",
+                R,
+                lambda r: r["default_python"]["steps_per_s"] / r["replay"],
+                2,
+            ),
+            self._row(
                 f"replay of the run's targets, control {physics_hz:g} Hz [steps/s]",
                 R,
                 lambda r: r["replay_physics"],
@@ -155,6 +161,12 @@ class Report:
                 lambda r: r["physics"]["steps_per_s"] / r["replay_physics"],
                 2,
                 ">= 0.75",
+            ),
+            self._row(
+                "simulate every physics step, Python step loop / its replay",
+                R,
+                lambda r: r["physics_python"]["steps_per_s"] / r["replay_physics"],
+                2,
             ),
             self._row(
                 "real-time factor, default log", R, lambda r: r["default"]["steps_per_s"] * dt, 0
@@ -524,10 +536,22 @@ README_ROWS = (
     ),
     ("simulate logging off / replay", "`simulate`, logging off / the same replay", 2, ""),
     (
+        "simulate default, Python step loop / replay",
+        "`simulate`, default log, on the Python step loop (no compiler) / replay",
+        2,
+        "",
+    ),
+    (
         "simulate every physics step / its replay",
         "`simulate`, control and log every physics step / its replay",
         2,
         ">= 0.75",
+    ),
+    (
+        "simulate every physics step, Python step loop / its replay",
+        "the same on the Python step loop / its replay",
+        2,
+        "",
     ),
     (
         "1 worker, again / (1 x physics-only)",
@@ -644,9 +668,9 @@ def speed_block(bench: dict[str, Any]) -> str:
     tanh = summary.get("tanh_numpy_vs_libm")
     if tanh:
         text = (
-            f"numpy's `tanh` (the controller's) and the C library's (what compiled code calls) "
-            f"differ in {tanh['differ']} of {tanh['values']} values in [-6, 6], by one rounding "
-            f"step (at most {tanh['max_abs_difference']:.1e})."
+            f"numpy's `tanh` (the controller's) and the C library's differ in {tanh['differ']} "
+            f"of {tanh['values']} values in [-6, 6], by one rounding step (at most "
+            f"{tanh['max_abs_difference']:.1e}): the compiled step loop calls numpy's."
         )
         lines += ["", *textwrap.wrap(text, 88)]
     return "\n".join(lines) + "\n"

@@ -129,6 +129,23 @@ class Schedule:
                 e.ended, e.end_k = True, k
                 self.body.data.xfrc_applied[self.body.torso_id, :3] = 0.0
 
+    def next_change(self, k: int) -> int | None:
+        """The first control period after ``k`` at which :meth:`apply` starts or ends an
+        event (None: none will), once ``apply`` has run for period ``k``. Between the two,
+        ``apply`` changes nothing, so a step loop may leave it out."""
+        dt = self.control_dt_s
+        due: list[int] = []
+        for e in self.events:
+            if not e.started:
+                # the first j with j * dt >= time_s - 1e-9, as apply() tests it
+                j = max(k + 1, int((e.time_s - 1e-9) / dt) - 2)
+                while j * dt < e.time_s - 1e-9:
+                    j += 1
+                due.append(j)
+            elif e.kind == "push" and not e.ended:
+                due.append(max(k + 1, e.start_k + e.detail["periods"]))
+        return min(due) if due else None
+
     @property
     def pending(self) -> bool:
         return any(not e.started or (e.kind == "push" and not e.ended) for e in self.events)

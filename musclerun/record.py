@@ -39,7 +39,7 @@ import sys
 import warnings
 import zlib
 from array import array
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import TracebackType
@@ -481,6 +481,55 @@ _NO_FLUSH = 1 << 62  # "messages until the next periodic flush" when there is no
 _MAX_ROWS = 256  # rows buffered per stream before they are turned into bytes
 
 
+class _ChunkWorker:
+    """A thread that runs a writer's chunk jobs in order, one waiting at most
+    (``LogWriter(background=True)``). lz4, zlib and the file release the GIL, so the chunk
+    is compressed and written while the caller computes."""
+
+    def __init__(self) -> None:
+        import queue
+        import threading
+
+        self._jobs: queue.Queue[Callable[[], None] | None] = queue.Queue(maxsize=1)
+        self._error: BaseException | None = None
+        self._thread = threading.Thread(target=self._loop, name="musclerun-log", daemon=True)
+        self._thread.start()
+
+    def _loop(self) -> None:
+        while True:
+            job = self._jobs.get()
+            try:
+                if job is None:
+                    return
+                if self._error is None:  # after an error the rest is not written
+                    job()
+            except BaseException as e:  # raised in the caller's thread by _raise()
+                self._error = e
+            finally:
+                self._jobs.task_done()
+
+    def _raise(self) -> None:
+        if self._error is not None:
+            error, self._error = self._error, None
+            raise error
+
+    def submit(self, job: Callable[[], None]) -> None:
+        """Queues a job (waits while one is already waiting); raises an earlier job's error."""
+        self._raise()
+        self._jobs.put(job)
+
+    def drain(self) -> None:
+        """Waits until every queued job has run; raises a job's error."""
+        self._jobs.join()
+        self._raise()
+
+    def stop(self) -> None:
+        """Runs what is queued, then ends the thread (never raises)."""
+        if self._thread.is_alive():
+            self._jobs.put(None)
+            self._thread.join()
+
+
 class LogWriter:
     """Writes a musclerun log (MCAP, ROS 2 CDR float64 streams).
 
@@ -501,6 +550,12 @@ class LogWriter:
             zero forces, protobuf /tf) ~19% for ~0.5 us per message, about a quarter of the
             log's cost in the step loop; zstd (level 3) ~12% for ~2.5 us per message and
             reads ~1.7x slower, so it is opt-in.
+        background: compress and write each finished chunk in a thread of its own (one
+            chunk in flight at most), so that a caller that leaves the GIL while it computes
+            (the compiled step loop) runs meanwhile. The file is the same byte for byte;
+            :meth:`end_chunk` then hands the *previous* chunk to the OS, and the last one
+            follows within about a millisecond. Errors of the thread are raised by the next
+            call that writes.
 
     Use as a context manager (``with LogWriter(...) as log:``); the file is finished (summary
     and indexes written) on exit, also when an exception escapes.
@@ -529,6 +584,7 @@ class LogWriter:
         flush_interval_messages: int = 1000,
         chunk_size: int = 1 << 20,
         compression: Literal["lz4", "zstd", "none"] | None = None,
+        background: bool = False,
     ) -> None:
         self.path = Path(path)
         topics = [s.topic for s in streams]
@@ -604,6 +660,8 @@ class LogWriter:
         self._left = 0
         self._schedule(*self._chunk_fill())
 
+        self._worker = _ChunkWorker() if background else None
+
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._file: IO[bytes] | None = open(self.path, "wb")  # noqa: SIM115 (closed in close())
         self._size_at_close = 0
@@ -616,6 +674,11 @@ class LogWriter:
             raise
 
     # ---- records ---------------------------------------------------------------------
+
+    def _drain(self) -> None:
+        """Waits until the chunk worker has written every chunk (raises its error)."""
+        if self._worker is not None:
+            self._worker.drain()
 
     def _emit(self, *parts: bytes | memoryview) -> None:
         """Appends bytes to the file."""
@@ -664,6 +727,7 @@ class LogWriter:
         if bad:
             raise ValueError(f"metadata {name!r}: keys and values must be str, bad keys {bad}")
         record = _serialize(Metadata(name=name, metadata=dict(data)))
+        self._drain()
         self._metadata_indexes.append(
             MetadataIndex(offset=self._pos, length=len(record), name=name)
         )
@@ -677,6 +741,7 @@ class LogWriter:
         record = _serialize(
             Attachment(create_time=0, log_time=0, name=name, media_type=media_type, data=data)
         )
+        self._drain()
         self._attachment_indexes.append(
             AttachmentIndex(
                 offset=self._pos,
@@ -896,7 +961,7 @@ class LogWriter:
 
         Does nothing when no message is buffered (schema and channel records then wait).
         """
-        f = self._require_open()
+        self._require_open()
         parts: list[bytes | memoryview] = list(self._defs)
         pos = sum(len(p) for p in parts)  # offset in the uncompressed chunk
         indexes: list[tuple[int, bytes, int]] = []  # channel id, index entries, messages
@@ -921,7 +986,30 @@ class LogWriter:
             self._schedule(0, pos)
             return
         self._defs = []
+        self._start_ns = t_min if self._start_ns is None else min(self._start_ns, t_min)
+        self._end_ns = t_max if self._end_ns is None else max(self._end_ns, t_max)
+        self._schedule()
+        if self._worker is None:
+            self._write_chunk(parts, pos, indexes, t_min, t_max)
+            return
+        data = b"".join(parts)  # a copy: the stream buffers may be reused now
+        del parts
+        self._worker.submit(
+            functools.partial(self._write_chunk, [data], pos, indexes, t_min, t_max)
+        )
 
+    def _write_chunk(
+        self,
+        parts: list[bytes | memoryview],
+        pos: int,
+        indexes: list[tuple[int, bytes, int]],
+        t_min: int,
+        t_max: int,
+    ) -> None:
+        """Compresses the chunk's records, writes the chunk and its message indexes, and
+        hands them to the OS (in the chunk worker's thread with ``background``)."""
+        f = self._file
+        assert f is not None
         if self._compress is None:
             crc = 0
             for part in parts:
@@ -929,7 +1017,7 @@ class LogWriter:
             records: list[bytes | memoryview] = parts
             compressed_size = pos
         else:
-            data = b"".join(parts)
+            data = parts[0] if len(parts) == 1 else b"".join(parts)
             crc = zlib.crc32(data)
             records = [self._compress(data)]
             compressed_size = len(records[0])
@@ -964,9 +1052,6 @@ class LogWriter:
                 uncompressed_size=pos,
             )
         )
-        self._start_ns = t_min if self._start_ns is None else min(self._start_ns, t_min)
-        self._end_ns = t_max if self._end_ns is None else max(self._end_ns, t_max)
-        self._schedule()
         f.flush()
 
     def end_chunk(self) -> None:
@@ -985,6 +1070,7 @@ class LogWriter:
         """
         f = self._require_open()
         self._end_chunk()
+        self._drain()
         f.flush()
         os.fsync(f.fileno())
 
@@ -1044,6 +1130,7 @@ class LogWriter:
         self._open = {}
         try:
             self._end_chunk()
+            self._drain()
             if self._defs:  # channels without messages: their records go outside chunks
                 self._emit(*self._defs)
                 self._defs = []
@@ -1053,6 +1140,8 @@ class LogWriter:
             os.fsync(f.fileno())
             self._size_at_close = self._pos
         finally:
+            if self._worker is not None:
+                self._worker.stop()  # every chunk is written (or the worker failed)
             self._file = None
             f.close()
 
@@ -1066,6 +1155,7 @@ class LogWriter:
         """Bytes handed to the file so far (the chunk being built is not counted)."""
         if self._file is None:
             return self._size_at_close
+        self._drain()
         return self._pos
 
     def __enter__(self) -> LogWriter:

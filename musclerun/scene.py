@@ -438,10 +438,11 @@ def relative_poses(
 class SceneRecorder:
     """Writes ``/scene`` once and the body poses on ``/tf`` (batched).
 
-    :meth:`record` only copies ``xpos``/``xquat``/``xmat`` (~2 us); every ``batch`` samples,
-    and on :meth:`flush`, the relative poses of the whole batch are computed and written at
-    once, so the numpy overhead is paid once per batch. Call :meth:`flush` before the log
-    is closed; a crash loses at most the last ``batch`` samples of ``/tf``.
+    :meth:`record` only copies ``xpos``/``xquat``/``xmat`` (~2 us); on :meth:`flush` (the
+    caller's, at the latest when the batch is :attr:`full`), the relative poses of the whole
+    batch are computed and written at once, so the numpy overhead is paid once per batch.
+    Call :meth:`flush` before the log is closed; a crash loses at most the last ``batch``
+    samples of ``/tf``.
 
     Args:
         model: the compiled model being simulated.
@@ -454,7 +455,7 @@ class SceneRecorder:
     def __init__(
         self, model: mujoco.MjModel, writer: LogWriter, every: int, batch: int = 25
     ) -> None:
-        self.every = every
+        self.every, self.batch = every, batch
         self._writer = writer
         nb = model.nbody
         self._parents = np.asarray(model.body_parentid[1:], dtype=np.intp)
@@ -464,7 +465,8 @@ class SceneRecorder:
         self._xpos = np.empty((batch, nb, 3))
         self._xquat = np.empty((batch, nb, 4))
         self._xmat = np.empty((batch, nb, 9))
-        self._times: list[int] = []
+        self._t = np.empty(batch)  # the simulation time of each sample [s]
+        self.count = 0  # samples taken since the last flush
         scene_id = writer.add_raw_channel(
             SCENE_TOPIC,
             SceneUpdate.DESCRIPTOR.full_name,
@@ -482,26 +484,37 @@ class SceneRecorder:
         writer.write_raw(scene_id, 0, scene_update(model).SerializeToString())
 
     def record(self, data: mujoco.MjData) -> None:
-        """Samples the body poses at ``data.time`` (after ``mj_step1``: that time's kinematics)."""
-        k = len(self._times)
+        """Samples the body poses at ``data.time`` (after ``mj_step1``: that time's
+        kinematics). The caller flushes when the batch is :attr:`full`."""
+        k = self.count
         self._xpos[k] = data.xpos
         self._xquat[k] = data.xquat
         self._xmat[k] = data.xmat
-        self._times.append(round(data.time * 1e9))
-        if k + 1 == len(self._xpos):
-            self.flush()
+        self._t[k] = data.time
+        self.count = k + 1
+
+    @property
+    def full(self) -> bool:
+        """Every sample of the batch is taken: :meth:`flush` before the next."""
+        return self.count == self.batch
+
+    def buffers(self) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """The batch's arrays xpos (batch, nbody, 3), xquat, xmat and times, which
+        :meth:`record` fills (for the compiled step loop, musclerun.steploop)."""
+        return self._xpos, self._xquat, self._xmat, self._t
 
     def flush(self) -> None:
         """Writes the sampled ``/tf`` messages."""
-        k = len(self._times)
+        k = self.count
         if not k:
             return
+        times = [round(t * 1e9) for t in self._t[:k].tolist()]
         translation, rotation = relative_poses(
             self._xpos[:k], self._xquat[:k], self._xmat[:k], self._parents
         )
-        messages = self.encoder.encode(self._times, translation, rotation)
-        self._writer.write_raw_many(self._tf_id, self._times, messages)
-        self._times = []
+        messages = self.encoder.encode(times, translation, rotation)
+        self._writer.write_raw_many(self._tf_id, times, messages)
+        self.count = 0
 
 
 def open_scene(

@@ -6,6 +6,11 @@ state) -> the neurons read the muscle lengths and set the target lengths -> ``mj
 ``substeps - 1`` physics steps with ``mj_step``. A logged sample holds the state at the
 start of the control period and the forces MuJoCo applied from it, so every field of one
 sample describes the same instant. Timestamps are simulation time.
+
+The control periods run in segments (musclerun.steploop: compiled where it applies, else
+Python, with the same results); between two segments this module applies the events, ends
+the log's chunk, hands full sample rows to the writer, reports progress, and looks at a
+stop request.
 """
 
 from __future__ import annotations
@@ -31,10 +36,12 @@ from musclerun.neuron import NeuronController
 from musclerun.provenance import EXPERIMENT_RECORD, attachments, experiment_record
 from musclerun.record import LogWriter
 from musclerun.scene import SceneRecorder, open_scene
+from musclerun.steploop import Loop, periods
 from musclerun.streams import Sampler, stream_specs
 
 ENVIRONMENT_RECORD = "musclerun.environment"  # the environment as run, and what was built
 CHECK_INTERVAL_S = 0.05  # how often the state is checked for NaN and MuJoCo warnings [s]
+SEGMENT_PERIODS = 250  # control periods between two looks at a stop request, at most
 
 
 @dataclass
@@ -73,7 +80,8 @@ def versions() -> dict[str, str]:
 def _open_log(run: ResolvedRun, path: Path) -> LogWriter:
     # simulate() ends a chunk (hands it to the OS) every log.flush_interval_s of simulated
     # time; the writer itself only at chunk_size
-    writer = LogWriter(path, stream_specs(run.body), flush_interval_messages=0)
+    # chunks are compressed and written in the writer's thread while the step loop runs
+    writer = LogWriter(path, stream_specs(run.body), flush_interval_messages=0, background=True)
     writer.add_metadata(EXPERIMENT_RECORD, experiment_record(run))
     writer.add_metadata("musclerun.resolved", {"json": json.dumps(run.summary())})
     writer.add_metadata("musclerun.versions", versions())
@@ -125,12 +133,12 @@ def simulate(
     dt = exp.control_dt_s
     n_control = int(round(exp.duration_s / dt))
     substeps = exp.substeps
-    log_every = exp.log_every
     report_every = max(1, n_control // 100)
+    report = report_every if progress is not None else 0
     check_every = max(1, int(round(CHECK_INTERVAL_S / exp.control_dt_s)))
     # every flush_every control periods the samples go to the writer, which ends a chunk
     flush_every = max(1, int(round(exp.log.flush_interval_s / exp.control_dt_s)))
-    batch = min(4096, -(-flush_every // log_every))  # samples per flush interval, at most
+    batch = min(4096, -(-flush_every // exp.log_every))  # samples per flush interval, at most
     sampler = Sampler(body, ctrl, writer, batch) if writer is not None else None
     schedule = Schedule.of(exp.environment, body, exp.control_dt_s, run.source)
     if writer is not None:
@@ -140,45 +148,37 @@ def simulate(
     # Foxglove 3D scene (musclerun.scene): /scene once, /tf at log.scene_rate_hz
     scene_rate = exp.log.scene_rate_hz if body.torso_id is not None else 0.0  # free body only
     scene = open_scene(m, writer, scene_rate, exp.control_dt_s, flush_every)
+    loop = Loop(body, ctrl, sampler, scene, substeps, exp.log_every, check_every, n_control)
+    run_periods = periods(loop)
     t0 = time.perf_counter()
     error: SimulationUnstable | None = None
     try:
         with stop_on_signals() as stop, _capture_mujoco_warnings() as mj_warnings:
-            for k in range(n_control):
+            k = 0
+            while k < n_control:
                 if events is not None:
                     events.apply(k, k * dt)  # pushes and damage due now
-                mujoco.mj_step1(m, d)
-                if scene is not None and k % scene.every == 0:
-                    scene.record(d)  # body poses of this instant (kinematics of mj_step1)
-                length = body.muscle_lengths()
-                target = ctrl.step(length)
-                body.set_targets(target)
-                log_now = k % log_every == 0
-                if sampler is not None and log_now:
-                    sampler.capture(d.time, length)  # the state before the step
-                mujoco.mj_step2(m, d)
-                steps += 1
-                if sampler is not None and log_now:
-                    sampler.write()  # with the forces MuJoCo applied from that state
-                if substeps > 1:
-                    mujoco.mj_step(m, d, substeps - 1)  # the rest of the period, in C
-                    steps += substeps - 1
-                sim_t = (k + 1) * dt  # MuJoCo resets d.time on a bad state
-                if writer is not None and (k + 1) % flush_every == 0:
+                end = _segment_end(k, loop, events, flush_every if writer else 0, report)
+                k, bad = run_periods.run(k, end)
+                steps, sim_t = k * substeps, k * dt  # MuJoCo resets d.time on a bad state
+                if scene is not None and scene.full:
+                    scene.flush()
+                if sampler is not None and sampler.full:
+                    sampler.flush()
+                if writer is not None and k % flush_every == 0:
                     _end_chunk(writer, sampler, scene)
-                if k % check_every == 0 or k == n_control - 1:
+                if bad:
                     problem = _instability(body, ctrl)
-                    if problem:
-                        status = "unstable"
-                        detail = f": {mj_warnings[0]}" if mj_warnings else ""
-                        message = (
-                            f"{run.source}: simulation became unstable at t = {sim_t:.4f} s "
-                            f"({problem}{detail}); try a smaller timestep_s or control_period_s, "
-                            "or a larger muscle.gamma_N_s_per_m"
-                        )
-                        error = SimulationUnstable(message)
-                        break
-                if progress is not None and k % report_every == 0:
+                    status = "unstable"
+                    detail = f": {mj_warnings[0]}" if mj_warnings else ""
+                    message = (
+                        f"{run.source}: simulation became unstable at t = {sim_t:.4f} s "
+                        f"({problem}{detail}); try a smaller timestep_s or control_period_s, "
+                        "or a larger muscle.gamma_N_s_per_m"
+                    )
+                    error = SimulationUnstable(message)
+                    break
+                if progress is not None and (k - 1) % report_every == 0:
                     progress(sim_t)
                 if stop.is_set():
                     status = "interrupted"
@@ -212,6 +212,32 @@ def simulate(
     if error is not None:
         raise error
     return result
+
+
+def _segment_end(
+    k: int, loop: Loop, events: Schedule | None, flush_every: int, report_every: int
+) -> int:
+    """The end (exclusive) of the segment of control periods that starts at ``k``: the
+    next period that needs the step loop's Python part (an event starts or ends, a chunk
+    ends, progress is reported, the sampler's or the scene's rows are full), at most
+    SEGMENT_PERIODS on, so that a stop request is seen soon."""
+    end = min(loop.n_control, k + SEGMENT_PERIODS)
+    if flush_every:
+        end = min(end, (k // flush_every + 1) * flush_every)
+    if events is not None:
+        due = events.next_change(k)
+        if due is not None:
+            end = min(end, due)
+    if report_every:
+        end = min(end, -(-k // report_every) * report_every + 1)
+    rows: list[tuple[int, int]] = []  # (periods between samples, samples that still fit)
+    if loop.sampler is not None:
+        rows.append((loop.log_every, loop.sampler.batch - loop.sampler.n))
+    if loop.scene is not None:
+        rows.append((loop.scene.every, loop.scene.batch - loop.scene.count))
+    for every, left in rows:  # end after the period of the last sample that fits
+        end = min(end, (-(-k // every) + left - 1) * every + 1)
+    return end
 
 
 def _end_chunk(writer: LogWriter, sampler: Sampler | None, scene: SceneRecorder | None) -> None:

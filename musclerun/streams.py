@@ -168,7 +168,8 @@ class Sampler:
     each of the body's gathers (:meth:`~musclerun.body.Body.gathers`: joint and leg angles
     and the torso pose from ``qpos`` in one call, ...); ``write`` runs after ``mj_step2``
     and adds what MuJoCo applied from that state (:data:`APPLIED`: muscle and foot forces).
-    Every ``batch`` samples, and at :meth:`flush`, the block goes to the writer: one
+    At :meth:`flush` (the caller's, at the latest when the rows are :attr:`full`), the
+    block goes to the writer: one
     :meth:`~musclerun.record.LogWriter.write_block` per topic, with the leg angles' signs
     applied per column and the times converted to nanoseconds in one call. The logged
     values are the readouts' to the bit; what a sample costs in the step loop is a handful
@@ -240,6 +241,16 @@ class Sampler:
         self._applied_rows = views([c for c, _, _ in applied])
         self._state_gathers = [(src, idx) for _, src, idx in state]
         self._applied_gathers = [(src, idx) for _, src, idx in applied]
+        # where each copy of a sample goes (for the compiled step loop, musclerun.steploop)
+        self.ctrl_columns, self.length_columns = ctrl_cols, length_cols
+        self.state_gathers = [(c.start, src, idx) for c, src, idx in state]
+        self.applied_gathers = [(c.start, src, idx) for c, src, idx in applied]
+        self.reads_only_gathers = not (self._state_reads or self._applied_reads)
+
+    @property
+    def full(self) -> bool:
+        """Every row is filled: :meth:`flush` before the next sample."""
+        return self.n == self.batch
 
     def capture(self, time_s: float, length: FloatArray) -> None:
         """The state before the step: neurons, muscle lengths and targets, joints, torso."""
@@ -255,15 +266,13 @@ class Sampler:
 
     def write(self) -> None:
         """What MuJoCo applied from the captured state (muscle and foot forces); the row
-        is complete."""
+        is complete. The caller flushes when the rows are :attr:`full`."""
         r = self.n
         for view, (source, index) in zip(self._applied_rows[r], self._applied_gathers, strict=True):
             view[:] = source[index]
         for cols, read in self._applied_reads:
             self.rows[r, cols] = read()
         self.n = r + 1
-        if self.n == self.batch:
-            self.flush()
 
     def flush(self) -> None:
         """Hands the complete rows to the writer (one block per topic)."""

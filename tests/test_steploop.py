@@ -1,0 +1,165 @@
+"""The compiled step loop gives the Python loop's log, byte for byte (musclerun.steploop)."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from musclerun import steploop
+from musclerun.config import load_experiment
+from musclerun.errors import MusclerunError, SimulationUnstable
+from musclerun.events import Schedule
+from musclerun.expand import resolve
+from musclerun.simulate import simulate
+
+ROOT = Path(__file__).resolve().parents[1]
+EXP = ROOT / "experiments"
+
+EVENTS = [
+    "environment.terrain={kind: rough, amplitude_m: 0.004, wavelength_m: 0.05}",
+    "environment.payload_kg=0.1",
+    "environment.pushes=[{time_s: 0.733, impulse_N_s: [0, 0.2, 0], duration_s: 0.1},"
+    " {time_s: 1.5, impulse_N_s: [0.3, 0, 0.1], duration_s: 0.05}]",
+    "environment.damage=[{leg: R2, time_s: 1.01, kind: amputate},"
+    " {leg: L1, time_s: 1.7, kind: paralyse}]",
+]
+CASES = {
+    "hexapod": ("hexapod_tripod.yaml", ["duration_s=2"]),
+    # control and log at every physics step
+    "every_step": (
+        "hexapod_tripod.yaml",
+        ["duration_s=0.6", "control_period_s=0.002", "log.rate_hz=500"],
+    ),
+    "events": ("hexapod_tripod.yaml", ["duration_s=2", *EVENTS]),
+    # chunks of 30 s: the sampler's and the scene's rows fill up between two chunk ends
+    "full_rows": (
+        "hexapod_tripod.yaml",
+        ["duration_s=4", "log.flush_interval_s=30", "log.scene_rate_hz=100"],
+    ),
+    "quadruped": ("quadruped_trot.yaml", ["duration_s=2"]),
+    "arm": ("arm.yaml", ["duration_s=2"]),
+    "single_leg": ("single_leg.yaml", ["duration_s=2"]),
+}
+
+
+def _needs_compiled() -> None:
+    why = steploop.compiled_status()
+    if why:
+        pytest.skip(f"the compiled step loop is not available here: {why}")
+
+
+def _log(tmp_path: Path, name: str, mode: str, exp: str, sets: list[str]) -> tuple[Path, object]:
+    os.environ[steploop.MODE_ENV] = mode
+    try:
+        path = EXP / exp
+        out = tmp_path / f"{name}.{mode}.mcap"
+        try:
+            result = simulate(resolve(load_experiment(path, sets), path), out)
+        except SimulationUnstable as e:
+            result = str(e)
+        return out, result
+    finally:
+        del os.environ[steploop.MODE_ENV]
+
+
+@pytest.mark.parametrize("case", list(CASES))
+def test_compiled_loop_writes_the_python_loops_log(tmp_path: Path, case: str) -> None:
+    _needs_compiled()
+    exp, sets = CASES[case]
+    py, py_result = _log(tmp_path, case, "python", exp, sets)
+    c, c_result = _log(tmp_path, case, "compiled", exp, sets)
+    assert py.read_bytes() == c.read_bytes()
+    assert getattr(py_result, "steps", None) == getattr(c_result, "steps", None)
+
+
+def test_an_unstable_run_stops_at_the_same_check_with_the_same_message(tmp_path: Path) -> None:
+    _needs_compiled()
+    sets = [
+        "duration_s=1",
+        "timestep_s=0.01",
+        "control_period_s=0.01",
+        "muscle.K_s_N=1e6",
+        "muscle.gamma_N_s_per_m=0",
+        "muscle.F_max_N=1e6",
+    ]
+    py, py_msg = _log(tmp_path, "unstable", "python", "hexapod_tripod.yaml", sets)
+    c, c_msg = _log(tmp_path, "unstable", "compiled", "hexapod_tripod.yaml", sets)
+    assert isinstance(py_msg, str) and "became unstable at t = " in py_msg
+    assert "mjWARN_BADQACC" in py_msg  # MuJoCo's warning reached its Python handler
+    assert c_msg == py_msg
+    assert py.read_bytes() == c.read_bytes()
+
+
+def test_without_a_log_both_loops_end_in_the_same_state() -> None:
+    _needs_compiled()
+    path = EXP / "hexapod_tripod.yaml"
+    qpos = {}
+    for mode in ("python", "compiled"):
+        os.environ[steploop.MODE_ENV] = mode
+        try:
+            run = resolve(load_experiment(path, ["duration_s=1"]), path)
+            result = simulate(run, None, log_enabled=False)
+        finally:
+            del os.environ[steploop.MODE_ENV]
+        assert result.steps == 500
+        qpos[mode] = np.array(run.body.data.qpos)
+    assert qpos["python"].tobytes() == qpos["compiled"].tobytes()
+
+
+def test_obstacle_readouts_run_the_python_loop(tmp_path: Path) -> None:
+    """/obstacles is read in Python: auto takes the Python loop, compiled is refused."""
+    path = EXP / "hexapod_tripod.yaml"
+    sets = [
+        "duration_s=0.2",
+        "environment.obstacles=[{kind: box, distance_m: 0.3, size_m: [0.05, 0.3, 0.03]}]",
+    ]
+    run = resolve(load_experiment(path, sets), path)
+    assert simulate(run, tmp_path / "auto.mcap").status == "completed"
+    os.environ[steploop.MODE_ENV] = "compiled"
+    try:
+        with pytest.raises(MusclerunError, match="not a gather"):
+            simulate(resolve(load_experiment(path, sets), path), tmp_path / "c.mcap")
+    finally:
+        del os.environ[steploop.MODE_ENV]
+
+
+def test_an_unknown_loop_mode_names_the_valid_ones(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv(steploop.MODE_ENV, "fast")
+    with pytest.raises(MusclerunError, match="valid values are auto, python, compiled"):
+        steploop.mode()
+
+
+def test_next_change_is_the_next_period_at_which_apply_acts() -> None:
+    """Schedule.next_change against apply() itself, period by period."""
+    path = EXP / "hexapod_tripod.yaml"
+    dt = 0.01
+    run = resolve(load_experiment(path, ["duration_s=3", *EVENTS]), path)
+    schedule = Schedule.of(run.experiment.environment, run.body, dt, "test")
+
+    def state() -> tuple[tuple[bool, bool], ...]:
+        return tuple((e.started, e.ended) for e in schedule.events)
+
+    changes = []
+    for k in range(300):
+        before = state()
+        schedule.apply(k, k * dt)
+        if state() != before:
+            changes.append(k)
+    schedule.restore()
+    assert len(changes) == 6  # four starts, two push ends
+    predicted = []
+    k = 0
+    schedule.apply(0, 0.0)
+    while True:
+        nxt = schedule.next_change(k)
+        if nxt is None:
+            break
+        for j in range(k + 1, nxt + 1):
+            schedule.apply(j, j * dt)
+        predicted.append(nxt)
+        k = nxt
+    schedule.restore()
+    assert predicted == changes
