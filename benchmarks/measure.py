@@ -121,10 +121,10 @@ def replay_steps_per_s(sets: list[str], log: Path) -> float:
 
 
 def has_step_loops() -> bool:
-    """Whether this tree has the compiled and the Python step loop (musclerun.steploop)."""
-    import importlib.util
+    """Whether this tree has the compiled and the Python step loop (musclerun.steploop).
 
-    return importlib.util.find_spec("musclerun.steploop") is not None
+    Looked up as a file of the tree: an import would find the installed tree's module."""
+    return (tree() / "musclerun" / "steploop.py").exists()
 
 
 @contextmanager
