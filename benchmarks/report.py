@@ -631,7 +631,8 @@ def speed_block(bench: dict[str, Any]) -> str:
             if name in ("events", "other") or not pair:
                 continue
             cells = [
-                "n/a" if pair.get(k) is None else f"{pair[k]:.1f}" for k in ("before", "after")
+                "n/a" if pair.get(k) is None else f"{round(pair[k], 1) + 0.0:.1f}"  # no "-0.0"
+                for k in ("before", "after")
             ]
             lines.append(f"| {name} | {cells[0]} | {cells[1]} |")
     comp = [
