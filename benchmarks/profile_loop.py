@@ -50,7 +50,7 @@ def piece(key: Key) -> str | None:
     if module == "simulate.py":
         if name == "simulate":
             return "loop"
-        if name in ("_instability", "_capture_mujoco_warnings"):
+        if name in ("_instability", "_capture_mujoco_warnings"):  # the former: 7e477d0
             return "checks"
         if name in ("_open_log", "stream_specs"):
             return "setup"
@@ -85,7 +85,7 @@ def piece(key: Key) -> str | None:
     if module == "events.py":
         return "events"
     if module == "steploop.py":
-        return "checks" if name == "unstable" else "loop"
+        return "checks" if name == "instability" else "loop"
     if module in ("provenance.py", "expand.py", "config.py", "world.py"):
         return "setup"
     return None

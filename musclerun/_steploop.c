@@ -233,7 +233,7 @@ static void gather_into(double *row, const gather_t *g, Py_ssize_t count) {
     }
 }
 
-/* simulate._instability's test without its text: a MuJoCo warning, or NaN/Inf in qacc,
+/* steploop.instability's test without its text: a MuJoCo warning, or NaN/Inf in qacc,
    x or b */
 static int unstable(const plan_t *p) {
     long warnings = 0;

@@ -27,7 +27,6 @@ import mujoco
 import numpy as np
 
 import musclerun
-from musclerun.body import Body
 from musclerun.errors import SimulationUnstable
 from musclerun.events import EVENTS_RECORD, Schedule
 from musclerun.expand import ResolvedRun
@@ -36,7 +35,7 @@ from musclerun.neuron import NeuronController
 from musclerun.provenance import EXPERIMENT_RECORD, attachments, experiment_record
 from musclerun.record import LogWriter
 from musclerun.scene import SceneRecorder, open_scene
-from musclerun.steploop import Loop, periods
+from musclerun.steploop import Loop, instability, periods
 from musclerun.streams import Sampler, stream_specs
 
 ENVIRONMENT_RECORD = "musclerun.environment"  # the environment as run, and what was built
@@ -168,7 +167,7 @@ def simulate(
                 if writer is not None and k % flush_every == 0:
                     _end_chunk(writer, sampler, scene)
                 if bad:
-                    problem = _instability(body, ctrl)
+                    problem = instability(body, ctrl)
                     status = "unstable"
                     detail = f": {mj_warnings[0]}" if mj_warnings else ""
                     message = (
@@ -259,14 +258,3 @@ def _capture_mujoco_warnings() -> Iterator[list[str]]:
         yield texts
     finally:
         mujoco.set_mju_user_warning(previous)
-
-
-def _instability(body: Body, ctrl: NeuronController) -> str:
-    """A description of a numerical problem, or '' when the state is finite and warning-free."""
-    if body.warning_count():
-        warns = body.warnings()
-        return "MuJoCo warning " + ", ".join(f"{k} x{v}" for k, v in warns.items())
-    d = body.data
-    if not (np.isfinite(d.qacc).all() and np.isfinite(ctrl.x).all() and np.isfinite(ctrl.b).all()):
-        return "NaN or Inf in the state"
-    return ""

@@ -112,20 +112,21 @@ class PythonPeriods:
                 sampler.write()  # with the forces MuJoCo applied from that state
             if substeps > 1:
                 mujoco.mj_step(m, d, substeps - 1)  # the rest of the period, in C
-            if (k % check_every == 0 or k == last) and unstable(body, ctrl):
+            if (k % check_every == 0 or k == last) and instability(body, ctrl):
                 return k + 1, True
         return k1, False
 
 
-def unstable(body: Body, ctrl: NeuronController) -> bool:
-    """A MuJoCo warning so far, or NaN/Inf in qacc, x or b (the compiled loop's test too)."""
+def instability(body: Body, ctrl: NeuronController) -> str:
+    """A description of a numerical problem (a MuJoCo warning so far, or NaN/Inf in qacc, x
+    or b), '' when there is none. ``_steploop.c``'s ``unstable()`` makes the same test."""
     if body.warning_count():
-        return True
-    return not (
-        np.isfinite(body.data.qacc).all()
-        and np.isfinite(ctrl.x).all()
-        and np.isfinite(ctrl.b).all()
-    )
+        warns = body.warnings()
+        return "MuJoCo warning " + ", ".join(f"{k} x{v}" for k, v in warns.items())
+    d = body.data
+    if not (np.isfinite(d.qacc).all() and np.isfinite(ctrl.x).all() and np.isfinite(ctrl.b).all()):
+        return "NaN or Inf in the state"
+    return ""
 
 
 class CompiledPeriods:
@@ -198,7 +199,6 @@ class CompiledPeriods:
         loop_counts = (loop.substeps, loop.log_every, loop.check_every, loop.n_control)
         md = (body.model._address, body.data._address)
         self._plan = module.prepare(fns, md, tuple(addrs), objs, loop_counts, smp, sc, keep)
-        self._ctrl = ctrl
 
     def run(self, k0: int, k1: int) -> tuple[int, bool]:
         lp = self.loop

@@ -236,8 +236,8 @@ MUTATIONS: tuple[Mutation, ...] = (
     M(
         "instability-unchecked",
         "musclerun/simulate.py",
-        "problem = _instability(body, ctrl)",
-        'problem = ""',
+        "                if bad:\n",
+        "                if False:\n",
         "NaN and MuJoCo warnings never stop a run",
     ),
     # ------------------------------------------------------------ gait metrics
