@@ -19,7 +19,9 @@ Kinds:
   offline by ``LogWriter`` with each compression).
 - ``precision``: what float32 would do to each logged field and to the analysis metrics.
 - ``sweep``: wall time of ``run_sweep`` of 16 hexapod runs (log and analysis included) on
-  a process pool or Dask local, twice in one process (the first starts the workers).
+  a process pool or Dask local, twice in one process: the first starts the workers (the
+  fork server, or the Dask cluster); the second finds them running (Dask: a cluster
+  started before and warmed up by one sweep, given by its address).
 - ``log``: write the 60 s hexapod log that ``musclerun analyze`` is timed on.
 - ``tanh``: how often numpy's tanh and the C library's differ (why the compiled step loop
   calls numpy's).
@@ -414,13 +416,29 @@ def sweep(workers: int, dask: str | None, duration_s: float, runs: int) -> dict[
     study_file = tree() / "experiments" / "study_hexapod_coupling.yaml"
     study = expand_study(study_file, [f"duration_s={duration_s:g}"])
     study = dataclasses.replace(study, runs=study.runs[:runs])
-    walls = []
-    for _ in range(2):  # the first starts the fork server / the Dask cluster
+
+    def wall(address: str | None) -> float:
         with tempfile.TemporaryDirectory() as tmp:
-            result = run_sweep(study, Path(tmp), workers=workers, dask=dask, resume=False)
+            result = run_sweep(study, Path(tmp), workers=workers, dask=address, resume=False)
             if not result.ok:
                 raise SystemExit(f"sweep failed: {result.counts}")
-            walls.append(result.wall_time_s)
+            return result.wall_time_s
+
+    if dask != "local":  # the first starts the fork server; the second finds it running
+        walls = [wall(dask), wall(dask)]
+    else:  # the first starts its own cluster, as `musclerun sweep --dask local` does; the
+        # second runs on a cluster started here and warmed up by one sweep (as a study's
+        # sweeps and a search's generations share a cluster given by its address)
+        from dask.distributed import LocalCluster
+
+        for name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+            os.environ.setdefault(name, "1")  # as the sweep's own cluster
+        walls = [wall("local")]
+        with LocalCluster(
+            n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
+        ) as cluster:
+            wall(cluster.scheduler_address)
+            walls.append(wall(cluster.scheduler_address))
     return {
         "runs": len(study.runs),
         "duration_s": duration_s,

@@ -264,7 +264,8 @@ class Report:
             "",
             "'fresh': the first sweep in a new process (starting the fork server or the Dask",
             "cluster included, as a fresh `musclerun sweep` pays it); 'again': the second sweep of",
-            "that process. Physics-only rate of one core: 60 s / (steps of one run / replay",
+            "that process (Dask: on a cluster already running, warmed up by one sweep, given by",
+            "its address). Physics-only rate of one core: 60 s / (steps of one run / replay",
             "steps/s), the median over both trees' measurements (the same MuJoCo physics: one",
             "reference for both ratios, so that a noisy replay does not move a tree's ratio).",
             "",
@@ -567,9 +568,15 @@ README_ROWS = (
     ),
     (
         "Dask local, 2 workers, again / (2 x physics-only)",
-        "the same sweep on Dask `local`, 2 workers / (2 x physics-only rate of a core)",
+        "the same sweep on a running Dask `local` cluster, 2 workers / (2 x physics-only)",
         2,
         ">= 0.80",
+    ),
+    (
+        "Dask local, 2 workers, fresh / (2 x physics-only)",
+        "the same with the cluster's start (`musclerun sweep --dask local`) / (2 x physics-only)",
+        2,
+        "",
     ),
     (
         "physics only, 2 processes at once / (2 x one core)",

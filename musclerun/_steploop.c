@@ -9,7 +9,9 @@
    numpy's element by element (one IEEE operation per numpy call, in the same order; this
    file is compiled with -ffp-contract=off so that no multiply and add are fused), and the
    two operations whose rounding is a library's (tanh and the matrix-vector product) are
-   numpy's own ufuncs, called with the controller's arrays.
+   numpy's own: the float64 inner loops of the ufuncs np.tanh and np.matmul, called with
+   the arguments a ufunc call passes them (steploop.py checks once per process that they
+   give the ufunc calls' bits). So a segment of periods runs without the GIL.
 
    MuJoCo is called through the function pointers of the library the mujoco package
    loaded; only struct fields of the header this file was compiled with are read, and
@@ -31,6 +33,75 @@ _Static_assert(sizeof(void *) == sizeof(unsigned long long), "64-bit pointers");
 typedef void (*step_fn)(const mjModel *, mjData *);
 typedef void (*error_fn)(const char *);
 
+/* numpy's inner loop of a ufunc (PyUFuncGenericFunction) */
+typedef void (*ufunc_loop)(char **args, const Py_ssize_t *dimensions, const Py_ssize_t *steps,
+                           void *data);
+
+/* The head of numpy's PyUFuncObject (numpy/ufuncobject.h; these fields are the same in
+   numpy 1.x and 2.x): the loops, one per type signature in `types`. */
+typedef struct {
+    PyObject_HEAD
+    int nin, nout, nargs;
+    int identity;
+    ufunc_loop *functions;
+    void **data;
+    int ntypes;
+    int reserved1;
+    const char *name;
+    const char *types;
+} ufunc_head_t;
+
+enum { NUMPY_DOUBLE = 12 }; /* NPY_DOUBLE */
+
+typedef struct {
+    ufunc_loop fn;
+    void *data;
+} loop_t;
+
+/* The loop of `ufunc` (a numpy ufunc of `nargs` arguments) whose arguments are all
+   float64; -1 with a Python error when there is none. */
+static int double_loop(PyObject *ufunc, int nargs, loop_t *out) {
+    if (strcmp(Py_TYPE(ufunc)->tp_name, "numpy.ufunc") != 0) {
+        PyErr_SetString(PyExc_TypeError, "not a numpy ufunc");
+        return -1;
+    }
+    const ufunc_head_t *u = (const ufunc_head_t *)ufunc;
+    if (u->nargs != nargs || u->functions == NULL || u->types == NULL) {
+        PyErr_Format(PyExc_ValueError, "ufunc %s: unexpected arguments", u->name);
+        return -1;
+    }
+    for (int i = 0; i < u->ntypes; i++) {
+        const char *t = u->types + (size_t)i * (size_t)nargs;
+        int all = 1;
+        for (int j = 0; j < nargs; j++) all &= t[j] == NUMPY_DOUBLE;
+        if (all && u->functions[i] != NULL) {
+            out->fn = u->functions[i];
+            out->data = u->data != NULL ? u->data[i] : NULL;
+            return 0;
+        }
+    }
+    PyErr_Format(PyExc_ValueError, "ufunc %s has no float64 loop", u->name);
+    return -1;
+}
+
+/* np.tanh(a, out=a) on n contiguous float64: the arguments the ufunc call passes */
+static void tanh_inplace(const loop_t *tanh, double *a, Py_ssize_t n) {
+    char *args[2] = {(char *)a, (char *)a};
+    Py_ssize_t dims[1] = {n};
+    Py_ssize_t steps[2] = {sizeof(double), sizeof(double)};
+    tanh->fn(args, dims, steps, tanh->data);
+}
+
+/* np.matmul(M, v, out=o), M (n, n) with byte strides s0, s1, v and o contiguous (n,):
+   the gufunc's loop with the outer count 1 and the missing column dimension of size 1 */
+static void matvec(const loop_t *matmul, const double *M, Py_ssize_t s0, Py_ssize_t s1,
+                   const double *v, double *o, Py_ssize_t n) {
+    char *args[3] = {(char *)M, (char *)v, (char *)o};
+    Py_ssize_t dims[4] = {1, n, n, 1};
+    Py_ssize_t steps[9] = {0, 0, 0, s0, s1, sizeof(double), 0, sizeof(double), 0};
+    matmul->fn(args, dims, steps, matmul->data);
+}
+
 typedef struct {
     Py_ssize_t col;      /* first column of the copy in a sample row */
     const double *src;   /* MjData array */
@@ -49,7 +120,9 @@ typedef struct {
     const double *w_s, *w_y, *y_b, *decay, *db_gain, *half_a, *inv_span, *s_min;
     double *u, *tmp, *length;
     const intptr_t *tendon, *actuator;
-    PyObject *tanh, *matmul, *tmp_obj, *y_obj, *target_obj, *mix_obj;
+    const double *mix; /* (n, n), byte strides mix_s0, mix_s1 */
+    Py_ssize_t mix_s0, mix_s1;
+    loop_t tanh, matmul;
     /* loop */
     long substeps, log_every, check_every, n_control;
     /* sampler: rows (batch, width) and times (batch,); rows == NULL without a log */
@@ -105,7 +178,7 @@ static int gathers(PyObject *seq, gather_t **out, Py_ssize_t *count) {
     return 0;
 }
 
-/* prepare(fns, md, ctrl_addrs, ctrl_objs, loop, sampler, scene, keep) -> capsule */
+/* prepare(fns, md, ctrl_addrs, ufuncs, loop, sampler, scene, keep) -> capsule */
 static PyObject *prepare(PyObject *self, PyObject *args) {
     PyObject *fns, *md, *ca, *co, *loop, *smp, *sc, *keep;
     if (!PyArg_ParseTuple(args, "O!O!O!O!O!O!O!O", &PyTuple_Type, &fns, &PyTuple_Type, &md,
@@ -127,8 +200,8 @@ static PyObject *prepare(PyObject *self, PyObject *args) {
     p->user_error = (error_fn *)addr(fns, 3);
     p->m = (const mjModel *)addr(md, 0);
     p->d = (mjData *)addr(md, 1);
-    if (PyTuple_GET_SIZE(ca) != 19 || PyTuple_GET_SIZE(co) != 6) {
-        PyErr_SetString(PyExc_ValueError, "controller: 19 addresses and 6 objects");
+    if (PyTuple_GET_SIZE(ca) != 22 || PyTuple_GET_SIZE(co) != 2) {
+        PyErr_SetString(PyExc_ValueError, "controller: 22 addresses and 2 ufuncs");
         goto fail;
     }
     p->n = PyLong_AsSsize_t(PyTuple_GET_ITEM(ca, 0));
@@ -139,12 +212,12 @@ static PyObject *prepare(PyObject *self, PyObject *args) {
     for (int i = 0; i < 16; i++) *dst[i] = (double *)addr(ca, i + 1);
     p->tendon = (const intptr_t *)addr(ca, 17);
     p->actuator = (const intptr_t *)addr(ca, 18);
-    p->tanh = PyTuple_GET_ITEM(co, 0);
-    p->matmul = PyTuple_GET_ITEM(co, 1);
-    p->tmp_obj = PyTuple_GET_ITEM(co, 2);
-    p->y_obj = PyTuple_GET_ITEM(co, 3);
-    p->target_obj = PyTuple_GET_ITEM(co, 4);
-    p->mix_obj = PyTuple_GET_ITEM(co, 5);
+    p->mix = (const double *)addr(ca, 19);
+    p->mix_s0 = PyLong_AsSsize_t(PyTuple_GET_ITEM(ca, 20));
+    p->mix_s1 = PyLong_AsSsize_t(PyTuple_GET_ITEM(ca, 21));
+    if (double_loop(PyTuple_GET_ITEM(co, 0), 2, &p->tanh) < 0 ||
+        double_loop(PyTuple_GET_ITEM(co, 1), 3, &p->matmul) < 0)
+        goto fail;
     if (!PyArg_ParseTuple(loop, "llll", &p->substeps, &p->log_every, &p->check_every,
                           &p->n_control))
         goto fail;
@@ -189,7 +262,7 @@ static void install_error_handler(error_fn *user_error) {
 }
 
 /* The neuron step of NeuronController.step, operation by operation. */
-static int neuron_step(plan_t *p) {
+static void neuron_step(plan_t *p) {
     const Py_ssize_t n = p->n;
     double *x = p->x, *b = p->b, *y = p->y, *u = p->u, *tmp = p->tmp;
     for (Py_ssize_t i = 0; i < n; i++) {
@@ -208,20 +281,13 @@ static int neuron_step(plan_t *p) {
         tmp[i] = x[i] - b[i];
         tmp[i] *= p->half_a[i];
     }
-    PyObject *targs[2] = {p->tmp_obj, p->tmp_obj};
-    PyObject *r = PyObject_Vectorcall(p->tanh, targs, 2, NULL); /* np.tanh(tmp, out=tmp) */
-    if (r == NULL) return -1;
-    Py_DECREF(r);
+    tanh_inplace(&p->tanh, tmp, n); /* np.tanh(tmp, out=tmp) */
     for (Py_ssize_t i = 0; i < n; i++) {
         tmp[i] += 1.0;
         y[i] = tmp[i] * 0.5;
     }
-    PyObject *margs[3] = {p->mix_obj, p->y_obj, p->target_obj};
-    r = PyObject_Vectorcall(p->matmul, margs, 3, NULL); /* np.matmul(mix_span, y, out=target) */
-    if (r == NULL) return -1;
-    Py_DECREF(r);
+    matvec(&p->matmul, p->mix, p->mix_s0, p->mix_s1, y, p->target, n); /* mix_span @ y */
     for (Py_ssize_t i = 0; i < n; i++) p->target[i] += p->s_min[i];
-    return 0;
 }
 
 static void gather_into(double *row, const gather_t *g, Py_ssize_t count) {
@@ -265,8 +331,8 @@ static PyObject *run(PyObject *self, PyObject *args) {
     volatile long k = k0;
     volatile Py_ssize_t rows = r, scene = s;
     volatile int bad = 0;
-    /* MuJoCo runs without the GIL (another thread, such as the log's chunk writer, may run
-       meanwhile); the neuron step takes it back for numpy's two ufuncs */
+    /* the whole segment runs without the GIL (another thread, such as the log's chunk
+       writer, runs meanwhile) */
     PyThreadState *volatile released = NULL;
     install_error_handler(p->user_error);
     if (setjmp(error_jump)) {
@@ -276,8 +342,8 @@ static PyObject *run(PyObject *self, PyObject *args) {
         return NULL;
     }
     in_run = 1;
+    released = PyEval_SaveThread();
     for (; k < k1; k++) {
-        released = PyEval_SaveThread();
         p->step1(m, d);
         if (p->sc_t != NULL && k % p->scene_every == 0) {
             Py_ssize_t i = scene;
@@ -288,13 +354,7 @@ static PyObject *run(PyObject *self, PyObject *args) {
             scene = i + 1;
         }
         for (Py_ssize_t i = 0; i < p->n; i++) p->length[i] = d->ten_length[p->tendon[i]];
-        PyEval_RestoreThread(released);
-        released = NULL;
-        if (neuron_step(p) < 0) {
-            in_run = 0;
-            return NULL;
-        }
-        released = PyEval_SaveThread();
+        neuron_step(p);
         for (Py_ssize_t i = 0; i < p->n; i++) d->ctrl[p->actuator[i]] = p->target[i];
         const int log_now = p->rows != NULL && k % p->log_every == 0;
         double *row = p->rows + rows * p->width;
@@ -311,20 +371,38 @@ static PyObject *run(PyObject *self, PyObject *args) {
         }
         for (long j = 1; j < p->substeps; j++) p->step(m, d);
         const int check = k % p->check_every == 0 || k == p->n_control - 1;
-        PyEval_RestoreThread(released);
-        released = NULL;
         if (check && unstable(p)) {
             bad = 1;
             k++;
             break;
         }
     }
+    PyEval_RestoreThread(released);
+    released = NULL;
     in_run = 0;
     return Py_BuildValue("lnni", (long)k, (Py_ssize_t)rows, (Py_ssize_t)scene, (int)bad);
 }
 
+/* inner_ops(tanh, matmul, a, n, M, s0, s1, v, o): np.tanh(a, out=a) and
+   np.matmul(M, v, out=o) through the inner loops the plans call (addresses of float64
+   arrays; a, v, o contiguous (n,), M (n, n) with byte strides s0, s1), for steploop.py's
+   check that they give the ufunc calls' bits */
+static PyObject *inner_ops(PyObject *self, PyObject *args) {
+    PyObject *tanh_u, *matmul_u;
+    unsigned long long a, M, v, o;
+    Py_ssize_t n, s0, s1;
+    if (!PyArg_ParseTuple(args, "OOKnKnnKK", &tanh_u, &matmul_u, &a, &n, &M, &s0, &s1, &v, &o))
+        return NULL;
+    loop_t tanh, matmul;
+    if (double_loop(tanh_u, 2, &tanh) < 0 || double_loop(matmul_u, 3, &matmul) < 0) return NULL;
+    tanh_inplace(&tanh, (double *)a, n);
+    matvec(&matmul, (const double *)M, s0, s1, (const double *)v, (double *)o, n);
+    Py_RETURN_NONE;
+}
+
 static PyMethodDef methods[] = {
     {"prepare", prepare, METH_VARARGS, "A plan of the step loop for run()."},
+    {"inner_ops", inner_ops, METH_VARARGS, "numpy's tanh and matmul inner loops, once."},
     {"run", run, METH_VARARGS, "Control periods k0 .. k1 - 1 of a plan."},
     {NULL, NULL, 0, NULL},
 };

@@ -1119,10 +1119,12 @@ class LogWriter:
         crc = zlib.crc32(footer, zlib.crc32(summary))
         return summary + footer + struct.pack("<I", crc) + _MAGIC
 
-    def close(self) -> None:
+    def close(self, *, sync: bool = True) -> None:
         """Finishes the file (last chunk, summary, indexes, footer), syncs and closes it.
 
-        Calling it again does nothing.
+        ``sync=False`` leaves the fsync to the caller, who may overlap it with other work
+        (a sweep's run syncs its log while it analyses it); the file is complete either
+        way. Calling it again does nothing.
         """
         f = self._file
         if f is None:
@@ -1137,7 +1139,8 @@ class LogWriter:
             self._emit(_serialize(DataEnd(data_section_crc=0)))  # 0: not computed
             self._emit(self._summary_and_footer())
             f.flush()
-            os.fsync(f.fileno())
+            if sync:
+                os.fsync(f.fileno())
             self._size_at_close = self._pos
         finally:
             if self._worker is not None:

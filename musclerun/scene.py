@@ -33,6 +33,7 @@ the standard protobuf decoder reads what the message objects would hold.
 
 from __future__ import annotations
 
+import functools
 from typing import Any
 
 import mujoco
@@ -301,15 +302,18 @@ def _field(number: int, payload: bytes) -> bytes:
     return _varint(number << 3 | 2) + _varint(len(payload)) + payload
 
 
+@functools.lru_cache(maxsize=4096)
+def _stamp_field(tag: bytes, value: int) -> bytes:
+    """One field of a Timestamp: ``tag`` and the varint of ``value``; empty for 0."""
+    return tag + _varint(value) if value else b""
+
+
 def _timestamp(t_ns: int) -> bytes:
-    """``google.protobuf.Timestamp`` payload (zero fields omitted, as protobuf does)."""
+    """``google.protobuf.Timestamp`` payload (zero fields omitted, as protobuf does).
+
+    The fields are cached: a scene rate repeats the same nanoseconds every second."""
     seconds, nanos = divmod(t_ns, 1_000_000_000)
-    out = b""
-    if seconds:
-        out += b"\x08" + _varint(seconds)
-    if nanos:
-        out += b"\x10" + _varint(nanos)
-    return out
+    return _stamp_field(b"\x08", seconds) + _stamp_field(b"\x10", nanos)
 
 
 # Vector3 (x=1, y=2, z=3) and Quaternion (x=1, y=2, z=3, w=4) with every double present

@@ -112,8 +112,12 @@ def simulate(
     *,
     progress: Callable[[float], None] | None = None,
     log_enabled: bool | None = None,
+    sync_log: bool = True,
 ) -> RunResult:
     """Run one resolved experiment; write its MCAP log unless logging is off.
+
+    ``sync_log=False``: the finished log is not fsynced (the caller syncs it, overlapped
+    with other work, or removes it).
 
     ``progress`` is called with the simulated time [s] about a hundred times per run.
     SIGINT/SIGTERM stop the run cleanly (status "interrupted", the log is finished).
@@ -202,7 +206,7 @@ def simulate(
                     "steps": str(steps),
                 },
             )
-            writer.close()
+            writer.close(sync=sync_log)
             nbytes = path.stat().st_size if path is not None else 0
         schedule.restore()  # the model as resolved, for another simulate() of this run
     if progress is not None:

@@ -16,12 +16,15 @@ Two implementations do this:
 - :class:`CompiledPeriods`: ``musclerun/_steploop.c``, built when musclerun is installed
   with a C compiler. It calls MuJoCo's C functions on the same ``mjModel``/``mjData``, does
   the neuron step's arithmetic in C operation by operation as numpy does it (IEEE, no fused
-  multiply-add), and calls numpy's own ``tanh`` and ``matmul`` for the two operations whose
-  rounding belongs to a library. Every logged value and every byte of the log is the Python
+  multiply-add), and calls numpy's own float64 inner loops of ``tanh`` and ``matmul`` for
+  the two operations whose rounding belongs to a library, with the arguments a ufunc call
+  passes them; so a segment runs without the GIL, and the log's chunk writer runs on
+  another core meanwhile. Every logged value and every byte of the log is the Python
   loop's (``tests/test_steploop.py``).
 
 The compiled loop is used where it applies: the extension is built, its MuJoCo header is
-the loaded library's version, and every logged readout is a gather
+the loaded library's version, numpy's inner loops give the ufunc calls' bits (checked once
+per process), and every logged readout is a gather
 (:attr:`musclerun.streams.Sampler.reads_only_gathers`; obstacle and geom-contact readouts
 are Python). ``MUSCLERUN_STEP_LOOP=python`` forces the Python loop, ``compiled`` makes a
 run fail when the compiled loop cannot run it (for tests and benchmarks); ``auto`` (the
@@ -163,8 +166,9 @@ class CompiledPeriods:
         rows = [ctrl.x, ctrl.b, ctrl.y, ctrl.s_rel, ctrl.target]
         addrs = [n, *(at(r) for r in rows), *(at(v) for v in params_f)]
         addrs += [at(ctrl._u), at(ctrl._tmp), at(self._length), at(tendon), at(actuator)]
-        objs = (np.tanh, np.matmul, ctrl._tmp, ctrl.y, ctrl.target, ctrl._mix_span)
-        keep += [ctrl, body, objs]
+        mix = ctrl._mix_span  # target = mix @ y + s_min
+        addrs += [at(mix), *mix.strides]
+        keep += [ctrl, body, mix]
         fns = (
             _fn(library, "mj_step1"),
             _fn(library, "mj_step2"),
@@ -198,7 +202,8 @@ class CompiledPeriods:
             sc = (1, 0, 0, 0, 0, 0)
         loop_counts = (loop.substeps, loop.log_every, loop.check_every, loop.n_control)
         md = (body.model._address, body.data._address)
-        self._plan = module.prepare(fns, md, tuple(addrs), objs, loop_counts, smp, sc, keep)
+        ufuncs = (np.tanh, np.matmul)
+        self._plan = module.prepare(fns, md, tuple(addrs), ufuncs, loop_counts, smp, sc, keep)
 
     def run(self, k0: int, k1: int) -> tuple[int, bool]:
         lp = self.loop
@@ -252,7 +257,41 @@ def _compiled() -> tuple[Any, ctypes.CDLL | None, str]:
             None,
             f"built for MuJoCo {_steploop.MJVERSION_HEADER}, the library is {version}",
         )
+    why = _inner_loops_differ(_steploop)
+    if why:
+        return None, None, why
     return _steploop, library, ""
+
+
+def _inner_loops_differ(module: Any) -> str:
+    """'' when numpy's float64 inner loops of tanh and matmul, called as the compiled loop
+    calls them, give the bits of the ufunc calls (``np.tanh(a, out=a)``,
+    ``np.matmul(M, v, out=o)``) on test arrays of several sizes; else what differs."""
+    rng = np.random.default_rng(0)
+    for n in (1, 3, 8, 24, 37, 100):
+        a = rng.normal(scale=4.0, size=n)
+        m = np.ascontiguousarray(rng.normal(size=(n, n)))
+        v = rng.uniform(size=n)
+        a_loop, o_loop = a.copy(), np.empty(n)
+        try:
+            module.inner_ops(
+                np.tanh,
+                np.matmul,
+                a_loop.ctypes.data,
+                n,
+                m.ctypes.data,
+                *m.strides,
+                v.ctypes.data,
+                o_loop.ctypes.data,
+            )
+        except (TypeError, ValueError) as err:
+            return f"numpy's inner loops cannot be called: {err}"
+        a_ufunc, o_ufunc = a.copy(), np.empty(n)
+        np.tanh(a_ufunc, out=a_ufunc)
+        np.matmul(m, v, out=o_ufunc)
+        if a_loop.tobytes() != a_ufunc.tobytes() or o_loop.tobytes() != o_ufunc.tobytes():
+            return f"numpy's tanh or matmul inner loop differs from the ufunc call (n = {n})"
+    return ""
 
 
 def compiled_status() -> str:

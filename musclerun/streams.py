@@ -226,19 +226,8 @@ class Sampler:
         self.rows = np.zeros((self.batch, sum(sl.stop - sl.start for sl in columns.values())))
         self.times = np.zeros(self.batch)  # simulation time of each row [s]
         self.n = 0  # rows filled
-        # per row, a float64 memoryview of each copy's columns (slice assignment to a
-        # memoryview is the cheapest copy Python has)
-        flat = self.rows.reshape(-1).data  # a float64 memoryview of the rows
-        w = self.rows.shape[1]
-
-        def views(spans: Sequence[slice]) -> list[tuple[Any, ...]]:  # memoryviews
-            return [
-                tuple(flat[r * w + c.start : r * w + c.stop] for c in spans)
-                for r in range(self.batch)
-            ]
-
-        self._state_rows = views([ctrl_cols, length_cols] + [c for c, _, _ in state])
-        self._applied_rows = views([c for c, _, _ in applied])
+        self._state_spans = [ctrl_cols, length_cols] + [c for c, _, _ in state]
+        self._applied_spans = [c for c, _, _ in applied]
         self._state_gathers = [(src, idx) for _, src, idx in state]
         self._applied_gathers = [(src, idx) for _, src, idx in applied]
         # where each copy of a sample goes (for the compiled step loop, musclerun.steploop)
@@ -246,6 +235,26 @@ class Sampler:
         self.state_gathers = [(c.start, src, idx) for c, src, idx in state]
         self.applied_gathers = [(c.start, src, idx) for c, src, idx in applied]
         self.reads_only_gathers = not (self._state_reads or self._applied_reads)
+
+    def _views(self, spans: Sequence[slice]) -> list[tuple[Any, ...]]:
+        """Per row, a float64 memoryview of each span's columns (slice assignment to a
+        memoryview is the cheapest copy Python has)."""
+        flat = self.rows.reshape(-1).data  # a float64 memoryview of the rows
+        w = self.rows.shape[1]
+        return [
+            tuple(flat[r * w + c.start : r * w + c.stop] for c in spans) for r in range(self.batch)
+        ]
+
+    @cached_property
+    def _state_rows(self) -> list[tuple[Any, ...]]:
+        """:meth:`capture`'s destinations (built on its first call: the compiled step loop
+        writes the rows itself)."""
+        return self._views(self._state_spans)
+
+    @cached_property
+    def _applied_rows(self) -> list[tuple[Any, ...]]:
+        """:meth:`write`'s destinations (built on its first call)."""
+        return self._views(self._applied_spans)
 
     @property
     def full(self) -> bool:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import ctypes
 import os
 from pathlib import Path
 
@@ -163,3 +164,24 @@ def test_next_change_is_the_next_period_at_which_apply_acts() -> None:
         k = nxt
     schedule.restore()
     assert predicted == changes
+
+
+class _OffByOneBit:
+    """The extension, except that its tanh inner loop's first value is one bit off."""
+
+    def __init__(self, module: object) -> None:
+        self._module = module
+
+    def inner_ops(self, tanh: object, matmul: object, a: int, n: int, *rest: object) -> None:
+        self._module.inner_ops(tanh, matmul, a, n, *rest)  # type: ignore[attr-defined]
+        first = np.frombuffer((ctypes.c_double * n).from_address(a), dtype=np.float64)
+        first[0] = np.nextafter(first[0], np.inf)
+
+
+def test_the_inner_loop_check_finds_a_differing_bit() -> None:
+    """numpy's inner loops, as the compiled loop calls them, give the ufunc calls' bits;
+    a loop one bit off is found (and the compiled loop would not be used)."""
+    _needs_compiled()
+    module = steploop._compiled()[0]
+    assert steploop._inner_loops_differ(module) == ""
+    assert "differs from the ufunc call" in steploop._inner_loops_differ(_OffByOneBit(module))

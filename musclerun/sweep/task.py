@@ -6,6 +6,7 @@ import hashlib
 import json
 import math
 import os
+import threading
 import time
 import warnings
 from collections.abc import Mapping
@@ -103,6 +104,7 @@ def run_task(task: Mapping[str, Any]) -> dict[str, Any]:
         "log": LOG_FILE,
     }
     t0 = time.perf_counter()
+    syncing: _Sync | None = None
     try:
         exp = Experiment.model_validate(task["experiment"])
         header = f"# run {task['run_id']} of the study {task['study']}\n"
@@ -113,7 +115,8 @@ def run_task(task: Mapping[str, Any]) -> dict[str, Any]:
         run.run_id = task["run_id"]
         run.overrides = dict(task["overrides"])
         try:
-            result = simulate(run, log_path, log_enabled=True)
+            # the log is synced below (in a thread, overlapping the analysis), or removed
+            result = simulate(run, log_path, log_enabled=True, sync_log=False)
             record["status"], record["error"] = result.status, result.message
             record["simulation"] = {
                 "steps": result.steps,
@@ -123,23 +126,62 @@ def run_task(task: Mapping[str, Any]) -> dict[str, Any]:
             }
         except SimulationUnstable as err:
             record["status"], record["error"] = "unstable", str(err)
+        drop_log = not task.get("keep_log", True)
+        if not (drop_log and record["status"] == "completed" and task["analyze"]):
+            syncing = _Sync(log_path)  # the log stays: its disk wait overlaps the analysis
         if record["status"] == "completed" and task["analyze"]:
             try:
                 record["metrics"] = _analyze(log_path, run_dir)
             except Exception as err:  # noqa: BLE001 - any analysis failure fails this run only
                 record["status"] = "failed"
                 record["error"] = f"analysis failed: {_one_line(err)}"
-            if record["status"] == "completed" and not task.get("keep_log", True):
+            if record["status"] == "completed" and drop_log:
                 log_path.unlink(missing_ok=True)
                 record["log"] = None
     except MusclerunError as err:
         record["status"], record["error"] = "failed", _one_line(err)
     except Exception as err:  # noqa: BLE001 - one failing run must not stop the sweep
         record["status"], record["error"] = "failed", f"{type(err).__name__}: {_one_line(err)}"
+    if record["log"] is not None:  # on disk before run.json says how the run ended
+        sync_error = (syncing or _Sync(log_path)).wait()
+        if sync_error is not None:
+            record["status"], record["error"] = "failed", f"cannot sync {log_path}: {sync_error}"
     record["wall_time_s"] = time.perf_counter() - t0
     record = _jsonable(record)
     _write_text_atomic(run_dir / RUN_FILE, json.dumps(record, indent=2, allow_nan=False) + "\n")
     return record
+
+
+class _Sync:
+    """fsync of a finished file in a thread: the disk wait overlaps the caller's work.
+
+    A missing file (the run failed before its log was opened) needs no sync."""
+
+    def __init__(self, path: Path) -> None:
+        self._path = path
+        self._error: str | None = None
+        self._thread = threading.Thread(target=self._sync, name="musclerun-sync", daemon=True)
+        self._thread.start()
+
+    def _sync(self) -> None:
+        try:
+            fd = os.open(self._path, os.O_RDONLY)
+        except FileNotFoundError:
+            return
+        except OSError as err:
+            self._error = _one_line(err)
+            return
+        try:
+            os.fsync(fd)
+        except OSError as err:
+            self._error = _one_line(err)
+        finally:
+            os.close(fd)
+
+    def wait(self) -> str | None:
+        """Waits for the sync; the error text, or None when the file is on disk."""
+        self._thread.join()
+        return self._error
 
 
 def _require_attractoring(run: Any) -> None:
