@@ -1,8 +1,11 @@
-"""The optional compiled step loop (musclerun/_steploop.c); everything else is in pyproject.toml.
+"""The optional compiled parts; everything else is in pyproject.toml.
 
-The extension is built against the headers of the mujoco package (a build requirement).
-Without a C compiler the build leaves it out and musclerun runs its Python step loop,
-which gives the same results (musclerun.steploop).
+- musclerun/_steploop.c, the step loop's control periods (musclerun.steploop), built
+  against the headers of the mujoco package (a build requirement);
+- musclerun/_tfencode.c, the /tf messages of the log's 3D scene (musclerun.scene).
+
+Without a C compiler the build leaves them out and musclerun runs its Python step loop
+and encoder, which give the same results.
 """
 
 import os
@@ -18,18 +21,22 @@ def _mujoco_include() -> list[str]:
     return [os.path.join(os.path.dirname(mujoco.__file__), "include")]
 
 
+# IEEE arithmetic exactly as written: no fused multiply-add, no fast math
+FLAGS = ["-O2", "-ffp-contract=off", "-fno-fast-math"]
 include = _mujoco_include()
-setup(
-    ext_modules=[
+extensions = [
+    Extension(
+        "musclerun._tfencode", ["musclerun/_tfencode.c"], extra_compile_args=FLAGS, optional=True
+    )
+]
+if include:
+    extensions.append(
         Extension(
             "musclerun._steploop",
             ["musclerun/_steploop.c"],
             include_dirs=include,
-            # IEEE arithmetic exactly as written: no fused multiply-add, no fast math
-            extra_compile_args=["-O2", "-ffp-contract=off", "-fno-fast-math"],
+            extra_compile_args=FLAGS,
             optional=True,
         )
-    ]
-    if include
-    else [],
-)
+    )
+setup(ext_modules=extensions)

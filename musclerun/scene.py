@@ -34,6 +34,7 @@ the standard protobuf decoder reads what the message objects would hold.
 from __future__ import annotations
 
 import functools
+import sys
 from typing import Any
 
 import mujoco
@@ -55,6 +56,11 @@ from google.protobuf.descriptor import FileDescriptor
 from google.protobuf.descriptor_pb2 import FileDescriptorSet
 
 from musclerun.record import LogWriter
+
+try:  # the /tf messages in C (setup.py builds it where a C compiler is found)
+    from musclerun import _tfencode  # type: ignore[attr-defined]
+except ImportError:  # pragma: no cover - an install without a compiler
+    _tfencode = None
 
 __all__ = [
     "FrameTransformsEncoder",
@@ -332,16 +338,19 @@ class FrameTransformsEncoder:
     translation, rotation, with every double present (0.0 is written where the protobuf
     library would leave the field out; decoders read the same message). The byte layout
     depends only on the length of the timestamp, so one template per length is built once;
-    a batch of messages then costs a few numpy calls and one copy per message.
+    a batch of messages then costs a few numpy calls and one copy per message. Where the
+    extension ``musclerun._tfencode`` is built, it writes the same bytes in C.
 
     Args:
         parents, children: frame names of the transforms, in message order.
+        compiled: use the extension where it is built (False: always the numpy encoder).
     """
 
-    def __init__(self, parents: list[str], children: list[str]) -> None:
+    def __init__(self, parents: list[str], children: list[str], compiled: bool = True) -> None:
         if len(parents) != len(children):
             raise ValueError("parents and children must have the same length")
         self.n = len(children)
+        self._compiled = _tfencode if compiled else None
         self._frames = [
             _field(2, p.encode()) + _field(3, c.encode())
             for p, c in zip(parents, children, strict=True)
@@ -382,6 +391,11 @@ class FrameTransformsEncoder:
         values = np.empty((k, self.n, 7), dtype="<f8")
         values[:, :, :3] = translation
         values[:, :, 3:] = rotation_xyzw
+        if self._compiled is not None and sys.byteorder == "little":
+            messages: list[bytes] = self._compiled.encode(
+                tuple(self._frames), values, np.asarray(times_ns, dtype=np.uint64)
+            )
+            return messages
         number_bytes = values.view(np.uint8).reshape(k, -1)
         stamps = [_timestamp(t) for t in times_ns]
         out: list[bytes] = [b""] * k

@@ -196,6 +196,26 @@ def test_encoder_matches_protobuf_objects() -> None:
     assert again == _reference(times[::-1], tr[::-1], q[::-1], parents)  # templates reused
 
 
+def test_the_compiled_encoder_writes_the_numpy_encoders_bytes() -> None:
+    from musclerun import scene
+
+    if scene._tfencode is None:
+        pytest.skip("the extension musclerun._tfencode is not built (no C compiler?)")
+    rng = np.random.default_rng(2)
+    parents = ["world", "a_rather_long_frame_name_" * 6, "x", ""]  # a name over 127 bytes
+    children = [f"child{i}" for i in range(4)]
+    times = [0, 1, 127, 128, 999_999_999, 10**9, 10**9 + 20_000_000, 127 * 10**9, 2**40 + 5]
+    times += [int(t) for t in rng.integers(0, 2**63, 20)] + [2**64 - 1]
+    tr = rng.normal(size=(len(times), 4, 3)) * 10.0 ** rng.integers(-300, 300, (len(times), 4, 3))
+    q = rng.normal(size=(len(times), 4, 4))
+    tr[0], q[1, :, :3] = 0.0, -0.0
+    q[2, 0] = [np.inf, -np.inf, np.nan, 5e-324]
+    c = FrameTransformsEncoder(parents, children).encode(times, tr, q)
+    py = FrameTransformsEncoder(parents, children, compiled=False).encode(times, tr, q)
+    assert c == py
+    assert FrameTransformsEncoder(parents, children).encode([], tr[:0], q[:0]) == []
+
+
 def test_relative_poses_batched_equals_single() -> None:
     m = Body(ROOT / "models" / "hexapod.xml").model
     d = mujoco.MjData(m)
