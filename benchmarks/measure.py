@@ -21,7 +21,9 @@ Kinds:
 - ``sweep``: wall time of ``run_sweep`` of 16 hexapod runs (log and analysis included) on
   a process pool or Dask local, twice in one process: the first starts the workers (the
   fork server, or the Dask cluster); the second finds them running (Dask: a cluster
-  started before and warmed up by one sweep, given by its address).
+  started before and warmed up by one sweep, given by its address). With one worker, also
+  the physics alone of the same 16 runs: each run's logged targets replayed through
+  ``mj_step`` in this process (best of two), summed.
 - ``log``: write the 60 s hexapod log that ``musclerun analyze`` is timed on.
 - ``tanh``: how often numpy's tanh and the C library's differ (why the compiled step loop
   calls numpy's).
@@ -100,7 +102,13 @@ def replay_steps_per_s(sets: list[str], log: Path) -> float:
     """mj_step replaying the logged muscle targets of a run open loop (physics only).
 
     Needs a log at the control rate (one target row per control period)."""
-    run = resolved(sets)
+    steps, seconds = replay(resolved(sets), log)
+    return steps / seconds
+
+
+def replay(run: Any, log: Path) -> tuple[int, float]:
+    """Steps and wall time [s] of replaying the logged muscle targets of ``run`` (a
+    resolved run) open loop through mj_step. Needs a log at the control rate."""
     body = run.body
     m, d = body.model, body.data
     targets = np.ascontiguousarray(read_log(log, ["/muscles"]).stream("/muscles").fields["target"])
@@ -119,7 +127,7 @@ def replay_steps_per_s(sets: list[str], log: Path) -> float:
             ctrl[acts] = row
             for _ in range(substeps):
                 mujoco.mj_step(m, d)
-    return len(targets) * substeps / (time.perf_counter() - t0)
+    return len(targets) * substeps, time.perf_counter() - t0
 
 
 def has_step_loops() -> bool:
@@ -417,15 +425,23 @@ def sweep(workers: int, dask: str | None, duration_s: float, runs: int) -> dict[
     study = expand_study(study_file, [f"duration_s={duration_s:g}"])
     study = dataclasses.replace(study, runs=study.runs[:runs])
 
-    def wall(address: str | None) -> float:
+    physics: list[float] = []
+
+    def wall(address: str | None, replay_runs: bool = False) -> float:
         with tempfile.TemporaryDirectory() as tmp:
             result = run_sweep(study, Path(tmp), workers=workers, dask=address, resume=False)
             if not result.ok:
                 raise SystemExit(f"sweep failed: {result.counts}")
+            if replay_runs:  # each run's physics alone: its logged targets through mj_step
+                for spec in study.runs:
+                    log = Path(tmp) / spec.run_id / "log.mcap"
+                    run = resolve(spec.experiment, spec.run_id)
+                    physics.append(min(replay(run, log)[1] for _ in range(2)))
             return result.wall_time_s
 
     if dask != "local":  # the first starts the fork server; the second finds it running
-        walls = [wall(dask), wall(dask)]
+        # (one worker: then the physics alone of the same runs, on this core)
+        walls = [wall(dask), wall(dask, replay_runs=workers == 1)]
     else:  # the first starts its own cluster, as `musclerun sweep --dask local` does; the
         # second runs on a cluster started here and warmed up by one sweep (as a study's
         # sweeps and a search's generations share a cluster given by its address)
@@ -444,6 +460,7 @@ def sweep(workers: int, dask: str | None, duration_s: float, runs: int) -> dict[
         "duration_s": duration_s,
         "first_s": walls[0],
         "second_s": walls[1],
+        "physics_s": sum(physics) if physics else None,  # the replay of the same runs
     }
 
 

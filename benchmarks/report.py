@@ -265,13 +265,15 @@ class Report:
             "'fresh': the first sweep in a new process (starting the fork server or the Dask",
             "cluster included, as a fresh `musclerun sweep` pays it); 'again': the second sweep of",
             "that process (Dask: on a cluster already running, warmed up by one sweep, given by",
-            "its address). Physics-only rate of one core: 60 s / (steps of one run / replay",
-            "steps/s), the median over both trees' measurements (the same MuJoCo physics: one",
-            "reference for both ratios, so that a noisy replay does not move a tree's ratio).",
+            "its address). Physics-only rate of one core: the sweep's own runs, each run's",
+            "logged targets replayed through mj_step (after the 1-worker sweep, in its process),",
+            "60 s x runs / their summed replay time; the median over both trees' measurements",
+            "(the same MuJoCo physics: one reference for both ratios, so that a noisy replay",
+            "does not move a tree's ratio). The tripod run's replay is shown beside it.",
             "",
         ]
 
-        def physics_rate(label: str) -> list[float]:
+        def tripod_rate(label: str) -> list[float]:
             out = []
             for r in self.data[label].get("run", []):
                 if r:
@@ -279,17 +281,36 @@ class Report:
                     out.append(60.0 * r["replay"] / steps * self.duration_s / r["duration_s"])
             return out
 
-        rates = {label: physics_rate(label) for label in ("before", "after")}
+        def sweep_rate(label: str) -> list[float]:
+            return [
+                60.0 * s["runs"] / s["physics_s"]
+                for s in self.data[label].get(f"sweep:{SWEEPS[0][0]}", [])
+                if s and s.get("physics_s")
+            ]
+
+        tripod = {label: tripod_rate(label) for label in ("before", "after")}
+        rates = {label: sweep_rate(label) for label in ("before", "after")}
+        if not any(rates.values()):  # measurements from before the sweep's own replay
+            rates = tripod
         rows = [
             [
-                "physics only, one core (replay) [runs/min]",
+                "physics only, one core, the sweep's runs (replay) [runs/min]",
                 cell(rates["before"]),
                 cell(rates["after"]),
                 "",
-            ]
+            ],
+            [
+                "physics only, one core, the tripod run (replay) [runs/min]",
+                cell(tripod["before"]),
+                cell(tripod["after"]),
+                "",
+            ],
         ]
         self.summary["physics_only_one_core_runs_per_min"] = {
             k: statistics.median(v) if v else None for k, v in rates.items()
+        }
+        self.summary["physics_only_one_core_tripod_runs_per_min"] = {
+            k: statistics.median(v) if v else None for k, v in tripod.items()
         }
         # the replay in 2 processes at once (after tree only: the physics is the same)
         steps = [
@@ -303,8 +324,8 @@ class Report:
             for pair in self.data["after"].get("replay_together", [])
             if pair and steps
         ]
-        if together:
-            pooled = rates["before"] + rates["after"]
+        if together:  # the tripod run's replay: against the same replay on one core
+            pooled = tripod["before"] + tripod["after"]
             one = statistics.median(pooled) if pooled else None
             rows.append(["physics only, 2 processes at once [runs/min]", "", cell(together), ""])
             ratio = [x / (2 * one) for x in together] if one else []
