@@ -473,6 +473,7 @@ def _serialize(*records: Any) -> bytes:
     return bytes(builder.end())
 
 
+Compression = Literal["lz4", "zstd", "none"]  # a chunk compression of LogWriter
 _RAW_MESSAGE_HEAD = struct.Struct("<BQHIQQ")  # opcode, length, channel, sequence, log, publish
 _CHUNK_HEAD = struct.Struct("<BQQQQII")  # opcode, length, start, end, size, crc, name length
 _MESSAGE_INDEX_HEAD = struct.Struct("<BQHI")  # opcode, length, channel id, entries length
@@ -583,7 +584,7 @@ class LogWriter:
         *,
         flush_interval_messages: int = 1000,
         chunk_size: int = 1 << 20,
-        compression: Literal["lz4", "zstd", "none"] | None = None,
+        compression: Compression | None = None,
         background: bool = False,
     ) -> None:
         self.path = Path(path)

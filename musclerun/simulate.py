@@ -33,7 +33,7 @@ from musclerun.expand import ResolvedRun
 from musclerun.interrupt import stop_on_signals
 from musclerun.neuron import NeuronController
 from musclerun.provenance import EXPERIMENT_RECORD, attachments, experiment_record
-from musclerun.record import LogWriter
+from musclerun.record import Compression, LogWriter
 from musclerun.scene import SceneRecorder, open_scene
 from musclerun.steploop import Loop, instability, periods
 from musclerun.streams import Sampler, stream_specs
@@ -76,11 +76,17 @@ def versions() -> dict[str, str]:
     }
 
 
-def _open_log(run: ResolvedRun, path: Path) -> LogWriter:
+def _open_log(run: ResolvedRun, path: Path, compression: Compression | None) -> LogWriter:
     # simulate() ends a chunk (hands it to the OS) every log.flush_interval_s of simulated
     # time; the writer itself only at chunk_size
     # chunks are compressed and written in the writer's thread while the step loop runs
-    writer = LogWriter(path, stream_specs(run.body), flush_interval_messages=0, background=True)
+    writer = LogWriter(
+        path,
+        stream_specs(run.body),
+        flush_interval_messages=0,
+        compression=compression,
+        background=True,
+    )
     writer.add_metadata(EXPERIMENT_RECORD, experiment_record(run))
     writer.add_metadata("musclerun.resolved", {"json": json.dumps(run.summary())})
     writer.add_metadata("musclerun.versions", versions())
@@ -113,11 +119,13 @@ def simulate(
     progress: Callable[[float], None] | None = None,
     log_enabled: bool | None = None,
     sync_log: bool = True,
+    log_compression: Compression | None = None,
 ) -> RunResult:
     """Run one resolved experiment; write its MCAP log unless logging is off.
 
     ``sync_log=False``: the finished log is not fsynced (the caller syncs it, overlapped
-    with other work, or removes it).
+    with other work, or removes it). ``log_compression``: the log's chunk compression
+    (default lz4, see :class:`~musclerun.record.LogWriter`).
 
     ``progress`` is called with the simulated time [s] about a hundred times per run.
     SIGINT/SIGTERM stop the run cleanly (status "interrupted", the log is finished).
@@ -132,7 +140,7 @@ def simulate(
     )
     logging_on = exp.log.enabled if log_enabled is None else log_enabled
     path = (log_path or default_log_path(run)) if logging_on else None
-    writer = _open_log(run, path) if path is not None else None
+    writer = _open_log(run, path, log_compression) if path is not None else None
     dt = exp.control_dt_s
     n_control = int(round(exp.duration_s / dt))
     substeps = exp.substeps

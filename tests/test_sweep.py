@@ -346,6 +346,23 @@ def test_run_task_records_errors_instead_of_raising(tmp_path) -> None:
     assert saved == record
 
 
+def test_a_log_removed_after_its_analysis_gives_the_kept_logs_metrics(tmp_path) -> None:
+    """keep_log False (a search's runs): the log is written uncompressed, analysed and
+    removed; the metrics are those of the same run with its (lz4) log kept."""
+    study = sw.expand_study(write_study(tmp_path, {"grid": {"neuron.w_s": [1.0]}}))
+    records = {}
+    for keep in (True, False):
+        task = sweep_run._task(study, study.runs[0], tmp_path / f"out{keep}", analyze=True)
+        records[keep] = sw.run_task({**task, "keep_log": keep})
+    kept, removed = records[True], records[False]
+    assert kept["status"] == removed["status"] == "completed"
+    assert kept["log"] == "log.mcap" and removed["log"] is None
+    assert not (tmp_path / "outFalse" / study.runs[0].run_id / "log.mcap").exists()
+    assert kept["metrics"].pop("log") != removed["metrics"].pop("log")  # their folders
+    assert removed["metrics"] == kept["metrics"] and kept["metrics"]
+    assert removed["simulation"]["log_bytes"] > kept["simulation"]["log_bytes"]  # no lz4
+
+
 def test_pool_works_for_a_program_read_from_stdin(tmp_path) -> None:
     """Spawned or fork-server workers re-import the main file; '<stdin>' has none."""
     path = write_study(tmp_path, {"grid": {"neuron.w_s": [0.5, 1.0]}}, duration_s=0.5)

@@ -114,9 +114,17 @@ def run_task(task: Mapping[str, Any]) -> dict[str, Any]:
             _require_attractoring(run)
         run.run_id = task["run_id"]
         run.overrides = dict(task["overrides"])
+        drop_log = not task.get("keep_log", True) and task["analyze"]  # once analysed
         try:
-            # the log is synced below (in a thread, overlapping the analysis), or removed
-            result = simulate(run, log_path, log_enabled=True, sync_log=False)
+            # the log is synced below (in a thread, overlapping the analysis), or removed;
+            # a log to be removed is not compressed (that would only cost time twice)
+            result = simulate(
+                run,
+                log_path,
+                log_enabled=True,
+                sync_log=False,
+                log_compression="none" if drop_log else None,
+            )
             record["status"], record["error"] = result.status, result.message
             record["simulation"] = {
                 "steps": result.steps,
@@ -126,8 +134,7 @@ def run_task(task: Mapping[str, Any]) -> dict[str, Any]:
             }
         except SimulationUnstable as err:
             record["status"], record["error"] = "unstable", str(err)
-        drop_log = not task.get("keep_log", True)
-        if not (drop_log and record["status"] == "completed" and task["analyze"]):
+        if not (drop_log and record["status"] == "completed"):
             syncing = _Sync(log_path)  # the log stays: its disk wait overlaps the analysis
         if record["status"] == "completed" and task["analyze"]:
             try:
