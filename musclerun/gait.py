@@ -29,6 +29,7 @@ and passes them in. Conventions used throughout:
 
 from __future__ import annotations
 
+import functools
 import heapq
 import itertools
 import math
@@ -43,6 +44,15 @@ import numpy.typing as npt
 FloatArray = npt.NDArray[np.float64]
 BoolArray = npt.NDArray[np.bool_]
 IntArray = npt.NDArray[np.intp]
+ComplexArray = npt.NDArray[np.complex128]
+
+
+def _mean(x: npt.NDArray[Any]) -> Any:
+    """``np.mean(x)`` of a non-empty 1-D float64 or complex128 array, bit for bit: the same
+    sum (``np.add.reduce``, pairwise) divided by the count as a numpy integer, as numpy's
+    ``_mean`` does, without its Python layers (a few microseconds a call, which add up over
+    the many short arrays of one analysis)."""
+    return np.add.reduce(x) / np.intp(x.size)
 
 
 # np.median, np.percentile and np.nanpercentile import numpy.ma on their first call (it
@@ -64,7 +74,7 @@ def np_median(x: npt.ArrayLike) -> Any:
     last = part.take(-1, axis=0)
     if np.isnan(last):  # NaNs sort last; numpy's median is then that NaN
         return last
-    return np.mean(middle, axis=0)
+    return _mean(middle)
 
 
 def np_percentile(x: npt.ArrayLike, q: Sequence[float]) -> Any:
@@ -73,10 +83,10 @@ def np_percentile(x: npt.ArrayLike, q: Sequence[float]) -> Any:
     a = np.asanyarray(x)
     if type(a) is not np.ndarray or a.dtype != np.float64 or a.size == 0:
         return np.percentile(a, q)
-    if not np.all(np.isfinite(a)):
+    if not np.isfinite(a).all():
         return np.percentile(a, q)
     qs = np.asanyarray(np.true_divide(q, 100))
-    if qs.ndim != 1 or not bool(np.all((qs >= 0) & (qs <= 1))):
+    if qs.ndim != 1 or not ((qs >= 0) & (qs <= 1)).all():
         return np.percentile(a, q)
     return _percentile_1d(a.ravel(), qs)
 
@@ -107,37 +117,37 @@ def np_nanpercentile(x: npt.ArrayLike, q: Sequence[float], axis: int = 0) -> Any
 
 
 def _percentile_1d(arr: FloatArray, quantiles: FloatArray) -> FloatArray:
-    """numpy's linear-method ``_quantile`` of a finite 1-D float64 array (q in [0, 1])."""
+    """numpy's linear-method ``_quantile`` of a finite 1-D float64 array (q in [0, 1]).
+
+    numpy's steps one quantile at a time in Python floats (the same IEEE double operations
+    on the same values as numpy's arrays of them, so the same bits): the virtual index
+    ``(n - 1) q``, its floor and the next index (both the last one at or past the end), the
+    partition at those, and the interpolation from the nearer side.
+    """
     n = arr.size
-    virtual = (n - 1) * quantiles
-    previous = np.floor(virtual)
-    following = np.add(previous, 1)
-    above = virtual >= n - 1
-    if above.any():
-        previous[above] = -1
-        following[above] = -1
-    below = virtual < 0
-    if below.any():
-        previous[below] = 0
-        following[below] = 0
-    prev_i = previous.astype(np.intp)
-    next_i = following.astype(np.intp)
-    kth = sorted({int(k) % n for k in (0, -1, *prev_i.tolist(), *next_i.tolist())})
+    virtual = [(n - 1) * q for q in quantiles.tolist()]
+    prev_i: list[int] = []
+    next_i: list[int] = []
+    for v in virtual:
+        if v >= n - 1:
+            prev_i.append(-1)
+            next_i.append(-1)
+        elif v < 0:
+            prev_i.append(0)
+            next_i.append(0)
+        else:
+            prev_i.append(math.floor(v))
+            next_i.append(math.floor(v) + 1)
+    kth = sorted({k % n for k in (0, -1, *prev_i, *next_i)})
     part = np.partition(arr, kth)
-    lo = part[prev_i]
-    hi = part[next_i]
-    gamma = np.asanyarray(np.asanyarray(virtual - prev_i), dtype=virtual.dtype)
-    diff = hi - lo
-    result = np.add(lo, diff * gamma)
-    np.subtract(
-        hi,
-        diff * (1 - gamma),
-        out=result,
-        where=gamma >= 0.5,
-        casting="unsafe",
-        dtype=type(result.dtype),
-    )
-    return result
+    lo = part.take(prev_i).tolist()
+    hi = part.take(next_i).tolist()
+    result = []
+    for v, p, low, high in zip(virtual, prev_i, lo, hi, strict=True):
+        gamma = v - p
+        diff = high - low
+        result.append(high - diff * (1 - gamma) if gamma >= 0.5 else low + diff * gamma)
+    return np.array(result, dtype=np.float64)
 
 
 LEGS: tuple[str, ...] = ("L1", "L2", "L3", "R1", "R2", "R3")
@@ -463,7 +473,7 @@ def _circular_mean(phase_diff_rad: FloatArray) -> tuple[float, float]:
     d = phase_diff_rad[np.isfinite(phase_diff_rad)]
     if d.size == 0:
         return math.nan, math.nan
-    z = complex(np.mean(np.exp(1j * d)))
+    z = complex(_mean(np.exp(1j * d)))
     r = abs(z)
     return (float(wrap(math.atan2(z.imag, z.real))) if r > 0 else math.nan), r
 
@@ -473,6 +483,16 @@ def to_jsonable(value: Any) -> Any:
 
     NaN and +-inf become ``None``; numpy arrays become (nested) lists.
     """
+    # the exact built-in types first (most of a metrics dict), then the general cases
+    kind = type(value)
+    if kind is float:
+        return value if math.isfinite(value) else None
+    if kind is str or kind is int or kind is bool or value is None:
+        return value
+    if kind is dict:
+        return {str(k): to_jsonable(v) for k, v in value.items()}
+    if kind is list:
+        return [to_jsonable(v) for v in value]
     if isinstance(value, Mapping):
         return {str(k): to_jsonable(v) for k, v in value.items()}
     if isinstance(value, np.ndarray):
@@ -566,6 +586,16 @@ def _runs(state: BoolArray) -> tuple[IntArray, IntArray]:
     return edges[::2], edges[1::2]
 
 
+def _in_ranges(n: int, starts: IntArray, stops: IntArray) -> BoolArray:
+    """True on the index ranges ``[start, stop)`` of a series of n samples; the ranges are
+    apart (no range starts where another stops), as the runs of :func:`_runs` or the gaps
+    between them are."""
+    edge = np.zeros(n + 1, dtype=np.int8)
+    edge[starts] = 1
+    edge[stops] = -1
+    return np.cumsum(edge[:n]) > 0
+
+
 def contact_stance(
     contact: npt.ArrayLike, min_gap_samples: int, min_phase_samples: int
 ) -> BoolArray:
@@ -585,18 +615,32 @@ def contact_stance(
     Returns:
         Stance, shape (n,).
     """
-    s = np.array(contact, dtype=bool)
+    s = np.asarray(contact, dtype=bool)
     if s.ndim != 1:
         raise ValueError(f"contact_stance needs a 1-D series, got shape {s.shape}")
+    return _contact_stances(s[:, None], min_gap_samples, min_phase_samples)[:, 0].copy()
+
+
+def _contact_stances(contact: BoolArray, min_gap_samples: int, min_phase_samples: int) -> BoolArray:
+    """:func:`contact_stance` of each column of ``contact`` (n, legs), all columns at once.
+
+    The columns, each with a no-contact sample added at either end, are laid end to end in
+    one series, where no run reaches from one column into the next; the gaps bridged are
+    those between two runs of one column. Returns shape (n, legs), C-contiguous.
+    """
+    n, legs = contact.shape
+    padded = np.zeros((legs, n + 2), dtype=bool)
+    padded[:, 1:-1] = contact.T
+    s = padded.reshape(-1)  # a view: the edits below are the padded columns'
     starts, stops = _runs(s)
-    for gap_start, gap_stop in zip(stops[:-1], starts[1:], strict=True):
-        if gap_stop - gap_start < min_gap_samples:
-            s[gap_start:gap_stop] = True
+    gap_starts, gap_stops = stops[:-1], starts[1:]
+    inside = gap_starts // (n + 2) == gap_stops // (n + 2)  # both ends in one column
+    short = inside & (gap_stops - gap_starts < min_gap_samples)
+    s |= _in_ranges(s.size, gap_starts[short], gap_stops[short])
     starts, stops = _runs(s)
-    for a, b in zip(starts, stops, strict=True):
-        if b - a < min_phase_samples:
-            s[a:b] = False
-    return s
+    short = stops - starts < min_phase_samples
+    s &= ~_in_ranges(s.size, starts[short], stops[short])
+    return np.ascontiguousarray(padded[:, 1:-1].T)
 
 
 def stance_from_contacts(
@@ -624,12 +668,10 @@ def stance_from_contacts(
     if f.ndim != 2:
         raise ValueError(f"force_N must have shape (n, legs), got shape {f.shape}")
     raw = np.nan_to_num(f, nan=-np.inf) > threshold_N
-    if min_gap_samples is None:
-        cols = [debounce(raw[:, j], min_phase_samples) for j in range(f.shape[1])]
-    else:
-        cols = [
-            contact_stance(raw[:, j], min_gap_samples, min_phase_samples) for j in range(f.shape[1])
-        ]
+    if min_gap_samples is not None and f.shape[1] > 0:
+        return _contact_stances(raw, min_gap_samples, min_phase_samples)
+    # (without legs, np.stack raises its error here, with or without min_gap_samples)
+    cols = [debounce(raw[:, j], min_phase_samples) for j in range(f.shape[1])]
     return np.stack(cols, axis=1)
 
 
@@ -764,18 +806,9 @@ def _band_gain(freq_hz: FloatArray, band: Band) -> FloatArray:
     return gain
 
 
-def _hilbert_phase(x: FloatArray, band: Band | None) -> FloatArray:
-    """Unwrapped phase [rad] of the analytic signal of the centred 1-D signal.
-
-    The analytic signal is computed with the FFT (positive frequencies doubled, negative
-    ones removed, as scipy.signal.hilbert does); with a band, the spectrum is also
-    weighted by a zero-phase band-pass gain. All NaN if the signal is flat.
-    """
-    xc = x - np.mean(x)
-    scale = float(np.max(np.abs(xc))) if xc.size else 0.0
-    if not math.isfinite(scale) or scale <= 1e-12 * max(1.0, float(np.max(np.abs(x)))):
-        return np.full(x.shape, np.nan)
-    n = xc.size
+def _analytic_weight(n: int, band: Band | None) -> FloatArray:
+    """The spectral weight that makes the analytic signal of n samples (see
+    :func:`_hilbert_phases`)."""
     fs = band[2] if band is not None else 1.0
     freq = np.asarray(np.fft.fftfreq(n, d=1.0 / fs), dtype=np.float64)
     weight = np.zeros(n)
@@ -785,8 +818,27 @@ def _hilbert_phase(x: FloatArray, band: Band | None) -> FloatArray:
         weight[n // 2] = 1.0
     if band is not None:
         weight *= _band_gain(freq, band)
-    analytic = np.fft.ifft(np.fft.fft(xc) * weight)
-    return np.asarray(np.unwrap(np.angle(analytic)), dtype=float)
+    return weight
+
+
+def _hilbert_phases(x: FloatArray, band: Band | None) -> FloatArray:
+    """Unwrapped phase [rad] of the analytic signal of each centred signal, a row of the
+    C-contiguous ``x`` (signals, n), n >= 1.
+
+    The analytic signal is computed with the FFT (positive frequencies doubled, negative
+    ones removed, as scipy.signal.hilbert does); with a band, the spectrum is also
+    weighted by a zero-phase band-pass gain. All NaN for a flat signal. The rows go through
+    numpy together, each as it would alone (the same sums, transforms and unwrapping).
+    """
+    n = x.shape[1]
+    xc = x - (np.add.reduce(x, axis=1) / np.intp(n))[:, None]  # each row's np.mean
+    scale = np.max(np.abs(xc), axis=1)
+    flat = ~np.isfinite(scale) | (scale <= 1e-12 * np.maximum(1.0, np.max(np.abs(x), axis=1)))
+    out = np.full(x.shape, np.nan)
+    if not flat.all():
+        spectrum = np.fft.fft(xc[~flat], axis=1) * _analytic_weight(n, band)
+        out[~flat] = np.unwrap(np.angle(np.fft.ifft(spectrum, axis=1)), axis=1)
+    return out
 
 
 def analytic_phase(
@@ -821,8 +873,7 @@ def analytic_phase(
     band = _pass_band(fs, stride_freq_hz, rel_halfwidth)
     if band is None:
         return out
-    for j in range(p.shape[1]):
-        out[:, j] = _hilbert_phase(p[:, j], band)
+    out[:] = _hilbert_phases(np.ascontiguousarray(p.T), band).T
     trim = int(round(trim_cycles * fs / stride_freq_hz))
     if 2 * trim >= t.size:
         return np.full(p.shape, np.nan)
@@ -866,7 +917,7 @@ def leg_strides(
         duty_factors=duty.astype(float),
         frequency_hz=float(1.0 / np_median(periods)),
         duty_factor_median=float(np_median(duty)),
-        duty_factor_mean=float(np.mean(duty)),
+        duty_factor_mean=float(_mean(duty)),
     )
 
 
@@ -888,16 +939,31 @@ def relative_phase_matrix(phase_rad: npt.ArrayLike) -> tuple[FloatArray, FloatAr
         (mean_rad, plv): each shape (legs, legs); mean in (-pi, pi], PLV in [0, 1]; NaN for
         pairs without a common defined sample.
     """
-    th = np.asarray(phase_rad, dtype=float)
-    k = th.shape[1]
-    mean = np.full((k, k), np.nan)
+    return _relative_phase_matrix(np.exp(1j * np.asarray(phase_rad, dtype=float)))
+
+
+def _relative_phase_matrix(phasors: ComplexArray) -> tuple[FloatArray, FloatArray]:
+    """:func:`relative_phase_matrix` of the unit phasors ``exp(i theta)``, shape (n, legs)
+    (NaN where the phase is undefined)."""
+    n, k = phasors.shape[0], phasors.shape[1]
+    angle = np.full((k, k), np.nan)  # of the mean resultant, before wrapping
     plv = np.full((k, k), np.nan)
-    z = np.exp(1j * th)  # NaN stays NaN
+    z = np.ascontiguousarray(phasors.T)  # a leg per row
     for i in range(k):
+        # row j: phi_ij per sample, the values _circular_mean gets for the pair (i, j), and
+        # their exp(i phi) (NaN where phi is): the mean of the defined ones is its resultant
+        phi = np.angle(z * np.conj(z[i]))
+        unit = np.exp(1j * phi)
+        finite = np.isfinite(phi)
+        defined = finite.sum(axis=1)
         for j in range(k):
-            m, r = _circular_mean(np.angle(z[:, j] * np.conj(z[:, i])))
-            mean[i, j], plv[i, j] = m, r
-    return mean, plv
+            if defined[j] == 0:
+                continue
+            resultant = complex(_mean(unit[j] if defined[j] == n else unit[j][finite[j]]))
+            plv[i, j] = abs(resultant)
+            if plv[i, j] > 0:
+                angle[i, j] = math.atan2(resultant.imag, resultant.real)
+    return wrap(angle), plv
 
 
 def tripod_order(phase_rad: npt.ArrayLike) -> TripodOrder:
@@ -914,24 +980,29 @@ def tripod_order(phase_rad: npt.ArrayLike) -> TripodOrder:
     if th.ndim != 2 or th.shape[1] != N_LEGS:
         raise ValueError(f"phase_rad must have shape (n, {N_LEGS}), got shape {th.shape}")
     defined = np.all(np.isfinite(th), axis=1)
-    frac = float(np.mean(defined)) if th.shape[0] else 0.0
-    if not np.any(defined):
-        return TripodOrder(0.0, 0.0, 0.0, math.nan, frac)
-    z = np.exp(1j * th[defined])
+    frac = float(np.count_nonzero(defined) / th.shape[0]) if th.shape[0] else 0.0
+    return _tripod_order(np.exp(1j * th[defined]), frac)
+
+
+def _tripod_order(phasors: ComplexArray, defined_fraction: float) -> TripodOrder:
+    """:func:`tripod_order` of the unit phasors ``exp(i theta)`` of the samples with all
+    six phases defined, shape (n, 6) (n may be 0), and the fraction of such samples."""
+    if phasors.shape[0] == 0:
+        return TripodOrder(0.0, 0.0, 0.0, math.nan, defined_fraction)
     ia = [_LEG_INDEX[leg] for leg in TRIPOD_A]
     ib = [_LEG_INDEX[leg] for leg in TRIPOD_B]
-    za = z[:, ia].mean(axis=1)
-    zb = z[:, ib].mean(axis=1)
-    r_tri = float(np.mean(np.abs(0.5 * (za - zb))))
+    za = phasors[:, ia].mean(axis=1)
+    zb = phasors[:, ib].mean(axis=1)
+    r_tri = float(_mean(np.abs(0.5 * (za - zb))))
     diff = np.angle(za * np.conj(zb))
     ok = (np.abs(za) > 1e-9) & (np.abs(zb) > 1e-9)
     phase, _ = _circular_mean(diff[ok]) if np.any(ok) else (math.nan, math.nan)
     return TripodOrder(
         r_tri=r_tri,
-        r_a=float(np.mean(np.abs(za))),
-        r_b=float(np.mean(np.abs(zb))),
+        r_a=float(_mean(np.abs(za))),
+        r_b=float(_mean(np.abs(zb))),
         tripod_phase_rad=float(np.mod(phase, TWO_PI)) if math.isfinite(phase) else math.nan,
-        defined_fraction=frac,
+        defined_fraction=defined_fraction,
     )
 
 
@@ -950,9 +1021,14 @@ def r_tri_series(time_s: npt.ArrayLike, phase_rad: npt.ArrayLike, window_s: floa
         Shape (n,); NaN where the window holds no defined sample.
     """
     t = _check_time(time_s)
-    th = np.asarray(phase_rad, dtype=float)
+    return _r_tri_series(t, np.exp(1j * np.asarray(phase_rad, dtype=float)), window_s)
+
+
+def _r_tri_series(t: FloatArray, phasors: ComplexArray, window_s: float) -> FloatArray:
+    """:func:`r_tri_series` of the unit phasors ``exp(i theta)``, shape (n, 6) (NaN where
+    the phase is undefined)."""
     signs = np.array([1.0 if leg in TRIPOD_A else -1.0 for leg in LEGS])
-    inst = np.abs(np.exp(1j * th) @ signs) / N_LEGS  # NaN where any phase is undefined
+    inst = np.abs(phasors @ signs) / N_LEGS  # NaN where any phase is undefined
     ok = np.isfinite(inst)
     w = max(1, int(round(window_s / _sample_period(t))))
     kernel = np.ones(w)
@@ -1035,12 +1111,16 @@ def template_distance(rel_phase_rad: npt.ArrayLike, offsets_cycles: Sequence[flo
     if not np.isfinite(phi).all():
         return math.nan
     residual = wrap(phi - TWO_PI * o)
+    n = phi.size
     ordered = np.sort(residual)
-    best = math.inf
-    for k in range(phi.size):
-        shift = float(np.mean(np.concatenate([ordered[k:], ordered[:k] + TWO_PI])))
-        best = min(best, float(np.sqrt(np.mean(wrap(residual - shift) ** 2))))
-    return best
+    # row k: the residuals unwrapped at the k-th gap, ordered[k:] then ordered[:k] + 2 pi;
+    # each row is summed as np.mean sums a 1-D array (contiguous rows, pairwise), so each
+    # shift and distance is the one of the gap on its own
+    lifted = np.concatenate([ordered, ordered + TWO_PI])
+    unwrapped = lifted[np.arange(n)[:, None] + np.arange(n)]
+    shifts = np.add.reduce(unwrapped, axis=1) / n
+    distances = np.sqrt(np.add.reduce(wrap(residual - shifts[:, None]) ** 2, axis=1) / n)
+    return min(math.inf, *distances.tolist())
 
 
 def _template_variants(name: str, mirror: bool, tset: TemplateSet) -> list[tuple[float, ...]]:
@@ -1059,6 +1139,20 @@ def template_separation(
     the walk and the trot (and the walk and the pace) are pi/4 = 0.785 rad apart.
     """
     tset = HEXAPOD_TEMPLATE_SET if templates is None else templates
+    templates_key = tuple((name, tuple(offsets)) for name, offsets in tset.templates.items())
+    return _template_separation(bool(mirror), tuple(tset.roles), templates_key, tuple(tset.mirror))
+
+
+@functools.lru_cache(maxsize=64)
+def _template_separation(
+    mirror: bool,
+    roles: tuple[str, ...],
+    templates: tuple[tuple[str, tuple[float, ...]], ...],
+    mirror_roles: tuple[int, ...],
+) -> float:
+    """:func:`template_separation` of a template set given by value (a constant of the set,
+    computed once: each analysis asks for it)."""
+    tset = TemplateSet(roles, dict(templates), mirror_roles)
     best = math.inf
     for a, b in itertools.combinations(tset.templates, 2):
         for va in _template_variants(a, mirror, tset):
@@ -1145,21 +1239,22 @@ def swings(time_s: npt.ArrayLike, stance: npt.ArrayLike) -> FloatArray:
     return np.stack((t[lo[ok]], t[td[nxt[ok]]]), axis=1)
 
 
-def _match_swing(ref: FloatArray, cand: FloatArray, max_mid_distance_s: float) -> int:
-    """Index of the candidate swing grouped with the reference swing, or -1.
+def _match_swings(refs: FloatArray, cand: FloatArray, max_mid_distance_s: float) -> IntArray:
+    """Per reference swing (a row of ``refs``), the index of the candidate swing grouped
+    with it, or -1.
 
-    The candidate overlapping the reference most wins; with no overlap, the one whose
-    midpoint is nearest, if within ``max_mid_distance_s``.
+    The candidate overlapping the reference most wins (the first of equals); with no
+    overlap, the one whose midpoint is nearest, if within ``max_mid_distance_s``.
     """
     if cand.shape[0] == 0:
-        return -1
-    overlap = np.minimum(ref[1], cand[:, 1]) - np.maximum(ref[0], cand[:, 0])
-    best = int(np.argmax(overlap))
-    if overlap[best] > 0:
-        return best
-    mid_dist = np.abs(0.5 * (cand[:, 0] + cand[:, 1]) - 0.5 * (ref[0] + ref[1]))
-    best = int(np.argmin(mid_dist))
-    return best if mid_dist[best] <= max_mid_distance_s else -1
+        return np.full(refs.shape[0], -1, dtype=np.intp)
+    rows = np.arange(refs.shape[0])
+    overlap = np.minimum(refs[:, 1:], cand[:, 1]) - np.maximum(refs[:, :1], cand[:, 0])
+    most = np.argmax(overlap, axis=1)
+    mid_dist = np.abs(0.5 * (cand[:, 0] + cand[:, 1]) - 0.5 * (refs[:, :1] + refs[:, 1:]))
+    nearest = np.argmin(mid_dist, axis=1)
+    near = np.where(mid_dist[rows, nearest] <= max_mid_distance_s, nearest, -1)
+    return np.where(overlap[rows, most] > 0, most, near)
 
 
 def tripod_coordination_strength(
@@ -1192,32 +1287,37 @@ def tripod_coordination_strength(
     lo_s = t[0] if start_s is None else float(start_s)
     hi_s = t[-1] if end_s is None else float(end_s)
     leg_swings = [swings(t, s[:, j]) for j in range(N_LEGS)]
-    periods = []
-    for j in range(N_LEGS):
+
+    def period_of(j: int) -> float:
+        """Median stride period of leg j [s] (NaN with fewer than two touchdowns)."""
         td = np.flatnonzero(~s[:-1, j] & s[1:, j]) + 1
-        periods.append(float(np_median(np.diff(t[td]))) if td.size >= 2 else math.nan)
-    finite_periods = [p for p in periods if math.isfinite(p)]
-    fallback_period = float(np_median(finite_periods)) if finite_periods else math.nan
+        return float(np_median(np.diff(t[td]))) if td.size >= 2 else math.nan
+
+    @functools.cache
+    def fallback_period() -> float:
+        """The median over the legs of their periods (asked for only when needed)."""
+        finite_periods = [p for p in map(period_of, range(N_LEGS)) if math.isfinite(p)]
+        return float(np_median(finite_periods)) if finite_periods else math.nan
+
     values: list[float] = []
     for tripod in (TRIPOD_A, TRIPOD_B):
         ref_j, *other_j = (_LEG_INDEX[leg] for leg in tripod)
-        period = periods[ref_j] if math.isfinite(periods[ref_j]) else fallback_period
+        period = period_of(ref_j)
+        if not math.isfinite(period):
+            period = fallback_period()
         if not math.isfinite(period):
             continue
-        for ref in leg_swings[ref_j]:
-            if ref[0] < lo_s or ref[1] > hi_s:
-                continue
-            group = [ref]
-            for j in other_j:
-                m = _match_swing(ref, leg_swings[j], 0.5 * period)
-                if m < 0:
-                    break
-                group.append(leg_swings[j][m])
-            if len(group) != len(tripod):
-                continue
-            g = np.array(group)
-            t1 = float(g[:, 1].max() - g[:, 0].min())
-            t2 = max(0.0, float(g[:, 1].min() - g[:, 0].max()))
+        refs = leg_swings[ref_j]
+        refs = refs[~((refs[:, 0] < lo_s) | (refs[:, 1] > hi_s))]
+        matches = [_match_swings(refs, leg_swings[j], 0.5 * period) for j in other_j]
+        grouped = np.all([m >= 0 for m in matches], axis=0)
+        others = [leg_swings[j][m[grouped]] for j, m in zip(other_j, matches, strict=True)]
+        # a step: the swing [start, end] of each leg of the tripod
+        for step in zip(refs[grouped].tolist(), *(o.tolist() for o in others), strict=True):
+            starts = [start for start, _ in step]
+            ends = [end for _, end in step]
+            t1 = max(ends) - min(starts)
+            t2 = max(0.0, min(ends) - max(starts))
             values.append(t2 / t1 if t1 > 0 else 0.0)
     arr = np.asarray(values, dtype=float)
     return TcsResult(
@@ -1276,7 +1376,7 @@ def body_motion(
     t = _check_time(time_s)
     pos = _check_shape("body_position_m", body_position_m, t.size, 3)
     psi = heading_rad(_check_shape("body_quat_wxyz", body_quat_wxyz, t.size, 4))
-    mean_psi = math.atan2(float(np.mean(np.sin(psi))), float(np.mean(np.cos(psi))))
+    mean_psi = math.atan2(float(_mean(np.sin(psi))), float(_mean(np.cos(psi))))
     h = np.array([math.cos(mean_psi), math.sin(mean_psi)])
     h_left = np.array([-h[1], h[0]])
     disp = pos[-1, :2] - pos[0, :2]
@@ -1345,10 +1445,21 @@ def cost_of_transport(
 # --------------------------------------------------------------------------------------------
 
 
+_Q_2_98 = np.true_divide([2.0, 98.0], 100)  # the quantiles of the amplitude, as np_percentile
+
+
+def _p2_p98(x: FloatArray) -> FloatArray:
+    """``np_percentile(x, [2.0, 98.0])`` of a non-empty 1-D float64 array (the same steps,
+    less the checks of the quantiles)."""
+    if np.isfinite(x).all():
+        return _percentile_1d(x.ravel(), _Q_2_98)
+    return np.percentile(x, [2.0, 98.0])
+
+
 def _half_range(x: FloatArray) -> float:
     if x.size == 0:
         return math.nan
-    p2, p98 = np_percentile(x, [2.0, 98.0])
+    p2, p98 = _p2_p98(x)
     return 0.5 * float(p98 - p2)
 
 
@@ -1377,31 +1488,53 @@ def oscillation(
     x = np.asarray(signal, dtype=float)
     if x.shape != t.shape:
         raise ValueError(f"signal must have shape {t.shape}, got shape {x.shape}")
-    amp = _half_range(x)
-    half = x.size // 2
-    a1, a2 = _half_range(x[:half]), _half_range(x[half:])
-    oscillates = amp > max(min_amplitude, 0.0)
-    ratio = a2 / a1 if a1 > 0 and oscillates else math.nan
-    freq = math.nan
-    n_cycles = 0
-    if oscillates:
-        p2, p98 = np_percentile(x, [2.0, 98.0])
-        xc = x - 0.5 * (p2 + p98)
-        h = 0.25 * amp
+    return _oscillations_of(x[:, None], t, sustain_ratio, min_amplitude)[0]
+
+
+def _oscillations_of(
+    x: FloatArray, t: FloatArray, sustain_ratio: float, min_amplitude: float
+) -> list[Oscillation]:
+    """:func:`oscillation` of each column of ``x`` (n, signals), ``t`` checked; the
+    crossings of the oscillating columns are found together, each as on its own."""
+    p2, p98 = zip(*(_p2_p98(x[:, j]) for j in range(x.shape[1])), strict=True)
+    amps = [0.5 * float(hi - lo) for lo, hi in zip(p2, p98, strict=True)]  # _half_range
+    half = x.shape[0] // 2
+    ratios = []
+    for j, amp in enumerate(amps):
+        a1, a2 = _half_range(x[:half, j]), _half_range(x[half:, j])
+        ratios.append(a2 / a1 if a1 > 0 and amp > max(min_amplitude, 0.0) else math.nan)
+    freqs = [math.nan] * len(amps)
+    n_cycles = [0] * len(amps)
+    moving = [j for j, amp in enumerate(amps) if amp > max(min_amplitude, 0.0)]
+    if moving:
+        xc = x[:, moving] - np.array([0.5 * (p2[j] + p98[j]) for j in moving])
+        h = np.array([0.25 * amps[j] for j in moving])
         state = np.where(xc > h, 1, np.where(xc < -h, -1, 0))
-        idx = np.where(state != 0, np.arange(x.size), -1)
-        idx = np.maximum.accumulate(idx)
-        held = np.where(idx >= 0, state[np.maximum(idx, 0)], 0)
-        up = np.flatnonzero((held[:-1] == -1) & (held[1:] == 1)) + 1
-        if up.size >= 2:
-            x0, x1 = xc[up - 1], xc[up]
-            cross = t[up - 1] + (h - x0) / (x1 - x0) * (t[up] - t[up - 1])
-            n_cycles = up.size - 1
-            freq = n_cycles / float(cross[-1] - cross[0])
-    sustained = bool(
-        n_cycles >= 2 and amp > min_amplitude and math.isfinite(ratio) and ratio >= sustain_ratio
-    )
-    return Oscillation(amp, freq, ratio, sustained)
+        idx = np.where(state != 0, np.arange(x.shape[0])[:, None], -1)
+        idx = np.maximum.accumulate(idx, axis=0)
+        held = np.where(idx >= 0, np.take_along_axis(state, np.maximum(idx, 0), axis=0), 0)
+        ups = (held[:-1] == -1) & (held[1:] == 1)
+        for c, j in enumerate(moving):
+            up = np.flatnonzero(ups[:, c]) + 1
+            if up.size >= 2:
+                x0, x1 = xc[up - 1, c], xc[up, c]
+                cross = t[up - 1] + (h[c] - x0) / (x1 - x0) * (t[up] - t[up - 1])
+                n_cycles[j] = up.size - 1
+                freqs[j] = n_cycles[j] / float(cross[-1] - cross[0])
+    return [
+        Oscillation(
+            amp,
+            freq,
+            ratio,
+            bool(
+                cycles >= 2
+                and amp > min_amplitude
+                and math.isfinite(ratio)
+                and ratio >= sustain_ratio
+            ),
+        )
+        for amp, freq, ratio, cycles in zip(amps, freqs, ratios, n_cycles, strict=True)
+    ]
 
 
 def relative_phase(
@@ -1434,7 +1567,8 @@ def relative_phase(
     band = None
     if freq_hz is not None:
         band = _pass_band(1.0 / _sample_period(t), freq_hz, GaitSettings.band_rel_halfwidth)
-    diff = _hilbert_phase(a, band) - _hilbert_phase(b, band)
+    phase_a, phase_b = _hilbert_phases(np.stack([a, b]), band)
+    diff = phase_a - phase_b
     trim = int(trim_fraction * t.size)
     diff = diff[trim : t.size - trim]
     lag, plv = _circular_mean(diff)
@@ -1464,13 +1598,23 @@ def protraction_frequency(
         time_s: sample times [s], shape (n,).
         protraction_rad: protraction angle per leg [rad], shape (n, legs).
     """
+    return _median_frequency(_oscillations(time_s, protraction_rad, min_amplitude_rad))
+
+
+def _oscillations(
+    time_s: npt.ArrayLike, protraction_rad: npt.ArrayLike, min_amplitude_rad: float
+) -> list[Oscillation]:
+    """:func:`oscillation` of each leg's protraction angle, shape (n, legs)."""
     t = _check_time(time_s)
     prot = _check_shape("protraction_rad", protraction_rad, t.size, None)
-    freqs = [
-        oscillation(prot[:, j], t, min_amplitude=min_amplitude_rad).frequency_hz
-        for j in range(prot.shape[1])
+    return _oscillations_of(prot, t, 0.8, min_amplitude_rad)
+
+
+def _median_frequency(oscillations: Sequence[Oscillation]) -> float:
+    """The median frequency [Hz] of the oscillating signals (NaN if none oscillates)."""
+    finite = [
+        o.frequency_hz for o in oscillations if math.isfinite(o.frequency_hz) and o.frequency_hz > 0
     ]
-    finite = [f for f in freqs if math.isfinite(f) and f > 0]
     return float(np_median(finite)) if finite else math.nan
 
 
@@ -1623,11 +1767,10 @@ def analyse_gait(
 
     # stride period: the protraction rhythm in the window, else (legs that move in a window
     # too short to time them) over the whole record
-    f_prot = protraction_frequency(t[i0:i1], prot[i0:i1], cfg.min_oscillation_amplitude_rad)
+    window_oscillations = _oscillations(t[i0:i1], prot[i0:i1], cfg.min_oscillation_amplitude_rad)
+    f_prot = _median_frequency(window_oscillations)
     f_rhythm = f_prot
-    moving = any(
-        _half_range(prot[i0:i1, j]) > cfg.min_oscillation_amplitude_rad for j in range(n_legs)
-    )
+    moving = any(o.amplitude > cfg.min_oscillation_amplitude_rad for o in window_oscillations)
     if not math.isfinite(f_rhythm) and moving:
         f_rhythm = protraction_frequency(t, prot, cfg.min_oscillation_amplitude_rad)
     stride_period = 1.0 / f_rhythm if math.isfinite(f_rhythm) else math.nan
@@ -1668,8 +1811,12 @@ def analyse_gait(
 
     w_phase = phase[i0:i1]
     defined = np.all(np.isfinite(w_phase), axis=1)
-    defined_fraction = float(np.mean(defined)) if defined.size else 0.0
-    mean_rel, plv = relative_phase_matrix(w_phase)
+    defined_fraction = float(np.count_nonzero(defined) / defined.size) if defined.size else 0.0
+    # the unit phasors exp(i theta) of the event phase (NaN where undefined), made once for
+    # the phase metrics: over the run for the R_tri series (hexapod), else over the window
+    phasors = np.exp(1j * (phase if hexapod else w_phase))
+    w_phasors = phasors[i0:i1] if hexapod else phasors
+    mean_rel, plv = _relative_phase_matrix(w_phasors)
     tset = TEMPLATE_SETS.get(n_legs)
     distances: dict[str, float]
     if tset is not None:
@@ -1682,7 +1829,7 @@ def analyse_gait(
         label = UNCLASSIFIED if np.all(np.isfinite(mean_rel[0])) else "none"
     tripod: dict[str, Any] = {}
     if hexapod:
-        order = tripod_order(w_phase)
+        order = _tripod_order(w_phasors[defined], defined_fraction)
         order_analytic = tripod_order(a_phase[i0:i1])
         tcs = tripod_coordination_strength(t, stance, float(t[i0]), float(t[i1 - 1]))
         tripod = {
@@ -1774,7 +1921,7 @@ def analyse_gait(
         phase_rad=phase,
         analytic_phase_rad=a_phase,
         r_tri_series=(
-            r_tri_series(t, phase, cfg.r_tri_window_s) if hexapod else np.full(n, np.nan)
+            _r_tri_series(t, phasors, cfg.r_tri_window_s) if hexapod else np.full(n, np.nan)
         ),
         touchdown_idx=td_idx,
         liftoff_idx=lo_idx,

@@ -1284,8 +1284,16 @@ def _field_names(schema: Schema | None, channel: Channel) -> list[str] | None:
         or channel.message_encoding != MESSAGE_ENCODING
     ):
         return None
+    names = _schema_field_names(bytes(schema.data))
+    return list(names) if names is not None else None
+
+
+@functools.lru_cache(maxsize=256)
+def _schema_field_names(data: bytes) -> tuple[str, ...] | None:
+    """The field names of a ros2msg schema of float64[] fields only, else None (parsed once
+    per schema text: a log asks for each of its channels several times)."""
     try:
-        text = schema.data.decode()
+        text = data.decode()
     except UnicodeDecodeError:
         return None
     names: list[str] = []
@@ -1297,7 +1305,7 @@ def _field_names(schema: Schema | None, channel: Channel) -> list[str] | None:
         if m is None:
             return None
         names.append(m.group(1))
-    return names or None
+    return tuple(names) or None
 
 
 def _read_record(cls: Any, body: bytes | memoryview) -> Any:
@@ -1394,6 +1402,12 @@ def _split_chunk(data: bytes | memoryview, raw: _Raw, sel: _Selection) -> None:
         _note_time(raw, t_max)
     for cid, lst in parts.items():
         raw.blobs.setdefault(cid, []).append(b"".join(lst))
+
+
+@functools.lru_cache(maxsize=256)
+def _log_time_dtype(rsize: int) -> np.dtype[Any]:
+    """numpy dtype of a message record of ``rsize`` bytes that exposes its log time."""
+    return np.dtype([("head", "V15"), ("log", "<u8"), ("rest", f"V{rsize - 23}")])
 
 
 def _read_indexed(
@@ -1506,13 +1520,19 @@ def _read_indexed(
             )
             if not msg_offsets:
                 continue
-            (length,) = struct.unpack_from("<Q", cmv, msg_offsets[0] + 1)
+            first, count = msg_offsets[0], len(msg_offsets)
+            (length,) = struct.unpack_from("<Q", cmv, first + 1)
             rsize = 9 + length
-            blob = b"".join([cmv[o : o + rsize] for o in msg_offsets])
-            if rsize < _MESSAGE_HEAD_LEN or len(blob) != rsize * len(msg_offsets):
+            if msg_offsets == list(range(first, first + rsize * count, rsize)):
+                # back to back (as LogWriter writes them): the bytes of the join below, in
+                # one copy
+                blob = bytes(cmv[first : first + rsize * count])
+            else:
+                blob = b"".join([cmv[o : o + rsize] for o in msg_offsets])
+            if rsize < _MESSAGE_HEAD_LEN or len(blob) != rsize * count:
                 raise _Corrupt(f"message index of channel {cid} points past its chunk")
-            head = np.dtype([("head", "V15"), ("log", "<u8"), ("rest", f"V{rsize - 23}")])
-            if not np.array_equal(np.frombuffer(blob, dtype=head)["log"], index_times):
+            # (one log time per index entry: the shapes match)
+            if not (np.frombuffer(blob, dtype=_log_time_dtype(rsize))["log"] == index_times).all():
                 raise _Corrupt(f"message index of channel {cid} does not match its messages")
             raw.blobs.setdefault(cid, []).append(blob)
     return raw
@@ -1706,6 +1726,13 @@ def _record_dtype(lengths: Sequence[int]) -> np.dtype[Any]:
     return np.dtype(spec)
 
 
+@functools.lru_cache(maxsize=64)
+def _stream_dtype(lengths: tuple[int, ...]) -> np.dtype[Any]:
+    """:func:`_record_dtype` of a stream's field lengths, made once per layout (the same in
+    every log of a model)."""
+    return _record_dtype(lengths)
+
+
 def _layout(first: bytes, nfields: int) -> list[int] | None:
     """Field lengths from the CDR counts of a message record; None if not our layout."""
     (length,) = struct.unpack_from("<Q", first, 1)
@@ -1754,17 +1781,17 @@ def _decode_stream(
             f"{path}: {topic}: messages do not have the musclerun CDR layout "
             f"(float64[] fields {field_names})"
         )
-    dtype = _record_dtype(lengths)
+    dtype = _stream_dtype(tuple(lengths))
     if len(blob) % dtype.itemsize:
         raise _Inconsistent(f"{path}: {topic}: messages differ in size (field lengths changed)")
     arr = np.frombuffer(blob, dtype=dtype)
     ok = (
-        bool(np.all(arr["op"] == _MESSAGE))
-        and bool(np.all(arr["len"] == dtype.itemsize - 9))
-        and bool(np.all(arr["chan"] == channel.id))
-        and bool(np.all(arr["cdr"] == _CDR_LE_U32))
+        bool((arr["op"] == _MESSAGE).all())
+        and bool((arr["len"] == dtype.itemsize - 9).all())
+        and bool((arr["chan"] == channel.id).all())
+        and bool((arr["cdr"] == _CDR_LE_U32).all())
     )
-    ok = ok and all(bool(np.all(arr[f"n{i}"] == n)) for i, n in enumerate(lengths))
+    ok = ok and all(bool((arr[f"n{i}"] == n).all()) for i, n in enumerate(lengths))
     if not ok:
         raise _Inconsistent(f"{path}: {topic}: messages differ in layout (field lengths changed)")
     times = arr["log"].astype(np.int64)

@@ -207,8 +207,8 @@ MUTATIONS: tuple[Mutation, ...] = (
     M(
         "neurons-x-b-swapped",
         "musclerun/streams.py",
-        's["x"], s["b"], s["y"] = ctrl.x, ctrl.b, ctrl.y',
-        's["x"], s["b"], s["y"] = ctrl.b, ctrl.x, ctrl.y',
+        'for q in ("x", "b", "y", "length_rel", "target")',
+        'for q in ("b", "x", "y", "length_rel", "target")',
         "x and b swapped in /neurons",
     ),
     M(
@@ -220,17 +220,17 @@ MUTATIONS: tuple[Mutation, ...] = (
     ),
     M(
         "feedback-delayed",
-        "musclerun/simulate.py",
-        "                target = ctrl.step(length)\n",
-        "                target = ctrl.step(previous if k else length)\n"
-        "                previous = length.copy()\n",
+        "musclerun/steploop.py",
+        "            target = ctrl.step(length)\n",
+        "            target = ctrl.step(previous if k > k0 else length)\n"
+        "            previous = length.copy()\n",
         "the sensory feedback delayed by one control period",
     ),
     M(
         "periodic-flush-off",
         "musclerun/simulate.py",
-        "flush_interval_messages=max(1, round(per_flush))",
-        "flush_interval_messages=0",
+        "                if writer is not None and k % flush_every == 0:\n",
+        "                if False:\n",
         "the periodic flush turned off",
     ),
     M(
@@ -244,15 +244,15 @@ MUTATIONS: tuple[Mutation, ...] = (
     M(
         "r_tri-sum-not-difference",
         "musclerun/gait.py",
-        "r_tri = float(np.mean(np.abs(0.5 * (za - zb))))",
-        "r_tri = float(np.mean(np.abs(0.5 * (za + zb))))",
+        "r_tri = float(_mean(np.abs(0.5 * (za - zb))))",
+        "r_tri = float(_mean(np.abs(0.5 * (za + zb))))",
         "R_tri adds the tripods instead of taking them in anti-phase",
     ),
     M(
         "tcs-stance-overlap",
         "musclerun/gait.py",
-        "t2 = max(0.0, float(g[:, 1].min() - g[:, 0].max()))",
-        "t2 = max(0.0, float(g[:, 1].max() - g[:, 0].max()))",
+        "t2 = max(0.0, min(ends) - max(starts))",
+        "t2 = max(0.0, max(ends) - max(starts))",
         "TCS: t2 measures the wrong interval (not the time all three swing together)",
     ),
     M(
@@ -279,8 +279,8 @@ MUTATIONS: tuple[Mutation, ...] = (
     M(
         "no-file-flush-after-chunk",
         "musclerun/record.py",
-        "        self._schedule()\n        f.flush()\n",
-        "        self._schedule()\n",
+        "                uncompressed_size=pos,\n            )\n        )\n        f.flush()\n",
+        "                uncompressed_size=pos,\n            )\n        )\n",
         "a finished chunk is not handed to the OS (no file flush)",
     ),
     # ------------------------------------------------------------ the world (musclerun/world.py)
@@ -396,8 +396,8 @@ MUTATIONS: tuple[Mutation, ...] = (
     M(
         "pose-protraction-sign-dropped",
         "musclerun/body.py",
-        'out["protraction"] = out["protraction"] * self.swing_sign',
-        'out["protraction"] = out["protraction"]',
+        'signs["protraction"] = self.swing_sign',
+        'signs["protraction"] = np.abs(self.swing_sign)',
         "the logged protraction ignores body.legs' joint sign",
     ),
     M(
