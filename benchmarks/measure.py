@@ -44,13 +44,30 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
-import mujoco
-import numpy as np
 
-import musclerun
-from musclerun.config import load_experiment
-from musclerun.expand import resolve
-from musclerun.record import read_log
+def _blas_threads_as_the_command() -> None:
+    """Before numpy is imported: one BLAS thread where the measured tree's `musclerun
+    sweep` sets it in its own process (musclerun/threads.py), whose 1-worker runs the
+    ``sweep`` measurement runs here."""
+    import importlib.util
+
+    spec = importlib.util.find_spec("musclerun")
+    origin = spec.origin if spec is not None else None
+    if sys.argv[1:2] == ["sweep"] and origin and (Path(origin).parent / "threads.py").is_file():
+        from musclerun.threads import limit_blas_threads
+
+        limit_blas_threads()
+
+
+_blas_threads_as_the_command()
+
+import mujoco  # noqa: E402 - after the BLAS thread count is set
+import numpy as np  # noqa: E402
+
+import musclerun  # noqa: E402
+from musclerun.config import load_experiment  # noqa: E402
+from musclerun.expand import resolve  # noqa: E402
+from musclerun.record import read_log  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 PASSES = 3  # run: passes over the cases in one process, each case's best is reported

@@ -16,6 +16,7 @@ import typer
 
 from musclerun.cli_errors import OneLineErrors, PlainCommand
 from musclerun.errors import MusclerunError
+from musclerun.threads import limit_blas_threads
 
 app = typer.Typer(
     cls=OneLineErrors,
@@ -519,6 +520,7 @@ def sweep(
 ) -> None:
     """Expand an experiment's sweep into runs, run them all, write OUT/summary.csv."""
     with user_errors():
+        limit_blas_threads()  # before numpy: runs in this process (--workers 1) and workers
         from musclerun.paths import check_output_dir
         from musclerun.sweep import check_sweep_folder, expand_study, interruption_line, run_sweep
 
@@ -580,6 +582,7 @@ def optimize(
 ) -> None:
     """Search parameters with CMA-ES: OUT/history.csv, OUT/best.yaml, convergence figures."""
     with user_errors():
+        limit_blas_threads()  # before numpy: runs in this process (--workers 1) and workers
         from musclerun.optimize import expand_search, run_search
         from musclerun.optimize.run import check_search_folder
         from musclerun.paths import check_output_dir

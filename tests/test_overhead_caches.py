@@ -5,6 +5,8 @@ from __future__ import annotations
 import math
 import random
 import string
+import subprocess
+import sys
 from pathlib import Path
 
 import mujoco
@@ -155,10 +157,44 @@ def test_pool_workers_use_one_blas_thread(monkeypatch) -> None:
     from concurrent.futures import ProcessPoolExecutor
 
     from musclerun.sweep import executors
+    from musclerun.threads import limit_blas_threads
 
     monkeypatch.setenv("MKL_NUM_THREADS", "3")  # the user's setting stands
-    executors.limit_worker_threads()
+    limit_blas_threads()
     assert os.environ["MKL_NUM_THREADS"] == "3"
     with ProcessPoolExecutor(1, mp_context=executors._mp_context()) as pool:
         got = pool.submit(os.getenv, "OPENBLAS_NUM_THREADS").result(timeout=60)
     assert got == "1"
+
+
+@pytest.mark.parametrize("command", ["sweep", "optimize"])
+def test_many_run_commands_load_numpy_with_one_blas_thread(tmp_path, command) -> None:
+    """`musclerun sweep` and `optimize` run --workers 1 runs in their own process: numpy is
+    first imported there with one BLAS thread (OpenBLAS's threads spun for about 0.1 s of
+    CPU after every run's analysis)."""
+    experiment = {"sweep": "study_hexapod_coupling.yaml", "optimize": "search_tripod.yaml"}
+    code = f"""
+import os, sys
+for name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.pop(name, None)
+seen = []
+class Watch:
+    def find_spec(self, name, path=None, target=None):
+        if name == "numpy":
+            seen.append(os.environ.get("OPENBLAS_NUM_THREADS"))
+        return None
+sys.meta_path.insert(0, Watch())
+from typer.testing import CliRunner
+from musclerun.cli import app
+assert "numpy" not in sys.modules
+result = CliRunner().invoke(
+    app, ["{command}", {str(ROOT / "experiments" / experiment[command])!r}, "-o",
+          {str(tmp_path / "out")!r}, "--set", "nope=1"]
+)
+assert result.exit_code != 0  # an unknown key: it stops before any run
+print(seen[:1])
+"""
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=True
+    )
+    assert out.stdout.strip() == "['1']", out.stdout + out.stderr

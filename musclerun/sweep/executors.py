@@ -19,6 +19,7 @@ from musclerun.errors import (
     MusclerunError,
 )
 from musclerun.sweep.task import _failed_record, _one_line, run_task
+from musclerun.threads import limit_blas_threads
 
 # Modules a worker needs, imported once in the fork server (not per worker or per run);
 # numpy.fft and numpy.ma are imported lazily by the analysis (~10 ms in each worker's first
@@ -33,19 +34,6 @@ WORKER_MODULES = (
 )
 
 
-# A worker is one simulation on one core. numpy's BLAS would otherwise start a thread per
-# core in every worker, and the analysis's larger products would then take the cores of the
-# other workers' simulations (a 2-worker sweep of short runs took about a quarter longer).
-WORKER_THREAD_LIMITS = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
-
-
-def limit_worker_threads() -> None:
-    """Worker processes started from now on (the fork server's, Dask's local ones) use one
-    BLAS thread each, unless these variables are set already (the user's choice stands)."""
-    for name, value in WORKER_THREAD_LIMITS.items():
-        os.environ.setdefault(name, value)
-
-
 def _mp_context() -> multiprocessing.context.BaseContext:
     """Workers are forked from a fork server that has imported the worker modules.
 
@@ -58,7 +46,7 @@ def _mp_context() -> multiprocessing.context.BaseContext:
     if main_file is not None and not Path(main_file).is_file() and "fork" in methods:
         # a program read from stdin ('<stdin>'): spawned workers could not re-import it
         return multiprocessing.get_context("fork")
-    limit_worker_threads()  # before the fork server (or a spawned worker) imports numpy
+    limit_blas_threads()  # before the fork server (or a spawned worker) imports numpy
     if "forkserver" not in methods:
         return multiprocessing.get_context("spawn")
     ctx = multiprocessing.get_context("forkserver")
@@ -209,7 +197,7 @@ class DaskExecutor(Executor):
         self.cluster = None
         try:
             if address == "local":
-                limit_worker_threads()  # the cluster's worker processes inherit it
+                limit_blas_threads()  # the cluster's worker processes inherit it
                 self.cluster = LocalCluster(
                     n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
                 )
