@@ -312,12 +312,13 @@ static int unstable(const plan_t *p) {
     return 0;
 }
 
-/* run(plan, k0, k1, rows_filled, scene_filled) -> (k_end, rows_filled, scene_filled, unstable)
+/* run(plan, k0, k1, rows_filled, scene_filled)
+       -> (k_end, rows_filled, scene_filled, unstable, mujoco_error)
 
    Control periods k0 .. k1 - 1; stops after a check period that finds the state unstable
    (k_end is then that period + 1). The caller chooses k1 so that the sampler's and the
-   scene's rows do not run out. A MuJoCo error raises mujoco.FatalError's text as
-   RuntimeError("mujoco: ..."). */
+   scene's rows do not run out. A MuJoCo error (mju_error) stops in period k_end, with its
+   text as mujoco_error (else None); the rows filled are complete samples. */
 static PyObject *run(PyObject *self, PyObject *args) {
     PyObject *capsule;
     long k0, k1;
@@ -335,11 +336,11 @@ static PyObject *run(PyObject *self, PyObject *args) {
        writer, runs meanwhile) */
     PyThreadState *volatile released = NULL;
     install_error_handler(p->user_error);
-    if (setjmp(error_jump)) {
+    if (setjmp(error_jump)) { /* period k stopped: the samples taken so far are complete */
         in_run = 0;
         if (released != NULL) PyEval_RestoreThread(released);
-        PyErr_Format(PyExc_RuntimeError, "mujoco: %s", error_text);
-        return NULL;
+        return Py_BuildValue("lnnis", (long)k, (Py_ssize_t)rows, (Py_ssize_t)scene, 0,
+                             error_text);
     }
     in_run = 1;
     released = PyEval_SaveThread();
@@ -380,7 +381,8 @@ static PyObject *run(PyObject *self, PyObject *args) {
     PyEval_RestoreThread(released);
     released = NULL;
     in_run = 0;
-    return Py_BuildValue("lnni", (long)k, (Py_ssize_t)rows, (Py_ssize_t)scene, (int)bad);
+    return Py_BuildValue("lnniO", (long)k, (Py_ssize_t)rows, (Py_ssize_t)scene, (int)bad,
+                         Py_None);
 }
 
 /* inner_ops(tanh, matmul, a, n, M, s0, s1, v, o): np.tanh(a, out=a) and

@@ -17,6 +17,11 @@ class SimulationUnstable(MusclerunError):
     """The simulation produced NaN/Inf or a MuJoCo warning; the log up to this point is kept."""
 
 
+class SimulationFailed(MusclerunError):
+    """MuJoCo stopped the simulation with an error (e.g. its memory ran out); the log up to
+    that point is kept."""
+
+
 class LogFormatError(MusclerunError):
     """A file is not a musclerun MCAP log, or lacks a required topic."""
 

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
@@ -182,18 +183,26 @@ def resolve(
 
     source = str(source)
     try:
-        if model is None and needs_building(exp.environment):
-            built, _ = with_muscle_actuators(*load_model(exp.model), exp.body.muscles, exp.model)
-            model = build_world(built, exp.environment, exp.seed, source, exp.body.torso)
-        body = Body(exp.model, model, exp.body)
-    except ModelError as err:
-        raise ConfigError(f"{source}: model: {err}") from None
-    world = world_info(body.model, exp.environment, exp.seed)
-    Schedule.of(exp.environment, body, exp.control_dt_s, source)  # checks legs and torso
-    names = body.muscle_names
-    neuron = neuron_params(exp, names, source)
-    s_min, s_max = body.length_range()
-    setup, m_eff = muscle_setup(exp, body, s_max - s_min, source)
+        try:
+            if model is None and needs_building(exp.environment):
+                built, _ = with_muscle_actuators(
+                    *load_model(exp.model), exp.body.muscles, exp.model
+                )
+                model = build_world(built, exp.environment, exp.seed, source, exp.body.torso)
+            body = Body(exp.model, model, exp.body)
+        except ModelError as err:
+            raise ConfigError(f"{source}: model: {err}") from None
+        world = world_info(body.model, exp.environment, exp.seed)
+        Schedule.of(exp.environment, body, exp.control_dt_s, source)  # checks legs and torso
+        names = body.muscle_names
+        neuron = neuron_params(exp, names, source)
+        s_min, s_max = body.length_range()
+        setup, m_eff = muscle_setup(exp, body, s_max - s_min, source)
+    except mujoco.FatalError as err:  # e.g. its memory ran out in the muscles' length sweep
+        raise ConfigError(
+            f"{source}: model: {exp.model}: MuJoCo stopped while the run was prepared: "
+            f"{' '.join(str(err).split())}"
+        ) from None
     mixing = mixing_matrix(exp, names, source, body.leg_muscle)
     rng = np.random.default_rng(exp.seed)
     x0 = _draw(exp.initial_state.x, len(names), rng)

@@ -27,7 +27,7 @@ import mujoco
 import numpy as np
 
 import musclerun
-from musclerun.errors import SimulationUnstable
+from musclerun.errors import SimulationFailed, SimulationUnstable
 from musclerun.events import EVENTS_RECORD, Schedule
 from musclerun.expand import ResolvedRun
 from musclerun.interrupt import stop_on_signals
@@ -35,7 +35,7 @@ from musclerun.neuron import NeuronController
 from musclerun.provenance import EXPERIMENT_RECORD, attachments, experiment_record
 from musclerun.record import Compression, LogWriter
 from musclerun.scene import SceneRecorder, open_scene
-from musclerun.steploop import Loop, instability, periods
+from musclerun.steploop import Loop, MujocoStop, instability, periods
 from musclerun.streams import Sampler, stream_specs
 
 ENVIRONMENT_RECORD = "musclerun.environment"  # the environment as run, and what was built
@@ -47,7 +47,7 @@ SEGMENT_PERIODS = 250  # control periods between two looks at a stop request, at
 class RunResult:
     """What a finished (or stopped) run reports."""
 
-    status: str  # "completed", "interrupted" or "unstable"
+    status: str  # "completed", "interrupted", "unstable" or "failed" (a MuJoCo error)
     steps: int  # physics steps taken
     sim_time_s: float
     wall_time_s: float
@@ -129,7 +129,8 @@ def simulate(
 
     ``progress`` is called with the simulated time [s] about a hundred times per run.
     SIGINT/SIGTERM stop the run cleanly (status "interrupted", the log is finished).
-    A run that becomes unstable raises SimulationUnstable after the log is finished.
+    A run that becomes unstable raises SimulationUnstable after the log is finished; one
+    that MuJoCo stops with an error (status "failed") raises SimulationFailed after it.
     """
     exp = run.experiment
     body = run.body
@@ -162,7 +163,7 @@ def simulate(
     loop = Loop(body, ctrl, sampler, scene, substeps, exp.log_every, check_every, n_control)
     run_periods = periods(loop)
     t0 = time.perf_counter()
-    error: SimulationUnstable | None = None
+    error: SimulationUnstable | SimulationFailed | None = None
     try:
         with stop_on_signals() as stop, _capture_mujoco_warnings() as mj_warnings:
             k = 0
@@ -170,7 +171,17 @@ def simulate(
                 if events is not None:
                     events.apply(k, k * dt)  # pushes and damage due now
                 end = _segment_end(k, loop, events, flush_every if writer else 0, report)
-                k, bad = run_periods.run(k, end)
+                try:
+                    k, bad = run_periods.run(k, end)
+                except MujocoStop as stopped:  # periods before stopped.period are complete
+                    steps, sim_t = stopped.period * substeps, stopped.period * dt
+                    status = "failed"
+                    message = (
+                        f"{run.source}: MuJoCo stopped the run at t = {sim_t:.4f} s: "
+                        f"{' '.join(stopped.text.split())}"
+                    )
+                    error = SimulationFailed(message)
+                    break
                 steps, sim_t = k * substeps, k * dt  # MuJoCo resets d.time on a bad state
                 if scene is not None and scene.full:
                     scene.flush()

@@ -54,9 +54,19 @@ MODE_ENV = "MUSCLERUN_STEP_LOOP"
 MODES = ("auto", "python", "compiled")
 
 
+class MujocoStop(Exception):
+    """MuJoCo raised an error (``mju_error``) in control period ``period``; the periods
+    before it are complete, and so are the logged samples of the sampler and the scene."""
+
+    def __init__(self, period: int, text: str) -> None:
+        super().__init__(text)
+        self.period, self.text = period, text
+
+
 class Periods(Protocol):
     """Runs control periods ``k0 .. k1 - 1``; returns the period after the last one run and
-    whether the state check failed (the run then stops after that period)."""
+    whether the state check failed (the run then stops after that period). Raises
+    :class:`MujocoStop` when MuJoCo stops with an error."""
 
     kind: str
 
@@ -89,8 +99,15 @@ class PythonPeriods:
 
     def __init__(self, loop: Loop) -> None:
         self.loop = loop
+        self._k = 0  # the period being run
 
     def run(self, k0: int, k1: int) -> tuple[int, bool]:
+        try:
+            return self._run(k0, k1)
+        except mujoco.FatalError as err:
+            raise MujocoStop(self._k, str(err)) from None
+
+    def _run(self, k0: int, k1: int) -> tuple[int, bool]:
         lp = self.loop
         body, ctrl, sampler, scene = lp.body, lp.ctrl, lp.sampler, lp.scene
         m, d = body.model, body.data
@@ -101,6 +118,7 @@ class PythonPeriods:
             lp.n_control - 1,
         )
         for k in range(k0, k1):
+            self._k = k
             mujoco.mj_step1(m, d)
             if scene is not None and k % scene.every == 0:
                 scene.record(d)  # body poses of this instant (kinematics of mj_step1)
@@ -209,17 +227,13 @@ class CompiledPeriods:
         lp = self.loop
         rows = lp.sampler.n if lp.sampler is not None else 0
         taken = lp.scene.count if lp.scene is not None else 0
-        try:
-            k, rows, taken, bad = self._module.run(self._plan, k0, k1, rows, taken)
-        except RuntimeError as e:
-            text = str(e)
-            if text.startswith("mujoco: "):
-                raise mujoco.FatalError(text.removeprefix("mujoco: ")) from None
-            raise
+        k, rows, taken, bad, error = self._module.run(self._plan, k0, k1, rows, taken)
         if lp.sampler is not None:
             lp.sampler.n = rows
         if lp.scene is not None:
             lp.scene.count = taken
+        if error is not None:
+            raise MujocoStop(k, error)
         return k, bool(bad)
 
 

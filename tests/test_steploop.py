@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import ctypes
 import os
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -11,9 +13,10 @@ import pytest
 
 from musclerun import steploop
 from musclerun.config import load_experiment
-from musclerun.errors import MusclerunError, SimulationUnstable
+from musclerun.errors import MusclerunError, SimulationFailed, SimulationUnstable
 from musclerun.events import Schedule
 from musclerun.expand import resolve
+from musclerun.record import read_log
 from musclerun.simulate import simulate
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -59,7 +62,7 @@ def _log(tmp_path: Path, name: str, mode: str, exp: str, sets: list[str]) -> tup
         out = tmp_path / f"{name}.{mode}.mcap"
         try:
             result = simulate(resolve(load_experiment(path, sets), path), out)
-        except SimulationUnstable as e:
+        except (SimulationUnstable, SimulationFailed) as e:
             result = str(e)
         return out, result
     finally:
@@ -92,6 +95,74 @@ def test_an_unstable_run_stops_at_the_same_check_with_the_same_message(tmp_path:
     assert "mjWARN_BADQACC" in py_msg  # MuJoCo's warning reached its Python handler
     assert c_msg == py_msg
     assert py.read_bytes() == c.read_bytes()
+
+
+def _small_memory_hexapod(tmp_path: Path, memory: str = "28K", height_m: float = 0.3) -> Path:
+    """The hexapod with too little memory for its contact solver, dropped from 0.3 m:
+    ``mj_forward`` at the start runs, and MuJoCo's mju_error stops ``mj_step`` once the feet
+    touch the ground (with less memory, standing: already while the run is prepared)."""
+    xml = (ROOT / "models" / "hexapod.xml").read_text()
+    for old, new in (
+        ('<size memory="4M"/>', f'<size memory="{memory}"/>'),
+        ('<body name="torso" pos="0 0 0.09">', f'<body name="torso" pos="0 0 {height_m}">'),
+    ):
+        assert xml.count(old) == 1
+        xml = xml.replace(old, new)
+    path = tmp_path / "small_memory.xml"
+    path.write_text(xml)
+    return path
+
+
+def test_a_mujoco_error_stops_both_loops_at_the_same_period(tmp_path: Path) -> None:
+    """mju_error inside a segment: both loops stop in the same period with MuJoCo's text,
+    the log is finished with every complete sample and says 'failed', byte for byte the
+    same; the compiled loop's jump out of MuJoCo leaves the process running."""
+    _needs_compiled()
+    sets = ["duration_s=2", f"model={_small_memory_hexapod(tmp_path)}"]
+    py, py_msg = _log(tmp_path, "mj_error", "python", "hexapod_tripod.yaml", sets)
+    c, c_msg = _log(tmp_path, "mj_error", "compiled", "hexapod_tripod.yaml", sets)
+    assert isinstance(py_msg, str) and "MuJoCo stopped the run at t = " in py_msg
+    assert "mj_stackAlloc" in py_msg and "\n" not in py_msg
+    assert c_msg == py_msg
+    assert py.read_bytes() == c.read_bytes()
+    log = read_log(c)
+    run = log.metadata["musclerun.run"]
+    assert log.complete and run["status"] == "failed" and run["message"] == c_msg
+    assert 0 < float(run["sim_time_s"]) < 2.0
+    assert len(log.stream("/neurons")) > 10  # the samples before the error are kept
+
+
+@pytest.mark.parametrize(
+    ("memory", "height_m", "says"),
+    [("28K", 0.3, "MuJoCo stopped the run at t = "), ("4K", 0.09, "while the run was prepared")],
+)
+def test_a_mujoco_error_is_one_error_line_of_the_cli(
+    tmp_path: Path, memory: str, height_m: float, says: str
+) -> None:
+    model = _small_memory_hexapod(tmp_path, memory, height_m)
+    out = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "musclerun.cli",
+            "simulate",
+            str(EXP / "hexapod_tripod.yaml"),
+            "--set",
+            "duration_s=2",
+            "--set",
+            f"model={model}",
+            "-o",
+            str(tmp_path / "x.mcap"),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert out.returncode != 0 and "Traceback" not in out.stderr
+    errors = [line for line in out.stderr.splitlines() if line.startswith("error:")]
+    assert len(errors) == 1 and says in errors[0] and "mj_stackAlloc" in errors[0], out.stderr
+    if height_m > 0.09:  # stopped in the run: its log is finished and says so
+        assert read_log(tmp_path / "x.mcap").metadata["musclerun.run"]["status"] == "failed"
 
 
 def test_without_a_log_both_loops_end_in_the_same_state() -> None:
