@@ -350,7 +350,8 @@ class FrameTransformsEncoder:
         if len(parents) != len(children):
             raise ValueError("parents and children must have the same length")
         self.n = len(children)
-        self._compiled = _tfencode if compiled else None
+        # the extension reads the little-endian values as native doubles
+        self._compiled = _tfencode if compiled and sys.byteorder == "little" else None
         self._frames = [
             _field(2, p.encode()) + _field(3, c.encode())
             for p, c in zip(parents, children, strict=True)
@@ -391,7 +392,7 @@ class FrameTransformsEncoder:
         values = np.empty((k, self.n, 7), dtype="<f8")
         values[:, :, :3] = translation
         values[:, :, 3:] = rotation_xyzw
-        if self._compiled is not None and sys.byteorder == "little":
+        if self._compiled is not None:
             messages: list[bytes] = self._compiled.encode(
                 tuple(self._frames), values, np.asarray(times_ns, dtype=np.uint64)
             )

@@ -99,15 +99,8 @@ class PythonPeriods:
 
     def __init__(self, loop: Loop) -> None:
         self.loop = loop
-        self._k = 0  # the period being run
 
     def run(self, k0: int, k1: int) -> tuple[int, bool]:
-        try:
-            return self._run(k0, k1)
-        except mujoco.FatalError as err:
-            raise MujocoStop(self._k, str(err)) from None
-
-    def _run(self, k0: int, k1: int) -> tuple[int, bool]:
         lp = self.loop
         body, ctrl, sampler, scene = lp.body, lp.ctrl, lp.sampler, lp.scene
         m, d = body.model, body.data
@@ -117,24 +110,27 @@ class PythonPeriods:
             lp.check_every,
             lp.n_control - 1,
         )
-        for k in range(k0, k1):
-            self._k = k
-            mujoco.mj_step1(m, d)
-            if scene is not None and k % scene.every == 0:
-                scene.record(d)  # body poses of this instant (kinematics of mj_step1)
-            length = body.muscle_lengths()
-            target = ctrl.step(length)
-            body.set_targets(target)
-            log_now = sampler is not None and k % log_every == 0
-            if sampler is not None and log_now:
-                sampler.capture(d.time, length)  # the state before the step
-            mujoco.mj_step2(m, d)
-            if sampler is not None and log_now:
-                sampler.write()  # with the forces MuJoCo applied from that state
-            if substeps > 1:
-                mujoco.mj_step(m, d, substeps - 1)  # the rest of the period, in C
-            if (k % check_every == 0 or k == last) and instability(body, ctrl):
-                return k + 1, True
+        k = k0
+        try:
+            for k in range(k0, k1):
+                mujoco.mj_step1(m, d)
+                if scene is not None and k % scene.every == 0:
+                    scene.record(d)  # body poses of this instant (kinematics of mj_step1)
+                length = body.muscle_lengths()
+                target = ctrl.step(length)
+                body.set_targets(target)
+                log_now = sampler is not None and k % log_every == 0
+                if sampler is not None and log_now:
+                    sampler.capture(d.time, length)  # the state before the step
+                mujoco.mj_step2(m, d)
+                if sampler is not None and log_now:
+                    sampler.write()  # with the forces MuJoCo applied from that state
+                if substeps > 1:
+                    mujoco.mj_step(m, d, substeps - 1)  # the rest of the period, in C
+                if (k % check_every == 0 or k == last) and instability(body, ctrl):
+                    return k + 1, True
+        except mujoco.FatalError as err:  # in period k: the periods before it are complete
+            raise MujocoStop(k, str(err)) from None
         return k1, False
 
 

@@ -221,9 +221,9 @@ MUTATIONS: tuple[Mutation, ...] = (
     M(
         "feedback-delayed",
         "musclerun/steploop.py",
-        "            target = ctrl.step(length)\n",
-        "            target = ctrl.step(previous if k > k0 else length)\n"
-        "            previous = length.copy()\n",
+        "                target = ctrl.step(length)\n",
+        "                target = ctrl.step(previous if k > k0 else length)\n"
+        "                previous = length.copy()\n",
         "the sensory feedback delayed by one control period",
     ),
     M(
