@@ -33,9 +33,10 @@ import fnmatch
 import hashlib
 import itertools
 import re
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -154,6 +155,28 @@ def _cached_model(key: tuple[str, str]) -> tuple[ModelSource, mujoco.MjModel] | 
         except OSError:
             return None
     return ModelSource(hit.source.xml, dict(hit.source.assets)), copy.copy(hit.model)
+
+
+def process_caches() -> dict[str, Any]:
+    """This process's compiled model files and muscle length ranges, picklable, for
+    :func:`seed_caches` in another process (a sweep's pool workers get the models the
+    sweep's check already compiled, instead of compiling and sweeping them again)."""
+    return {"models": dict(_MODELS), "length_ranges": dict(_LENGTH_RANGES)}
+
+
+def seed_caches(caches: Mapping[str, Any]) -> None:
+    """Adds the entries of another process's :func:`process_caches` to this process's.
+
+    A model entry is used as this process's own would be: only for the same file text, and
+    only while its asset files still hold the bytes it was compiled from (checked on every
+    hit); a length range belongs to the compiled model's digest. Entries already here stay.
+    """
+    for key, loaded in caches.get("models", {}).items():
+        if key not in _MODELS and len(_MODELS) < MODEL_CACHE:
+            _MODELS[key] = loaded
+    for key, ranges in caches.get("length_ranges", {}).items():
+        if key not in _LENGTH_RANGES and len(_LENGTH_RANGES) < LENGTH_RANGE_CACHE:
+            _LENGTH_RANGES[key] = ranges
 
 
 def model_source(path: Path) -> ModelSource:

@@ -21,17 +21,10 @@ from musclerun.errors import (
 from musclerun.sweep.task import _failed_record, _one_line, run_task
 from musclerun.threads import limit_blas_threads
 
-# Modules a worker needs, imported once in the fork server (not per worker or per run);
-# numpy.fft and numpy.ma are imported lazily by the analysis (~10 ms in each worker's first
-# run otherwise).
-WORKER_MODULES = (
-    "musclerun.sweep.task",
-    "musclerun.simulate",
-    "musclerun.expand",
-    "musclerun.analysis",
-    "numpy.fft",
-    "numpy.ma",
-)
+# What a worker needs, imported once in the fork server (not per worker or per run):
+# musclerun.sweep.worker imports the run's modules and prepares the per-process caches that
+# a worker's first run would otherwise fill (its docstring lists them).
+WORKER_MODULES = ("musclerun.sweep.worker",)
 
 
 def _mp_context() -> multiprocessing.context.BaseContext:
@@ -54,15 +47,21 @@ def _mp_context() -> multiprocessing.context.BaseContext:
     return ctx
 
 
-def _init_worker() -> None:
+def _init_worker(caches: dict[str, Any] | None = None) -> None:
     """Pool worker initializer: Ctrl-C stops only the running simulation (it handles SIGINT),
-    and the modules a run needs are imported before the first run's clock starts."""
+    the modules a run needs are imported before the first run's clock starts, and the
+    models the sweep's check compiled in the parent (``caches``:
+    :func:`musclerun.body.process_caches`) are this worker's too."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     for name in WORKER_MODULES:
         try:
             importlib.import_module(name)
         except ImportError:
             pass
+    if caches:
+        from musclerun.body import seed_caches
+
+        seed_caches(caches)
 
 
 class Executor:
@@ -129,8 +128,13 @@ class PoolExecutor(Executor):
 
     def _pool(self) -> ProcessPoolExecutor:
         if self._executor is None:
+            from musclerun.body import process_caches
+
             self._executor = ProcessPoolExecutor(
-                max_workers=self.workers, mp_context=_mp_context(), initializer=_init_worker
+                max_workers=self.workers,
+                mp_context=_mp_context(),
+                initializer=_init_worker,
+                initargs=(process_caches(),),
             )
         return self._executor
 
