@@ -823,6 +823,22 @@ class LogWriter:
                     f"{topic}: field {name!r} needs shape ({n}, {width}), got {a.shape}"
                 )
             arrays.append(a)
+        self._put_block(stream, times, arrays)
+
+    def write_rows(
+        self, topic: str, times_ns: npt.NDArray[np.uint64], values: Sequence[FloatArray]
+    ) -> None:
+        """:meth:`write_block` for a caller whose block is already in the stream's form:
+        ``times_ns`` uint64 and each field a float64 array of shape ``(len(times_ns),
+        field length)`` (musclerun.streams.Sampler, whose columns are laid out from the
+        stream specs). Nothing is checked or converted."""
+        self._put_block(self._stream(topic), times_ns, values)
+
+    def _put_block(
+        self, stream: _OutStream, times: npt.NDArray[np.uint64], arrays: Sequence[FloatArray]
+    ) -> None:
+        """Buffers a checked block, ending chunks where ``len(times)`` write() calls would."""
+        n = len(times)
         j = 0
         while j < n:  # up to the next chunk check, as n write() calls would go
             m = min(n - j, max(1, self._left))

@@ -170,7 +170,7 @@ class Sampler:
     and adds what MuJoCo applied from that state (:data:`APPLIED`: muscle and foot forces).
     At :meth:`flush` (the caller's, at the latest when the rows are :attr:`full`), the
     block goes to the writer: one
-    :meth:`~musclerun.record.LogWriter.write_block` per topic, with the leg angles' signs
+    :meth:`~musclerun.record.LogWriter.write_rows` per topic, with the leg angles' signs
     applied per column and the times converted to nanoseconds in one call. The logged
     values are the readouts' to the bit; what a sample costs in the step loop is a handful
     of copies.
@@ -292,8 +292,7 @@ class Sampler:
         for cols, sign in self._signs:
             block[:, cols] *= sign
         times_ns = np.rint(self.times[:n] * 1e9).astype(np.uint64)  # = round(t * 1e9) per row
+        write = self.writer.write_rows  # the columns are the stream specs' fields: no checks
         for t in self.topics:
-            self.writer.write_block(
-                t.topic, times_ns, [block[:, self.columns[q]] for q in t.quantities]
-            )
+            write(t.topic, times_ns, [block[:, self.columns[q]] for q in t.quantities])
         self.n = 0
