@@ -36,7 +36,6 @@ import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 import mujoco
 import numpy as np
@@ -157,26 +156,23 @@ def _cached_model(key: tuple[str, str]) -> tuple[ModelSource, mujoco.MjModel] | 
     return ModelSource(hit.source.xml, dict(hit.source.assets)), copy.copy(hit.model)
 
 
-def process_caches() -> dict[str, Any]:
-    """This process's compiled model files and muscle length ranges, picklable, for
-    :func:`seed_caches` in another process (a sweep's pool workers get the models the
-    sweep's check already compiled, instead of compiling and sweeping them again)."""
-    return {"models": dict(_MODELS), "length_ranges": dict(_LENGTH_RANGES)}
+def length_ranges() -> dict[tuple[str, tuple[int, ...]], tuple[FloatArray, FloatArray]]:
+    """The muscle length ranges this process has swept (:meth:`Body.length_range`), for
+    :func:`seed_length_ranges` in another process: a sweep's pool workers get the ranges
+    its check already swept in the parent (a few hundred bytes; the sweep took about
+    15 ms per model in each worker's first run)."""
+    return dict(_LENGTH_RANGES)
 
 
-def seed_caches(caches: Mapping[str, Any]) -> None:
-    """Adds the entries of another process's :func:`process_caches` to this process's.
-
-    A model entry is used as this process's own would be: only for the same file text, and
-    only while its asset files still hold the bytes it was compiled from (checked on every
-    hit); a length range belongs to the compiled model's digest. Entries already here stay.
-    """
-    for key, loaded in caches.get("models", {}).items():
-        if key not in _MODELS and len(_MODELS) < MODEL_CACHE:
-            _MODELS[key] = loaded
-    for key, ranges in caches.get("length_ranges", {}).items():
+def seed_length_ranges(
+    ranges: Mapping[tuple[str, tuple[int, ...]], tuple[FloatArray, FloatArray]],
+) -> None:
+    """Adds another process's :func:`length_ranges` to this process's cache. A range is
+    keyed by the compiled model's digest and the muscles' tendons, so it is used only for
+    the model it was swept on; ranges already here stay."""
+    for key, value in ranges.items():
         if key not in _LENGTH_RANGES and len(_LENGTH_RANGES) < LENGTH_RANGE_CACHE:
-            _LENGTH_RANGES[key] = ranges
+            _LENGTH_RANGES[key] = value
 
 
 def model_source(path: Path) -> ModelSource:

@@ -282,24 +282,25 @@ def test_same_sweep_twice_same_summary_serial(small_sweep, tmp_path) -> None:
     again = sw.run_sweep(study, tmp_path / "again", workers=1)
     assert again.executor == "serial"
     assert (tmp_path / "again" / "summary.csv").read_text() == (out / "summary.csv").read_text()
-    for spec in study.runs:  # the pool's workers ran on the models the parent compiled
+    for spec in study.runs:  # the pool's workers ran on the length ranges the parent swept
         log = Path(spec.run_id) / "log.mcap"
         assert (tmp_path / "again" / log).read_bytes() == (out / log).read_bytes()
 
 
 def _first_run_in_this_worker(task: dict[str, Any]) -> tuple[list[str], bool, str]:
-    """Runs ``task`` in a pool worker; the modules and model files its run loaded."""
+    """Runs ``task`` in a pool worker; the modules its run loaded, whether it swept a muscle
+    length range."""
     from musclerun import body
     from musclerun.sweep.task import run_task
 
-    before, models = set(sys.modules), len(body._MODELS)
+    before, ranges = set(sys.modules), len(body._LENGTH_RANGES)
     record = run_task(task)
-    return sorted(set(sys.modules) - before), len(body._MODELS) > models, record["status"]
+    return sorted(set(sys.modules) - before), len(body._LENGTH_RANGES) > ranges, record["status"]
 
 
 def test_a_pool_workers_first_run_loads_nothing(tmp_path) -> None:
-    """A worker starts prepared (musclerun.sweep.worker, the parent's compiled models): its
-    first run imports no module and compiles no model file."""
+    """A worker starts prepared (musclerun.sweep.worker, the parent's length ranges): its
+    first run imports no module and sweeps no muscle length range."""
     from musclerun.sweep import executors
     from musclerun.sweep.run import _task
 
@@ -308,13 +309,13 @@ def test_a_pool_workers_first_run_loads_nothing(tmp_path) -> None:
     task = _task(study, study.runs[0], tmp_path / "out", True)
     pool = executors.PoolExecutor(1)
     try:
-        imported, compiled, status = (
+        imported, swept, status = (
             pool._pool().submit(_first_run_in_this_worker, task).result(timeout=120)
         )
     finally:
         pool.close()
     assert status == "completed"
-    assert imported == [] and not compiled
+    assert imported == [] and not swept
 
 
 def test_resume_skips_finished_runs(small_sweep, tmp_path) -> None:

@@ -47,21 +47,21 @@ def _mp_context() -> multiprocessing.context.BaseContext:
     return ctx
 
 
-def _init_worker(caches: dict[str, Any] | None = None) -> None:
+def _init_worker(length_ranges: dict[Any, Any] | None = None) -> None:
     """Pool worker initializer: Ctrl-C stops only the running simulation (it handles SIGINT),
     the modules a run needs are imported before the first run's clock starts, and the
-    models the sweep's check compiled in the parent (``caches``:
-    :func:`musclerun.body.process_caches`) are this worker's too."""
+    muscle length ranges the sweep's check swept in the parent (``length_ranges``:
+    :func:`musclerun.body.length_ranges`) are this worker's too."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     for name in WORKER_MODULES:
         try:
             importlib.import_module(name)
         except ImportError:
             pass
-    if caches:
-        from musclerun.body import seed_caches
+    if length_ranges:
+        from musclerun.body import seed_length_ranges
 
-        seed_caches(caches)
+        seed_length_ranges(length_ranges)
 
 
 class Executor:
@@ -128,13 +128,15 @@ class PoolExecutor(Executor):
 
     def _pool(self) -> ProcessPoolExecutor:
         if self._executor is None:
-            from musclerun.body import process_caches
+            # small: a compiled model (~0.85 MB for the hexapod) would be piped to each
+            # worker in turn, which cost more than the worker compiling it (~4 ms)
+            from musclerun.body import length_ranges
 
             self._executor = ProcessPoolExecutor(
                 max_workers=self.workers,
                 mp_context=_mp_context(),
                 initializer=_init_worker,
-                initargs=(process_caches(),),
+                initargs=(length_ranges(),),
             )
         return self._executor
 

@@ -12,9 +12,9 @@ in its initializer. What it prepares is per process and the same for any model:
 - the compiled step loop's check (:func:`musclerun.steploop.compiled_status`: the MuJoCo
   library loaded, numpy's inner loops compared with the ufunc calls).
 
-The models a sweep's check compiled in the parent reach the workers through the pool's
-initializer (:func:`musclerun.body.seed_caches`); what is left to a worker's first run is
-the first touch of its memory.
+The muscle length ranges a sweep's check swept in the parent reach the workers through the
+pool's initializer (:func:`musclerun.body.seed_length_ranges`); what is left to a worker's
+first run is compiling its model (a few ms) and the first touch of its memory.
 """
 
 from __future__ import annotations
