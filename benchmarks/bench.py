@@ -130,6 +130,8 @@ def main() -> None:
                     for name, workers, dask in SWEEPS:
                         extra = ["--workers", str(workers)] + (["--dask", dask] if dask else [])
                         add(t, f"sweep:{name}", measure(t, "sweep", *dur, *extra))
+            step("where a sweep run's CPU goes (after tree)")
+            add(after, "budget", measure(after, "budget", *dur))
         step("float32 precision (the after tree's 60 s log); numpy's tanh against libm's")
         precision = measure(after, "precision", "--log", str(logs["after"]))
         tanh = measure(after, "tanh")

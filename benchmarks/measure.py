@@ -48,12 +48,16 @@ from typing import Any
 def _blas_threads_as_the_command() -> None:
     """Before numpy is imported: one BLAS thread where the measured tree's `musclerun
     sweep` sets it in its own process (musclerun/threads.py), whose 1-worker runs the
-    ``sweep`` measurement runs here."""
+    ``sweep`` and ``budget`` measurements run here."""
     import importlib.util
 
     spec = importlib.util.find_spec("musclerun")
     origin = spec.origin if spec is not None else None
-    if sys.argv[1:2] == ["sweep"] and origin and (Path(origin).parent / "threads.py").is_file():
+    if (
+        sys.argv[1:2] in (["sweep"], ["budget"])
+        and origin
+        and (Path(origin).parent / "threads.py").is_file()
+    ):
         from musclerun.threads import limit_blas_threads
 
         limit_blas_threads()
@@ -481,6 +485,62 @@ def sweep(workers: int, dask: str | None, duration_s: float, runs: int) -> dict[
     }
 
 
+def budget(duration_s: float, runs: int) -> dict[str, Any]:
+    """Where a sweep run's CPU goes: process CPU (all threads) [s] of each of the sweep's
+    runs (the ``sweep`` case's 16), best of 3 per call and run, in this process.
+
+    ``total``: the sweep's worker function (run_task: set-up, simulate, analysis, files);
+    ``simulate``: the default log, ``no_scene``: the same without /tf, ``off``: logging
+    off; ``physics``: the run's logged targets replayed through mj_step; ``analysis``:
+    the analysis of its log (metrics.json included)."""
+    import functools
+    import resource
+
+    from musclerun.config import Experiment
+    from musclerun.simulate import simulate
+    from musclerun.sweep import expand_study
+    from musclerun.sweep.run import _task
+    from musclerun.sweep.task import _analyze, run_task
+
+    def cpu(fn: Any) -> float:
+        r0 = resource.getrusage(resource.RUSAGE_SELF)
+        fn()
+        r1 = resource.getrusage(resource.RUSAGE_SELF)
+        return (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
+
+    study_file = tree() / "experiments" / "study_hexapod_coupling.yaml"
+    study = expand_study(study_file, [f"duration_s={duration_s:g}"])
+    pieces: dict[str, list[float]] = {
+        k: [] for k in ("total", "simulate", "no_scene", "off", "physics", "analysis")
+    }
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp)
+        for spec in study.runs[:runs]:
+            task = _task(study, spec, out / "sweep", True)
+            exp = Experiment.model_validate(task["experiment"])
+            no_scene = exp.model_copy(
+                update={"log": exp.log.model_copy(update={"scene_rate_hz": 0})}
+            )
+            run, run_ns = resolve(exp, task["source"]), resolve(no_scene, task["source"])
+            log = out / "log.mcap"
+            calls: dict[str, Any] = {
+                "total": functools.partial(run_task, task),
+                "simulate": functools.partial(simulate, run, log, sync_log=False),
+                "no_scene": functools.partial(simulate, run_ns, out / "ns.mcap", sync_log=False),
+                "off": functools.partial(simulate, run, None, log_enabled=False),
+                "physics": functools.partial(replay, run, log),
+                "analysis": functools.partial(_analyze, log, out / "analysis"),
+            }
+            seen: dict[str, list[float]] = {k: [] for k in calls}
+            for _ in range(3):  # interleaved: a burst of the machine's load hits every piece
+                for k, f in calls.items():
+                    seen[k].append(cpu(f))
+            best = {k: min(v) for k, v in seen.items()}
+            for k, v in best.items():
+                pieces[k].append(v)
+    return {"runs": len(pieces["total"]), "duration_s": duration_s, "cpu_s": pieces}
+
+
 def replay_at(duration_s: float, start_at: float) -> dict[str, Any]:
     """Replay steps/s of the default run, the replay starting at wall-clock ``start_at``
     (time.time()), so that processes started together replay at the same time."""
@@ -524,6 +584,7 @@ def main() -> None:
             "compression",
             "precision",
             "sweep",
+            "budget",
             "log",
             "where",
             "replay",
@@ -551,6 +612,8 @@ def main() -> None:
         result = precision(args.log)
     elif args.kind == "sweep":
         result = sweep(args.workers, args.dask, args.duration, args.runs)
+    elif args.kind == "budget":
+        result = budget(args.duration, args.runs)
     elif args.kind == "replay":
         result = replay_at(args.duration, args.start_at)
     elif args.kind == "tanh":

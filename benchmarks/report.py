@@ -366,6 +366,38 @@ class Report:
                 rows.append(label_row)
         self.lines += _table(["case", "before", "after", "target"], rows)
 
+    def budget(self) -> None:
+        """Where a sweep run's CPU goes (after tree; measure.py ``budget``)."""
+        items = [b for b in self.data["after"].get("budget", []) if b]
+        if not items:
+            return
+        # means over the runs (the pieces of each run add up to its total); per repetition
+        reps: list[dict[str, float]] = []
+        for b in items:
+            c = b["cpu_s"]
+            n = len(c["total"])
+            runs = [_budget_pieces({k: v[i] for k, v in c.items()}) for i in range(n)]
+            reps.append({k: sum(r[k] for r in runs) / n * 1e3 for k in runs[0]})
+        medians = {k: statistics.median(r[k] for r in reps) for k in reps[0]}
+        ratio = [r["physics"] / r["total"] for r in reps]
+        together = self.summary.get("physics only, 2 processes at once / (2 x one core)", {})
+        scale = together.get("after") if together else None
+        self.summary["sweep run CPU [ms]"] = medians
+        self.summary["sweep run physics / total CPU"] = statistics.median(ratio)
+        self.summary["sweep run ceiling, 2 workers"] = (
+            statistics.median(ratio) * scale if scale else None
+        )
+        self.lines += [
+            "",
+            f"## Where a sweep run's CPU goes (after tree, the {items[0]['runs']} runs of the "
+            "sweep above;",
+            "process CPU of all threads, each call best of 3; mean over the runs) [ms per run]",
+            "",
+        ]
+        rows = [[label, cell([r[key] for r in reps], 1)] for key, label in BUDGET_PIECES]
+        rows.append(["physics / total", cell(ratio, 2)])
+        self.lines += _table(["piece", "after"], rows)
+
     def start(self) -> None:
         keys = [k for k in self.data["after"] if k.startswith("start:")]
         if not keys:
@@ -533,6 +565,7 @@ class Report:
         self.one_run()
         self.profile()
         self.sweeps()
+        self.budget()
         self.start()
         self.compression()
         self.float32()
@@ -546,6 +579,31 @@ SWEEPS = (
     ("2 workers", 2, None),
     ("Dask local, 2 workers", 2, "local"),
 )
+
+
+# the pieces of a sweep run's CPU (Report.budget): (key, label)
+BUDGET_PIECES = (
+    ("physics", "physics (the run's targets replayed through mj_step)"),
+    ("loop", "step loop beyond the physics (controller, readouts, checks)"),
+    ("samples", "log: the samples (rows, chunks, lz4, writes, opening and closing)"),
+    ("scene", "log: the /tf scene"),
+    ("analysis", "analysis (metrics.json included)"),
+    ("setup", "set-up and the run's files (model, config.yaml, run.json, sync)"),
+    ("total", "the whole run (the sweep's worker function)"),
+)
+
+
+def _budget_pieces(c: dict[str, float]) -> dict[str, float]:
+    """One run's pieces [s] from measure.py ``budget``'s process CPU of each call."""
+    return {
+        "physics": c["physics"],
+        "loop": c["off"] - c["physics"],
+        "samples": c["no_scene"] - c["off"],
+        "scene": c["simulate"] - c["no_scene"],
+        "analysis": c["analysis"],
+        "setup": c["total"] - c["simulate"] - c["analysis"],
+        "total": c["total"],
+    }
 
 
 # the README's Speed table (``<!-- results:speed -->``): (summary key, label, digits, target)
@@ -663,6 +721,26 @@ def speed_block(bench: dict[str, Any]) -> str:
                 for k in ("before", "after")
             ]
             lines.append(f"| {name} | {cells[0]} | {cells[1]} |")
+    cpu = summary.get("sweep run CPU [ms]")
+    if cpu:
+        ratio = summary.get("sweep run physics / total CPU")
+        ceiling = summary.get("sweep run ceiling, 2 workers")
+        lines += [
+            "",
+            "Where a sweep run's CPU goes (after; process CPU of all threads, each call best of 3,",
+            "mean over the sweep's 10 s runs; the pieces add up to the whole run) [ms per run]:",
+            "",
+            "| piece | ms |",
+            "|---|---|",
+        ]
+        lines += [f"| {label} | {cpu[key]:.1f} |" for key, label in BUDGET_PIECES]
+        text = f"Physics is {ratio:.2f} of a run's CPU: the most one worker can reach"
+        if ceiling is not None:
+            text += (
+                f"; on two workers, times the 2-process physics row, {ceiling:.2f}, against "
+                "the 0.80 target"
+            )
+        lines += ["", *textwrap.wrap(text + ".", 88)]
     comp = [
         (
             name,
