@@ -9,7 +9,11 @@
 
    Each FrameTransform is written as timestamp (field 1; a google.protobuf.Timestamp
    whose zero fields are left out, as protobuf does), the two frame fields, translation
-   (field 4) and rotation (field 5) with every double present (fixed64). */
+   (field 4) and rotation (field 5) with every double present (fixed64).
+
+   poses(xpos, xquat, xmat, parents, out): the values of encode from world poses, the
+   operations of musclerun.scene.relative_poses one by one (its bits: compiled without
+   fused multiply-add). */
 
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
@@ -134,8 +138,72 @@ done:
     return out;
 }
 
+/* poses(xpos, xquat, xmat, parents, out): xpos float64 (k, nb, 3), xquat (k, nb, 4)
+   w x y z, xmat (k, nb, 9), parents intp (n,) with n = nb - 1, out float64 (k, n, 7):
+   per transform R_p^T (x_c - x_p) and conj(q_p) q_c as x, y, z, w */
+static PyObject *poses(PyObject *self, PyObject *args) {
+    Py_buffer xpos, xquat, xmat, parents, out;
+    if (!PyArg_ParseTuple(args, "y*y*y*y*w*", &xpos, &xquat, &xmat, &parents, &out))
+        return NULL;
+    PyObject *result = NULL;
+    const Py_ssize_t n = parents.len / (Py_ssize_t)sizeof(Py_ssize_t), nb = n + 1;
+    const Py_ssize_t k = xpos.len / (Py_ssize_t)(nb * 3 * sizeof(double));
+    if (parents.len != n * (Py_ssize_t)sizeof(Py_ssize_t) ||
+        xpos.len != k * nb * 3 * (Py_ssize_t)sizeof(double) ||
+        xquat.len != k * nb * 4 * (Py_ssize_t)sizeof(double) ||
+        xmat.len != k * nb * 9 * (Py_ssize_t)sizeof(double) ||
+        out.len != k * n * 7 * (Py_ssize_t)sizeof(double)) {
+        PyErr_SetString(PyExc_ValueError,
+                        "xpos (k, nb, 3), xquat (k, nb, 4), xmat (k, nb, 9) float64, parents "
+                        "(nb - 1,) intp, out (k, nb - 1, 7) float64");
+        goto done;
+    }
+    const Py_ssize_t *par = (const Py_ssize_t *)parents.buf;
+    for (Py_ssize_t i = 0; i < n; i++) {
+        if (par[i] < 0 || par[i] >= nb) {
+            PyErr_SetString(PyExc_ValueError, "a parent is not a body");
+            goto done;
+        }
+    }
+    for (Py_ssize_t j = 0; j < k; j++) {
+        const double *pos = (const double *)xpos.buf + j * nb * 3;
+        const double *quat = (const double *)xquat.buf + j * nb * 4;
+        const double *mat = (const double *)xmat.buf + j * nb * 9;
+        double *o = (double *)out.buf + j * n * 7;
+        for (Py_ssize_t i = 0; i < n; i++, o += 7) {
+            const Py_ssize_t pb = par[i], cb = i + 1;
+            const double *r = mat + pb * 9, *p = quat + pb * 4, *c = quat + cb * 4;
+            const double d0 = pos[cb * 3] - pos[pb * 3], d1 = pos[cb * 3 + 1] - pos[pb * 3 + 1],
+                         d2 = pos[cb * 3 + 2] - pos[pb * 3 + 2];
+            for (int a = 0; a < 3; a++) {
+                double t = r[a] * d0;
+                t += r[3 + a] * d1;
+                t += r[6 + a] * d2;
+                o[a] = t;
+            }
+            const double pw = p[0], px = p[1], py = p[2], pz = p[3];
+            const double cw = c[0], cx = c[1], cy = c[2], cz = c[3];
+            double q;
+            q = pw * cx; q -= px * cw; q -= py * cz; q += pz * cy; o[3] = q; /* x */
+            q = pw * cy; q += px * cz; q -= py * cw; q -= pz * cx; o[4] = q; /* y */
+            q = pw * cz; q -= px * cy; q += py * cx; q -= pz * cw; o[5] = q; /* z */
+            q = pw * cw; q += px * cx; q += py * cy; q += pz * cz; o[6] = q; /* w */
+        }
+    }
+    result = Py_None;
+    Py_INCREF(result);
+done:
+    PyBuffer_Release(&xpos);
+    PyBuffer_Release(&xquat);
+    PyBuffer_Release(&xmat);
+    PyBuffer_Release(&parents);
+    PyBuffer_Release(&out);
+    return result;
+}
+
 static PyMethodDef methods[] = {
     {"encode", encode, METH_VARARGS, "foxglove.FrameTransforms messages, one per instant."},
+    {"poses", poses, METH_VARARGS, "The values of encode from world poses."},
     {NULL, NULL, 0, NULL},
 };
 

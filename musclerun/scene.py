@@ -383,6 +383,33 @@ class FrameTransformsEncoder:
         self._layouts[ts_len] = layout
         return layout
 
+    def encode_world(
+        self,
+        times_ns: list[int],
+        xpos: FloatArray,
+        xquat: FloatArray,
+        xmat: FloatArray,
+        parents: npt.NDArray[np.intp],
+    ) -> list[bytes]:
+        """Messages for ``k`` instants from world poses (``xpos`` (k, nb, 3), ``xquat``
+        (k, nb, 4), ``xmat`` (k, nb, 9) as in ``mjData``; ``parents`` (nb - 1,)): the
+        transforms of :func:`relative_poses`, with the extension in one call."""
+        if self._compiled is None:
+            return self.encode(times_ns, *relative_poses(xpos, xquat, xmat, parents))
+        k = len(times_ns)
+        values = np.empty((k, self.n, 7))
+        self._compiled.poses(
+            np.ascontiguousarray(xpos[:k], dtype=np.float64),
+            np.ascontiguousarray(xquat[:k], dtype=np.float64),
+            np.ascontiguousarray(xmat[:k], dtype=np.float64),
+            np.ascontiguousarray(parents, dtype=np.intp),
+            values,
+        )
+        messages: list[bytes] = self._compiled.encode(
+            tuple(self._frames), values, np.asarray(times_ns, dtype=np.uint64)
+        )
+        return messages
+
     def encode(
         self, times_ns: list[int], translation: FloatArray, rotation_xyzw: FloatArray
     ) -> list[bytes]:
@@ -414,26 +441,6 @@ class FrameTransformsEncoder:
         return out
 
 
-def _conj_mul_matrix() -> FloatArray:
-    """T (4, 16) with ``(p @ T).reshape(4, 4) @ c == conj(p) * c`` in x, y, z, w order.
-
-    ``p``, ``c``: MuJoCo quaternions (w, x, y, z) of parent and child; the product is the
-    child's rotation relative to its parent.
-    """
-    t = np.zeros((4, 4, 4))
-    conj = np.array([1.0, -1.0, -1.0, -1.0])
-    for j in range(4):
-        for k in range(4):
-            a, b, out = np.zeros(4), np.zeros(4), np.zeros(4)
-            a[j], b[k] = conj[j], 1.0
-            mujoco.mju_mulQuat(out, a, b)
-            t[j, :, k] = out[[1, 2, 3, 0]]
-    return t.reshape(4, 16)
-
-
-_CONJ_MUL = _conj_mul_matrix()
-
-
 def relative_poses(
     xpos: FloatArray, xquat: FloatArray, xmat: FloatArray, parents: npt.NDArray[np.intp]
 ) -> tuple[FloatArray, FloatArray]:
@@ -443,14 +450,41 @@ def relative_poses(
     ``mjData``; ``parents`` (nb - 1,) the parent of each body 1..nb-1. Returns translations
     ``R_p^T (x_c - x_p)`` (..., nb - 1, 3) [m] and rotations ``conj(q_p) q_c`` (..., nb - 1, 4)
     as x, y, z, w.
+
+    Term by term, left to right, one rounding per operation (no BLAS, whose bits depend on
+    the machine's kernels): the operations of the compiled encoder's ``poses``
+    (``musclerun/_tfencode.c``), so both give the same bits (of finite poses: where one
+    gives NaN so does the other, perhaps with another sign).
     """
-    lead = xpos.shape[:-2]
-    n = len(parents)
     dx = xpos[..., 1:, :] - xpos[..., parents, :]
-    rot = xmat[..., parents, :].reshape(*lead, n, 3, 3)
-    translation = (dx[..., None, :] @ rot)[..., 0, :]
-    left = (xquat[..., parents, :] @ _CONJ_MUL).reshape(*lead, n, 4, 4)
-    rotation = (left @ xquat[..., 1:, :, None])[..., 0]
+    r = xmat[..., parents, :]
+    d0, d1, d2 = dx[..., 0], dx[..., 1], dx[..., 2]
+    translation = np.empty(dx.shape)
+    for a in range(3):  # (R^T dx)_a = R_0a dx_0 + R_1a dx_1 + R_2a dx_2
+        t = r[..., a] * d0
+        t += r[..., 3 + a] * d1
+        t += r[..., 6 + a] * d2
+        translation[..., a] = t
+    p, c = xquat[..., parents, :], xquat[..., 1:, :]
+    pw, px, py, pz = p[..., 0], p[..., 1], p[..., 2], p[..., 3]
+    cw, cx, cy, cz = c[..., 0], c[..., 1], c[..., 2], c[..., 3]
+    rotation = np.empty(c.shape)
+    # the Hamilton product conj(p) c with conj(p) = (pw, -px, -py, -pz), as x, y, z, w
+    for k, (first, *rest) in enumerate(
+        (
+            ((pw, cx), (px, cw, -1), (py, cz, -1), (pz, cy, 1)),
+            ((pw, cy), (px, cz, 1), (py, cw, -1), (pz, cx, -1)),
+            ((pw, cz), (px, cy, -1), (py, cx, 1), (pz, cw, -1)),
+            ((pw, cw), (px, cx, 1), (py, cy, 1), (pz, cz, 1)),
+        )
+    ):
+        q = first[0] * first[1]
+        for u, v, sign in rest:
+            if sign > 0:
+                q += u * v
+            else:
+                q -= u * v
+        rotation[..., k] = q
     return translation, rotation
 
 
@@ -528,10 +562,9 @@ class SceneRecorder:
         if not k:
             return
         times = [round(t * 1e9) for t in self._t[:k].tolist()]
-        translation, rotation = relative_poses(
-            self._xpos[:k], self._xquat[:k], self._xmat[:k], self._parents
+        messages = self.encoder.encode_world(
+            times, self._xpos[:k], self._xquat[:k], self._xmat[:k], self._parents
         )
-        messages = self.encoder.encode(times, translation, rotation)
         self._writer.write_raw_many(self._tf_id, times, messages)
         self.count = 0
 

@@ -216,6 +216,43 @@ def test_the_compiled_encoder_writes_the_numpy_encoders_bytes() -> None:
     assert FrameTransformsEncoder(parents, children).encode([], tr[:0], q[:0]) == []
 
 
+def test_the_compiled_poses_are_relative_poses_bits() -> None:
+    """From world poses, the extension computes the transforms with relative_poses's
+    operations: the same values to the bit over many magnitudes (NaN where relative_poses
+    gives NaN: which of two NaNs an addition keeps is the compiler's choice), and the same
+    messages."""
+    from musclerun import scene
+
+    if scene._tfencode is None:
+        pytest.skip("the extension musclerun._tfencode is not built (no C compiler?)")
+    rng = np.random.default_rng(3)
+    parents = np.array([0, 1, 1, 3, 0], dtype=np.intp)  # bodies 1..5; body 0 is the world
+    names = [f"b{i}" for i in range(6)]
+    k = 40
+    xpos = rng.normal(size=(k, 6, 3)) * 10.0 ** rng.integers(-200, 200, (k, 6, 1))
+    xquat = rng.normal(size=(k, 6, 4))
+    xmat = rng.normal(size=(k, 6, 9)) * 10.0 ** rng.integers(-5, 5, (k, 6, 9))
+    times = [int(t) for t in rng.integers(0, 2**62, k)]
+    encoders = [
+        FrameTransformsEncoder([names[p] for p in parents], names[1:], compiled=compiled)
+        for compiled in (True, False)
+    ]
+    args = (times, xpos, xquat, xmat, parents)
+    assert encoders[0].encode_world(*args) == encoders[1].encode_world(*args)
+    assert encoders[0].encode_world(*args) == encoders[1].encode(
+        times, *relative_poses(xpos, xquat, xmat, parents)
+    )
+    xpos[0, 2] = [np.inf, -np.inf, np.nan]
+    xquat[1, 3, :2] = [np.nan, -0.0]
+    with np.errstate(invalid="ignore"):
+        expected = np.concatenate(relative_poses(xpos, xquat, xmat, parents), axis=-1)
+    values = np.empty((k, 5, 7))
+    scene._tfencode.poses(xpos, xquat, xmat, parents, values)
+    nan = np.isnan(expected)
+    assert nan.any() and np.array_equal(np.isnan(values), nan)
+    assert np.array_equal(values[~nan].view(np.uint64), expected[~nan].view(np.uint64))
+
+
 def test_relative_poses_batched_equals_single() -> None:
     m = Body(ROOT / "models" / "hexapod.xml").model
     d = mujoco.MjData(m)
