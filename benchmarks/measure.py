@@ -495,6 +495,7 @@ def budget(duration_s: float, runs: int) -> dict[str, Any]:
     the analysis of its log (metrics.json included)."""
     import functools
     import resource
+    import shutil
 
     from musclerun.config import Experiment
     from musclerun.simulate import simulate
@@ -531,9 +532,13 @@ def budget(duration_s: float, runs: int) -> dict[str, Any]:
                 "physics": functools.partial(replay, run, log),
                 "analysis": functools.partial(_analyze, log, out / "analysis"),
             }
+            written = {"total": Path(task["run_dir"]), "simulate": log, "no_scene": out / "ns.mcap"}
             seen: dict[str, list[float]] = {k: [] for k in calls}
             for _ in range(3):  # interleaved: a burst of the machine's load hits every piece
                 for k, f in calls.items():
+                    if k in written:  # a new file, as in a sweep (not a truncated one)
+                        shutil.rmtree(written[k], ignore_errors=True)
+                        written[k].unlink(missing_ok=True)
                     seen[k].append(cpu(f))
             best = {k: min(v) for k, v in seen.items()}
             for k, v in best.items():

@@ -489,6 +489,22 @@ def test_dask_local_cluster_gives_the_same_summary(small_sweep, tmp_path, alarm)
     assert (tmp_path / "dask" / "summary.csv").read_text() == (out / "summary.csv").read_text()
 
 
+def _prepared() -> bool:
+    return "musclerun.sweep.worker" in sys.modules and "lz4.frame" in sys.modules
+
+
+def test_dask_local_workers_start_prepared(alarm) -> None:
+    """`--dask local` workers import musclerun.sweep.worker at their start, as a pool's."""
+    pytest.importorskip("dask.distributed")
+    from musclerun.sweep import executors
+
+    executor = executors.DaskExecutor("local", 1)
+    try:
+        assert list(executor.client.run(_prepared).values()) == [True]
+    finally:
+        executor.close()
+
+
 # ------------------------------------------------------------------------------ output folder
 
 

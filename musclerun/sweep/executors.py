@@ -8,7 +8,6 @@ import os
 import signal
 import sys
 import threading
-import time
 from collections.abc import Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
@@ -205,7 +204,11 @@ class DaskExecutor(Executor):
             if address == "local":
                 limit_blas_threads()  # the cluster's worker processes inherit it
                 self.cluster = LocalCluster(
-                    n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
+                    n_workers=workers,
+                    threads_per_worker=1,
+                    processes=True,
+                    dashboard_address=None,
+                    preload=list(WORKER_MODULES),  # each worker starts prepared, as a pool's
                 )
                 self.client = Client(self.cluster)
             else:
@@ -221,14 +224,17 @@ class DaskExecutor(Executor):
         self, tasks: Sequence[dict[str, Any]], stop: threading.Event
     ) -> Iterator[dict[str, Any]]:
         """Results in completion order; once ``stop`` is set, unfinished runs are cancelled."""
+        from dask.distributed import wait
+
         futures = {self.client.submit(run_task, task, pure=False): task for task in tasks}
         try:
             remaining = list(futures)
             while remaining and not stop.is_set():
-                done = [f for f in remaining if f.done()]
-                if not done:
-                    time.sleep(0.05)
+                try:  # woken by the first run that ends (the stop request within 0.2 s)
+                    wait(remaining, timeout=0.2, return_when="FIRST_COMPLETED")
+                except TimeoutError:
                     continue
+                done = [f for f in remaining if f.done()]
                 remaining = [f for f in remaining if not f.done()]
                 for fut in sorted(done, key=lambda f: futures[f]["run_id"]):
                     try:
