@@ -468,23 +468,24 @@ def relative_poses(
     p, c = xquat[..., parents, :], xquat[..., 1:, :]
     pw, px, py, pz = p[..., 0], p[..., 1], p[..., 2], p[..., 3]
     cw, cx, cy, cz = c[..., 0], c[..., 1], c[..., 2], c[..., 3]
-    rotation = np.empty(c.shape)
     # the Hamilton product conj(p) c with conj(p) = (pw, -px, -py, -pz), as x, y, z, w
-    for k, (first, *rest) in enumerate(
-        (
-            ((pw, cx), (px, cw, -1), (py, cz, -1), (pz, cy, 1)),
-            ((pw, cy), (px, cz, 1), (py, cw, -1), (pz, cx, -1)),
-            ((pw, cz), (px, cy, -1), (py, cx, 1), (pz, cw, -1)),
-            ((pw, cw), (px, cx, 1), (py, cy, 1), (pz, cz, 1)),
-        )
-    ):
-        q = first[0] * first[1]
-        for u, v, sign in rest:
-            if sign > 0:
-                q += u * v
-            else:
-                q -= u * v
-        rotation[..., k] = q
+    x = pw * cx
+    x -= px * cw
+    x -= py * cz
+    x += pz * cy
+    y = pw * cy
+    y += px * cz
+    y -= py * cw
+    y -= pz * cx
+    z = pw * cz
+    z -= px * cy
+    z += py * cx
+    z -= pz * cw
+    w = pw * cw
+    w += px * cx
+    w += py * cy
+    w += pz * cz
+    rotation = np.stack((x, y, z, w), axis=-1)
     return translation, rotation
 
 

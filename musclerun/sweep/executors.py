@@ -224,14 +224,14 @@ class DaskExecutor(Executor):
         self, tasks: Sequence[dict[str, Any]], stop: threading.Event
     ) -> Iterator[dict[str, Any]]:
         """Results in completion order; once ``stop`` is set, unfinished runs are cancelled."""
-        from dask.distributed import wait
+        from dask.distributed import wait as dask_wait
 
         futures = {self.client.submit(run_task, task, pure=False): task for task in tasks}
         try:
             remaining = list(futures)
             while remaining and not stop.is_set():
                 try:  # woken by the first run that ends (the stop request within 0.2 s)
-                    wait(remaining, timeout=0.2, return_when="FIRST_COMPLETED")
+                    dask_wait(remaining, timeout=0.2, return_when="FIRST_COMPLETED")
                 except TimeoutError:
                     continue
                 done = [f for f in remaining if f.done()]
