@@ -483,9 +483,10 @@ _MAX_ROWS = 256  # rows buffered per stream before they are turned into bytes
 
 
 class _ChunkWorker:
-    """A thread that runs a writer's chunk jobs in order, one waiting at most
-    (``LogWriter(background=True)``). lz4, zlib and the file release the GIL, so the chunk
-    is compressed and written while the caller computes."""
+    """A thread that runs a writer's chunk jobs in order, one at a time: a job is queued
+    once the previous one has finished (``LogWriter(background=True)``). lz4, zlib and the
+    file release the GIL, so the chunk is compressed and written while the caller
+    computes."""
 
     def __init__(self) -> None:
         import queue
@@ -515,7 +516,9 @@ class _ChunkWorker:
             raise error
 
     def submit(self, job: Callable[[], None]) -> None:
-        """Queues a job (waits while one is already waiting); raises an earlier job's error."""
+        """Queues a job once the previous one has finished (so that at most one chunk is
+        not yet in the file); raises an earlier job's error."""
+        self._jobs.join()  # at once, unless the thread has not finished the last chunk
         self._raise()
         self._jobs.put(job)
 

@@ -8,6 +8,7 @@ import subprocess
 import sys
 import textwrap
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -21,16 +22,16 @@ ROOT = Path(__file__).resolve().parents[1]
 SINGLE_JOINT = ROOT / "experiments" / "single_joint.yaml"
 FLUSH_S = 0.5
 KILL_AT_S = 7.3
+SETS = ["duration_s=30", f"log.flush_interval_s={FLUSH_S}"]
 
 
-def test_sigkill_loses_at_most_one_flush_interval(tmp_path: Path) -> None:
-    """SIGKILL at a known simulated time: the recovered log reaches back to within
-    ``flush_interval_s`` of it, and every recovered value equals a clean run's."""
-    killed, clean, stamp = tmp_path / "killed.mcap", tmp_path / "clean.mcap", tmp_path / "t"
-    sets = ["duration_s=30", f"log.flush_interval_s={FLUSH_S}"]
+def _killed_run(tmp_path: Path, pause_s: float) -> tuple[Any, float]:
+    """A run SIGKILLed ``pause_s`` (wall) after its first progress report at or past
+    KILL_AT_S simulated seconds; the recovered log and that simulated time."""
+    killed, stamp = tmp_path / f"killed{pause_s}.mcap", tmp_path / f"t{pause_s}"
     script = textwrap.dedent(
         f"""
-        import os, signal
+        import os, signal, time
         from musclerun.provenance import load_run
         from musclerun.simulate import simulate
 
@@ -38,23 +39,37 @@ def test_sigkill_loses_at_most_one_flush_interval(tmp_path: Path) -> None:
             if t >= {KILL_AT_S}:
                 with open({str(stamp)!r}, "w") as f:
                     f.write(repr(t))
+                time.sleep({pause_s})
                 os.kill(os.getpid(), signal.SIGKILL)
 
-        simulate(load_run({str(SINGLE_JOINT)!r}, {sets!r}), {str(killed)!r}, progress=progress)
+        simulate(load_run({str(SINGLE_JOINT)!r}, {SETS!r}), {str(killed)!r}, progress=progress)
         """
     )
     proc = subprocess.run([sys.executable, "-c", script], capture_output=True, timeout=120)
     assert proc.returncode == -signal.SIGKILL, proc.stderr.decode()
-    t_kill = float(stamp.read_text())
     with pytest.warns(LogRecoveryWarning):
         recovered = read_log(killed)
     assert not recovered.complete
-    simulate(load_run(SINGLE_JOINT, sets + [f"duration_s={t_kill + 1.0}"]), clean)
+    return recovered, float(stamp.read_text())
+
+
+@pytest.mark.parametrize(("pause_s", "flushes"), [(0.0, 2), (0.2, 1)])
+def test_sigkill_loses_at_most_one_flush_interval(
+    tmp_path: Path, pause_s: float, flushes: int
+) -> None:
+    """SIGKILL at a known simulated time: the recovered log reaches back to within
+    ``flush_interval_s`` of it once the log's writer thread has written the chunk that
+    ended last (it does within about a millisecond: given 0.2 s here); killed at once,
+    that chunk may still be in the thread, and the one before is in the file. Every
+    recovered value equals a clean run's."""
+    recovered, t_kill = _killed_run(tmp_path, pause_s)
+    clean = tmp_path / "clean.mcap"
+    simulate(load_run(SINGLE_JOINT, SETS + [f"duration_s={t_kill + 1.0}"]), clean)
     reference = read_log(clean)
     for topic in ("/neurons", "/muscles", "/joints"):
         got, want = recovered.stream(topic), reference.stream(topic)
         n = len(got.time_s)
-        assert got.time_s[-1] >= t_kill - FLUSH_S - 0.01, f"{topic}: lost more than one flush"
+        assert got.time_s[-1] >= t_kill - flushes * FLUSH_S - 0.01, f"{topic}: lost too much"
         np.testing.assert_array_equal(got.time_s, want.time_s[:n])
         for name, values in got.fields.items():
             np.testing.assert_array_equal(values, want.fields[name][:n], err_msg=f"{topic}.{name}")

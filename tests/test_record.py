@@ -963,3 +963,30 @@ def test_write_raw_many_is_write_raw_for_each(tmp_path: Path, rng: np.random.Gen
     with open(paths[1], "rb") as f:
         got = [(m.log_time, m.sequence, m.data) for _, _, m in make_reader(f).iter_messages()]
     assert got == [(t, i + 1, m) for i, (t, m) in enumerate(zip(times, messages, strict=True))]
+
+
+def test_the_background_writer_holds_one_chunk_at_most(tmp_path: Path) -> None:
+    """With the writer thread still writing a chunk, ending the next one waits for it: at
+    any time only the chunk that ended last can be missing from the file."""
+    import threading
+
+    from musclerun.record import _ChunkWorker
+
+    worker = _ChunkWorker()
+    release, written = threading.Event(), []
+    worker.submit(lambda: (release.wait(5), written.append("first")))
+    handed = threading.Event()
+
+    def second() -> None:
+        worker.submit(lambda: written.append("second"))
+        handed.set()
+
+    submitter = threading.Thread(target=second)
+    submitter.start()
+    assert not handed.wait(0.2)  # the first chunk is still being written
+    release.set()
+    assert handed.wait(5) and written[0] == "first"
+    submitter.join()
+    worker.drain()
+    worker.stop()
+    assert written == ["first", "second"]
