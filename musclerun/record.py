@@ -483,10 +483,10 @@ _MAX_ROWS = 256  # rows buffered per stream before they are turned into bytes
 
 
 class _ChunkWorker:
-    """A thread that runs a writer's chunk jobs in order, one at a time: a job is queued
-    once the previous one has finished (``LogWriter(background=True)``). lz4, zlib and the
-    file release the GIL, so the chunk is compressed and written while the caller
-    computes."""
+    """A thread that runs a writer's chunk jobs in order, one waiting at most
+    (``LogWriter(background=True)``): a chunk can be queued while the one before is still
+    being written. lz4, zlib and the file release the GIL, so the chunk is compressed and
+    written while the caller computes."""
 
     def __init__(self) -> None:
         import queue
@@ -516,9 +516,11 @@ class _ChunkWorker:
             raise error
 
     def submit(self, job: Callable[[], None]) -> None:
-        """Queues a job once the previous one has finished (so that at most one chunk is
-        not yet in the file); raises an earlier job's error."""
-        self._jobs.join()  # at once, unless the thread has not finished the last chunk
+        """Queues a job (waits while one is already waiting); raises an earlier job's error.
+
+        Not waiting for the job being written matters where chunks end close together (a
+        chunk full at ``chunk_size`` just before the flush interval ends the next): waiting
+        for each chunk made a run that logs every physics step about 9% slower."""
         self._raise()
         self._jobs.put(job)
 
@@ -554,12 +556,12 @@ class LogWriter:
             zero forces, protobuf /tf) ~19% for ~0.5 us per message, about a quarter of the
             log's cost in the step loop; zstd (level 3) ~12% for ~2.5 us per message and
             reads ~1.7x slower, so it is opt-in.
-        background: compress and write each finished chunk in a thread of its own (one
-            chunk in flight at most), so that a caller that leaves the GIL while it computes
-            (the compiled step loop) runs meanwhile. The file is the same byte for byte;
-            :meth:`end_chunk` then hands the *previous* chunk to the OS, and the last one
-            follows within about a millisecond. Errors of the thread are raised by the next
-            call that writes.
+        background: compress and write each finished chunk in a thread of its own (two
+            chunks in flight at most: one being written, one waiting), so that a caller that
+            leaves the GIL while it computes (the compiled step loop) runs meanwhile. The
+            file is the same byte for byte; when :meth:`end_chunk` returns, the chunks
+            before the last two are in the file, and those follow within milliseconds.
+            Errors of the thread are raised by the next call that writes.
 
     Use as a context manager (``with LogWriter(...) as log:``); the file is finished (summary
     and indexes written) on exit, also when an exception escapes.

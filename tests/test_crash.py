@@ -57,11 +57,13 @@ def _killed_run(tmp_path: Path, pause_s: float) -> tuple[Any, float]:
 def test_sigkill_loses_at_most_one_flush_interval(
     tmp_path: Path, pause_s: float, flushes: int
 ) -> None:
-    """SIGKILL at a known simulated time: the recovered log reaches back to within
-    ``flush_interval_s`` of it once the log's writer thread has written the chunk that
-    ended last (it does within about a millisecond: given 0.2 s here); killed at once,
-    that chunk may still be in the thread, and the one before is in the file. Every
-    recovered value equals a clean run's."""
+    """SIGKILL at a known simulated time, just after a chunk's end (the first progress
+    report at or past KILL_AT_S comes one period after the chunk that ends at 7.5 s): the
+    recovered log reaches back to within
+    ``flush_interval_s`` of it once the log's writer thread has written what it holds
+    (within milliseconds: given 0.2 s here); killed at once, the chunk that ended then and
+    the one before may still be in the thread, and everything earlier is in the file.
+    Every recovered value equals a clean run's."""
     recovered, t_kill = _killed_run(tmp_path, pause_s)
     clean = tmp_path / "clean.mcap"
     simulate(load_run(SINGLE_JOINT, SETS + [f"duration_s={t_kill + 1.0}"]), clean)

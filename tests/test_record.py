@@ -965,9 +965,10 @@ def test_write_raw_many_is_write_raw_for_each(tmp_path: Path, rng: np.random.Gen
     assert got == [(t, i + 1, m) for i, (t, m) in enumerate(zip(times, messages, strict=True))]
 
 
-def test_the_background_writer_holds_one_chunk_at_most(tmp_path: Path) -> None:
-    """With the writer thread still writing a chunk, ending the next one waits for it: at
-    any time only the chunk that ended last can be missing from the file."""
+def test_the_background_writer_holds_two_chunks_at_most(tmp_path: Path) -> None:
+    """With the writer thread writing one chunk and another waiting, ending a third waits
+    until the first is written: at any time at most the two chunks that ended last are
+    missing from the file."""
     import threading
 
     from musclerun.record import _ChunkWorker
@@ -975,13 +976,14 @@ def test_the_background_writer_holds_one_chunk_at_most(tmp_path: Path) -> None:
     worker = _ChunkWorker()
     release, written = threading.Event(), []
     worker.submit(lambda: (release.wait(5), written.append("first")))
+    worker.submit(lambda: written.append("second"))  # waits in the queue, not here
     handed = threading.Event()
 
-    def second() -> None:
-        worker.submit(lambda: written.append("second"))
+    def third() -> None:
+        worker.submit(lambda: written.append("third"))
         handed.set()
 
-    submitter = threading.Thread(target=second)
+    submitter = threading.Thread(target=third)
     submitter.start()
     assert not handed.wait(0.2)  # the first chunk is still being written
     release.set()
@@ -989,4 +991,4 @@ def test_the_background_writer_holds_one_chunk_at_most(tmp_path: Path) -> None:
     submitter.join()
     worker.drain()
     worker.stop()
-    assert written == ["first", "second"]
+    assert written == ["first", "second", "third"]
