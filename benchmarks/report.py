@@ -734,13 +734,17 @@ def speed_block(bench: dict[str, Any]) -> str:
             "|---|---|",
         ]
         lines += [f"| {label} | {cpu[key]:.1f} |" for key, label in BUDGET_PIECES]
-        text = f"Physics is {ratio:.2f} of a run's CPU: the most one worker can reach"
+        text = (
+            f"Physics is {ratio:.2f} of a run's CPU (all its threads): what N workers on N "
+            "cores can reach at most, times what N processes of physics alone reach"
+        )
         if ceiling is not None:
-            text += (
-                f"; on two workers, times the 2-process physics row, {ceiling:.2f}, against "
-                "the 0.80 target"
-            )
-        lines += ["", *textwrap.wrap(text + ".", 88)]
+            text += f" (two workers: {ceiling:.2f} with the 2-process physics row)"
+        text += (
+            ". One worker can exceed it: its log's writer thread and the log's sync run on "
+            "the other core."
+        )
+        lines += ["", *textwrap.wrap(text, 88)]
     comp = [
         (
             name,
