@@ -42,7 +42,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from musclerun.config import BodyConfig
-from musclerun.errors import ModelError
+from musclerun.errors import ModelError, one_line
 
 FloatArray = NDArray[np.float64]
 LEG_ORDER = ("L1", "L2", "L3", "R1", "R2", "R3")
@@ -89,7 +89,7 @@ class ModelSource:
         try:
             return mujoco.MjModel.from_xml_string(self.xml, self.assets or None)
         except ValueError as err:
-            msg = " ".join(str(err).split())
+            msg = one_line(err)
             raise ModelError(f"{label}: MuJoCo could not compile the model: {msg}") from None
 
 
@@ -205,7 +205,7 @@ def load_model(path: Path) -> tuple[ModelSource, mujoco.MjModel]:
     try:
         spec = mujoco.MjSpec.from_file(str(path))
     except ValueError as err:
-        msg = " ".join(str(err).split())
+        msg = one_line(err)
         raise ModelError(f"{path}: MuJoCo could not read the model: {msg}") from None
     read: dict[Path, bytes] = {}
     assets = _asset_files(spec, path.resolve().parent, read)

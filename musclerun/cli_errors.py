@@ -27,6 +27,8 @@ from typing import Any
 import typer
 from typer.core import TyperCommand, TyperGroup
 
+from musclerun.errors import one_line
+
 # the click that typer uses (typer carries its own copy): its exceptions module
 _exceptions = importlib.import_module(typer.BadParameter.__module__)
 UsageError: type[Exception] = _exceptions.UsageError
@@ -55,7 +57,7 @@ def usage_line(err: Any) -> str:
         names.insert(0, ctx.info_name or "")
         ctx = ctx.parent
     command = " ".join(["musclerun", *names])
-    problem = " ".join(err.format_message().split()).rstrip(".")
+    problem = one_line(err.format_message()).rstrip(".")
     return f"error: {command}: {problem}; see '{command} --help'"
 
 
@@ -175,7 +177,7 @@ class OneLineErrors(TyperGroup):
             typer.echo(usage_line(err), err=True)
             sys.exit(err.exit_code)  # type: ignore[attr-defined]
         except ClickException as err:
-            problem = " ".join(err.format_message().split())  # type: ignore[attr-defined]
+            problem = one_line(err.format_message())  # type: ignore[attr-defined]
             typer.echo(f"error: {problem}", err=True)
             sys.exit(err.exit_code)  # type: ignore[attr-defined]
         except Abort:

@@ -28,7 +28,7 @@ from pydantic import (
     model_validator,
 )
 
-from musclerun.errors import ConfigError
+from musclerun.errors import ConfigError, one_line
 
 
 def _no_bool(value: Any) -> Any:
@@ -736,7 +736,7 @@ def read_yaml(path: Path) -> dict[str, Any]:
         where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else "?"
         raise ConfigError(f"{path}: YAML syntax error at {where}: {err.problem}") from None
     except yaml.YAMLError as err:
-        raise ConfigError(f"{path}: YAML error: {' '.join(str(err).split())}") from None
+        raise ConfigError(f"{path}: YAML error: {one_line(err)}") from None
     if not isinstance(data, dict):
         kinds = {list: "a list", str: "a string", bool: "a boolean", int: "a number"}
         got = "an empty file" if data is None else kinds.get(type(data), "a number")

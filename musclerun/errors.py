@@ -29,3 +29,10 @@ class LogFormatError(MusclerunError):
 class PathError(MusclerunError):
     """A file or folder named on the command line cannot be used: missing, a folder where a
     file is needed (or the reverse), below a file, or not writable."""
+
+
+def one_line(text: object) -> str:
+    """``str(text)`` on one line: each run of whitespace (newlines included) one space. How
+    every message from another library (MuJoCo, YAML, the OS) goes into musclerun's one
+    error line."""
+    return " ".join(str(text).split())

@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 
 from musclerun.body import Body, ModelSource, MuscleSetup, load_model, with_muscle_actuators
 from musclerun.config import Experiment, RangeOrValue
-from musclerun.errors import ConfigError, ModelError
+from musclerun.errors import ConfigError, ModelError, one_line
 from musclerun.neuron import NeuronParams
 from musclerun.world import WorldInfo
 
@@ -201,7 +201,7 @@ def resolve(
     except mujoco.FatalError as err:  # e.g. its memory ran out in the muscles' length sweep
         raise ConfigError(
             f"{source}: model: {exp.model}: MuJoCo stopped while the run was prepared: "
-            f"{' '.join(str(err).split())}"
+            f"{one_line(err)}"
         ) from None
     mixing = mixing_matrix(exp, names, source, body.leg_muscle)
     rng = np.random.default_rng(exp.seed)

@@ -75,7 +75,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from musclerun.errors import LogFormatError, MusclerunError
+from musclerun.errors import LogFormatError, MusclerunError, one_line
 from musclerun.record import Log, read_log
 
 __all__ = [
@@ -934,7 +934,7 @@ def _render(
     try:
         renderer = mujoco.Renderer(model, height, width)
     except Exception as err:  # the GL context: backend libraries missing or broken
-        detail = " ".join(str(err).split())[:200]
+        detail = one_line(err)[:200]
         raise GLBackendError(
             f"cannot create an offscreen OpenGL context with MUJOCO_GL={backend} ({detail}); "
             f"unset MUJOCO_GL to choose one automatically, or {_INSTALL_HINT}"
@@ -1191,7 +1191,7 @@ def _child_main() -> None:
     try:
         res = _render(**params, backend=os.environ["MUJOCO_GL"], progress=report)
     except MusclerunError as err:
-        print(f"error {type(err).__name__} {' '.join(str(err).split())}", flush=True)
+        print(f"error {type(err).__name__} {one_line(err)}", flush=True)
         raise SystemExit(2) from None
     out = asdict(res)
     out["path"] = str(res.path)

@@ -27,7 +27,7 @@ import mujoco
 import numpy as np
 
 import musclerun
-from musclerun.errors import SimulationFailed, SimulationUnstable
+from musclerun.errors import SimulationFailed, SimulationUnstable, one_line
 from musclerun.events import EVENTS_RECORD, Schedule
 from musclerun.expand import ResolvedRun
 from musclerun.interrupt import stop_on_signals
@@ -178,7 +178,7 @@ def simulate(
                     status = "failed"
                     message = (
                         f"{run.source}: MuJoCo stopped the run at t = {sim_t:.4f} s: "
-                        f"{' '.join(stopped.text.split())}"
+                        f"{one_line(stopped.text)}"
                     )
                     error = SimulationFailed(message)
                     break
@@ -276,7 +276,7 @@ def _capture_mujoco_warnings() -> Iterator[list[str]]:
     """Collect MuJoCo's warning texts instead of letting MuJoCo print them."""
     texts: list[str] = []
     previous = mujoco.get_mju_user_warning()
-    mujoco.set_mju_user_warning(lambda msg: texts.append(" ".join(str(msg).split())))
+    mujoco.set_mju_user_warning(lambda msg: texts.append(one_line(msg)))
     try:
         yield texts
     finally:

@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from musclerun.errors import ConfigError, MusclerunError, PathError
+from musclerun.errors import ConfigError, MusclerunError, PathError, one_line
 from musclerun.interrupt import stop_on_signals
 from musclerun.optimize.method import CMAES, replay
 from musclerun.optimize.score import (
@@ -328,7 +328,7 @@ def history_csv(search: Search, generations: list[list[Candidate]]) -> str:
                         _fmt(c.score.score),
                         repr(c.score.loss),
                         c.score.status,
-                        " ".join((e.error if e.status != "completed" else c.score.reason).split()),
+                        one_line(e.error if e.status != "completed" else c.score.reason),
                     ]
                 )
     return buf.getvalue()

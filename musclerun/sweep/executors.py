@@ -14,10 +14,8 @@ from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 from typing import Any
 
-from musclerun.errors import (
-    MusclerunError,
-)
-from musclerun.sweep.task import _failed_record, _one_line, run_task
+from musclerun.errors import MusclerunError, one_line
+from musclerun.sweep.task import _failed_record, run_task
 from musclerun.threads import limit_blas_threads
 
 # What a worker needs, imported once in the fork server (not per worker or per run):
@@ -217,7 +215,7 @@ class DaskExecutor(Executor):
             if self.cluster is not None:
                 self.cluster.close()
             raise MusclerunError(
-                f"--dask {address}: cannot start or reach the cluster: {_one_line(err)}"
+                f"--dask {address}: cannot start or reach the cluster: {one_line(err)}"
             ) from None
 
     def run(

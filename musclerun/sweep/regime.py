@@ -17,17 +17,12 @@ from musclerun.config import (
     Experiment,
     lookup,
 )
-from musclerun.errors import (
-    ConfigError,
-    MusclerunError,
-    PathError,
-)
+from musclerun.errors import ConfigError, MusclerunError, PathError, one_line
 from musclerun.runid import (
     UNSAFE_ID_CHARS,
 )
 from musclerun.sweep.layout import SUMMARY_FILE, SWEEP_FILE
 from musclerun.sweep.study import expand_base
-from musclerun.sweep.task import _one_line
 
 FloatArray = NDArray[np.float64]
 _HOPF_KEYS = {"neuron.a": "a", "neuron.tau_x_s": "tau_x_s", "neuron.tau_b_s": "tau_b_s"}
@@ -55,7 +50,7 @@ def read_summary(path: Path | str) -> list[dict[str, str]]:
         raise ConfigError(f"{path}: cannot read the sweep summary: {err.strerror}") from None
     except (UnicodeDecodeError, csv.Error) as err:
         raise ConfigError(
-            f"{path}: not a sweep summary ({_one_line(err)}); valid: the {SUMMARY_FILE} "
+            f"{path}: not a sweep summary ({one_line(err)}); valid: the {SUMMARY_FILE} "
             "written by musclerun sweep"
         ) from None
 

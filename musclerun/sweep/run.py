@@ -23,6 +23,7 @@ from musclerun.config import (
 from musclerun.errors import (
     MusclerunError,
     PathError,
+    one_line,
 )
 from musclerun.interrupt import stop_on_signals
 from musclerun.runid import (
@@ -180,7 +181,7 @@ def summary_rows(study: Study, outcomes: Mapping[str, RunOutcome]) -> list[dict[
         row = {"run_id": spec.run_id}
         row.update({k: format_value(spec.overrides[k]) for k in study.keys})
         row["status"] = outcome.status if outcome is not None else "pending"
-        row["error"] = " ".join(outcome.error.split()) if outcome is not None else ""
+        row["error"] = one_line(outcome.error) if outcome is not None else ""
         for m, col in column_of.items():
             row[col] = _cell(flat[spec.run_id].get(m))
         rows.append(row)

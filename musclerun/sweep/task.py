@@ -23,6 +23,7 @@ from musclerun.errors import (
     ConfigError,
     MusclerunError,
     SimulationUnstable,
+    one_line,
 )
 from musclerun.sweep.layout import CONFIG_FILE, LOG_FILE, RUN_FILE
 
@@ -141,14 +142,14 @@ def run_task(task: Mapping[str, Any]) -> dict[str, Any]:
                 record["metrics"] = _analyze(log_path, run_dir)
             except Exception as err:  # noqa: BLE001 - any analysis failure fails this run only
                 record["status"] = "failed"
-                record["error"] = f"analysis failed: {_one_line(err)}"
+                record["error"] = f"analysis failed: {one_line(err)}"
             if record["status"] == "completed" and drop_log:
                 log_path.unlink(missing_ok=True)
                 record["log"] = None
     except MusclerunError as err:
-        record["status"], record["error"] = "failed", _one_line(err)
+        record["status"], record["error"] = "failed", one_line(err)
     except Exception as err:  # noqa: BLE001 - one failing run must not stop the sweep
-        record["status"], record["error"] = "failed", f"{type(err).__name__}: {_one_line(err)}"
+        record["status"], record["error"] = "failed", f"{type(err).__name__}: {one_line(err)}"
     if record["log"] is not None:  # on disk before run.json says how the run ended
         sync_error = (syncing or _Sync(log_path)).wait()
         if sync_error is not None:
@@ -176,12 +177,12 @@ class _Sync:
         except FileNotFoundError:
             return
         except OSError as err:
-            self._error = _one_line(err)
+            self._error = one_line(err)
             return
         try:
             os.fsync(fd)
         except OSError as err:
-            self._error = _one_line(err)
+            self._error = one_line(err)
         finally:
             os.close(fd)
 
@@ -208,10 +209,6 @@ def _require_attractoring(run: Any) -> None:
         )
 
 
-def _one_line(err: BaseException) -> str:
-    return " ".join(str(err).split())
-
-
 def _jsonable(value: Any) -> Any:
     """Plain JSON: non-finite floats -> None, tuples -> lists, numpy scalars -> Python."""
     if isinstance(value, Mapping):
@@ -231,7 +228,7 @@ def _failed_record(task: Mapping[str, Any], err: BaseException) -> dict[str, Any
         "run_id": task["run_id"],
         "overrides": task["overrides"],
         "status": "failed",
-        "error": f"worker failed: {type(err).__name__}: {_one_line(err)}",
+        "error": f"worker failed: {type(err).__name__}: {one_line(err)}",
         "wall_time_s": 0.0,
         "simulation": None,
         "metrics": {},
