@@ -352,10 +352,10 @@ class FrameTransformsEncoder:
         self.n = len(children)
         # the extension reads the little-endian values as native doubles
         self._compiled = _tfencode if compiled and sys.byteorder == "little" else None
-        self._frames = [
+        self._frames = tuple(
             _field(2, p.encode()) + _field(3, c.encode())
             for p, c in zip(parents, children, strict=True)
-        ]
+        )
         self._layouts: dict[int, _Layout] = {}
 
     def _layout(self, ts_len: int) -> _Layout:
@@ -405,23 +405,25 @@ class FrameTransformsEncoder:
             np.ascontiguousarray(parents, dtype=np.intp),
             values,
         )
-        messages: list[bytes] = self._compiled.encode(
-            tuple(self._frames), values, np.asarray(times_ns, dtype=np.uint64)
-        )
-        return messages
+        return self._encode_values(times_ns, values)
 
     def encode(
         self, times_ns: list[int], translation: FloatArray, rotation_xyzw: FloatArray
     ) -> list[bytes]:
         """Messages for ``k`` instants: translations (k, n, 3) [m], rotations (k, n, 4) as
         x, y, z, w; ``times_ns`` (k integers) are the transform timestamps [ns]."""
-        k = len(times_ns)
-        values = np.empty((k, self.n, 7), dtype="<f8")
+        values = np.empty((len(times_ns), self.n, 7), dtype="<f8")
         values[:, :, :3] = translation
         values[:, :, 3:] = rotation_xyzw
+        return self._encode_values(times_ns, values)
+
+    def _encode_values(self, times_ns: list[int], values: FloatArray) -> list[bytes]:
+        """The messages of ``values`` (k, n, 7): per transform x, y, z and the rotation
+        x, y, z, w; in C where the extension is built, else from the templates."""
+        k = len(times_ns)
         if self._compiled is not None:
             messages: list[bytes] = self._compiled.encode(
-                tuple(self._frames), values, np.asarray(times_ns, dtype=np.uint64)
+                self._frames, values, np.asarray(times_ns, dtype=np.uint64)
             )
             return messages
         number_bytes = values.view(np.uint8).reshape(k, -1)
