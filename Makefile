@@ -5,7 +5,7 @@ PY := $(VENV)/bin/python
 MR := $(VENV)/bin/musclerun
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: venv test test-fast lint format reproduce-figure figure-arm figure-quadruped figures results searches robustness mutation bench study-single-joint study-hexapod clean
+.PHONY: venv test test-fast lint wheel-smoke format reproduce-figure figure-arm figure-quadruped figures results searches robustness mutation bench study-single-joint study-hexapod clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -27,6 +27,11 @@ lint: $(STAMP)
 	$(VENV)/bin/ruff check musclerun tests models benchmarks studies
 	$(VENV)/bin/ruff format --check musclerun tests models benchmarks studies
 	$(VENV)/bin/mypy musclerun
+
+## wheel-smoke: a wheel built without a C compiler, installed into a fresh virtual environment,
+## runs examples, simulate, analyze, sweep and optimize outside the repository (as CI does)
+wheel-smoke: $(STAMP)
+	PYTHON=$(abspath $(PY)) .ci/wheel-smoke
 
 format: $(STAMP)
 	$(VENV)/bin/ruff format musclerun tests models benchmarks studies
@@ -71,8 +76,31 @@ results: $(STAMP)
 searches: $(STAMP)
 	$(PY) studies/searches.py
 
-## robustness: the robustness ladders (experiments/study_robustness_*.yaml, 20 seeds each)
+## robustness: the robustness ladders (experiments/study_robustness_*.yaml, 20 seeds each): one
+## 'musclerun sweep' per ladder, its figures by 'musclerun plot-sweep' (speed and survival
+## against the level), the README table from the folders (studies/robustness.py); exit 1 of a
+## sweep (some run failed: counted in the table) does not stop it
+RB_METRICS := --metric forward_speed_body_lengths_per_s --metric survived
+RB_PUSH := environment.pushes.0.impulse_N_s
 robustness: $(STAMP)
+	for ladder in rough slope push payload leg_loss friction; do \
+		$(MR) sweep experiments/study_robustness_$$ladder.yaml -o out/robustness/$$ladder -q \
+			|| [ $$? -eq 1 ] || exit 1; \
+	done
+	$(MR) plot-sweep out/robustness/rough --x environment.terrain.amplitude_m $(RB_METRICS) \
+		-o figures/robustness/rough
+	$(MR) plot-sweep out/robustness/slope --x environment.terrain.slope_deg $(RB_METRICS) \
+		-o figures/robustness/slope
+	$(MR) plot-sweep out/robustness/push --x '$(RB_PUSH)[0]' --at '$(RB_PUSH)[1]=0' \
+		$(RB_METRICS) --metric pushes.0.recovery_time_s -o figures/robustness/push_fore_aft
+	$(MR) plot-sweep out/robustness/push --x '$(RB_PUSH)[1]' --at '$(RB_PUSH)[0]=0' \
+		$(RB_METRICS) --metric pushes.0.recovery_time_s -o figures/robustness/push_lateral
+	$(MR) plot-sweep out/robustness/payload --x environment.payload_kg $(RB_METRICS) \
+		-o figures/robustness/payload
+	$(MR) plot-sweep out/robustness/leg_loss --x environment.damage.0.leg $(RB_METRICS) \
+		-o figures/robustness/leg_loss
+	$(MR) plot-sweep out/robustness/friction --x environment.friction $(RB_METRICS) \
+		-o figures/robustness/friction
 	$(PY) studies/robustness.py
 
 ## mutation: break the science core on purpose (studies/mutation.py) and list what no test catches

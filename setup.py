@@ -1,4 +1,4 @@
-"""The optional compiled parts; everything else is in pyproject.toml.
+"""The optional compiled parts and the bundled examples; everything else is in pyproject.toml.
 
 - musclerun/_steploop.c, the step loop's control periods (musclerun.steploop), built
   against the headers of the mujoco package (a build requirement);
@@ -6,11 +6,39 @@
 
 Without a C compiler the build leaves them out and musclerun runs its Python step loop
 and encoder, which give the same results.
+
+The build also copies the repository's example models and experiments into the package, as
+musclerun/_bundled/models and musclerun/_bundled/experiments (read by musclerun.examples:
+``musclerun examples -o DIR``); the repository keeps them where they are. An editable
+install reads the repository's folders instead.
 """
 
 import os
+from pathlib import Path
 
 from setuptools import Extension, setup
+from setuptools.command.build_py import build_py
+
+HERE = Path(__file__).resolve().parent
+# folder -> the files of it that are bundled (musclerun.examples.SOURCE_PATTERNS, the same)
+BUNDLED = {"models": ("*.xml", "generate.py"), "experiments": ("*.yaml",)}
+
+
+class BuildPyWithExamples(build_py):
+    """build_py, then the example models and experiments into musclerun/_bundled."""
+
+    def run(self) -> None:
+        super().run()
+        if self.editable_mode:
+            return
+        for folder, patterns in BUNDLED.items():
+            target = Path(self.build_lib) / "musclerun" / "_bundled" / folder
+            self.mkpath(str(target))
+            sources = sorted({s for p in patterns for s in (HERE / folder).glob(p)})
+            if not sources:  # e.g. an sdist made without MANIFEST.in: no wheel without them
+                raise FileNotFoundError(f"{HERE / folder}: no {', '.join(patterns)} to bundle")
+            for source in sources:
+                self.copy_file(str(source), str(target / source.name))
 
 
 def _mujoco_include() -> list[str]:
@@ -39,4 +67,4 @@ if include:
             optional=True,
         )
     )
-setup(ext_modules=extensions)
+setup(ext_modules=extensions, cmdclass={"build_py": BuildPyWithExamples})

@@ -24,14 +24,16 @@ app = typer.Typer(
     no_args_is_help=True,
     pretty_exceptions_enable=False,
     rich_markup_mode=None,  # plain help: rich's formatting would double the start-up time
-    help="Self-organized control of muscle-driven robots: simulate, validate, analyse.",
+    help="Self-organized control of muscle-driven robots: simulate, sweep, search, analyse.",
 )
 
 
 # Options shared by several commands, declared once.
 SetOption = Annotated[
     list[str] | None,
-    typer.Option("--set", help="override a key: dotted.key=value (repeatable)"),
+    typer.Option(
+        "--set", metavar="KEY=VALUE", help="override a key: dotted.key=value (repeatable)"
+    ),
 ]
 SeedOption = Annotated[int | None, typer.Option(help="override the seed")]
 DurationOption = Annotated[float | None, typer.Option(help="override duration_s (s)")]
@@ -41,14 +43,21 @@ OutDirOption = Annotated[
     Path | None, typer.Option("-o", "--output", help="output folder (default: out/<name>)")
 ]
 WorkersOption = Annotated[
-    int | None, typer.Option(min=1, help="parallel runs (default: the number of cores)")
+    int | None,
+    typer.Option(min=1, metavar="N", help="parallel runs (default: the number of cores)"),
 ]
 DaskOption = Annotated[
     str | None,
-    typer.Option(help="run on Dask: 'local' (a LocalCluster) or a scheduler tcp://host:port"),
+    typer.Option(
+        metavar="WHERE",
+        help="run on Dask: 'local' (a LocalCluster) or a scheduler tcp://host:port",
+    ),
 ]
 FormatOption = Annotated[
-    str, typer.Option("--format", help="figure formats, comma separated: png,svg,pdf")
+    str,
+    typer.Option(
+        "--format", metavar="FORMATS", help="figure formats, comma separated: png,svg,pdf"
+    ),
 ]
 
 
@@ -67,7 +76,7 @@ def _main(
         typer.Option("--version", callback=_version, is_eager=True, help="print the version"),
     ] = False,
 ) -> None:
-    """Self-organized control of muscle-driven robots: simulate, validate, analyse."""
+    """Self-organized control of muscle-driven robots: simulate, sweep, search, analyse."""
 
 
 @contextmanager
@@ -88,6 +97,23 @@ def user_errors() -> Iterator[None]:
     except KeyboardInterrupt:
         typer.echo("interrupted", err=True)
         raise typer.Exit(130) from None
+
+
+def _count(n: int, noun: str, plural: str | None = None) -> str:
+    """``1 run``, ``2 runs`` (``plural``: the plural where it is not noun + s)."""
+    return f"{n} {noun if n == 1 else plural or noun + 's'}"
+
+
+def _search_size(search: Any) -> str:
+    """``4 generations x 6 candidates x 2 seeds (x 3 scenarios)``."""
+    parts = [
+        _count(search.generations, "generation"),
+        _count(search.population, "candidate"),
+        _count(len(search.seeds), "seed"),
+    ]
+    if len(search.scenarios) > 1:
+        parts.append(_count(len(search.scenarios), "scenario"))
+    return " x ".join(parts)
 
 
 def _fmt_bytes(n: int) -> str:
@@ -215,7 +241,9 @@ def _print_gamma(run: Any) -> None:
 def validate(
     experiment: Annotated[Path, typer.Argument(help="experiment YAML file")],
     set_: SetOption = None,
-    show_matrix: Annotated[bool, typer.Option("--matrix/--no-matrix")] = True,
+    show_matrix: Annotated[
+        bool, typer.Option("--matrix/--no-matrix", help="print the mixing matrix")
+    ] = True,
 ) -> None:
     """Check an experiment, print it resolved, and where each neuron sits w.r.t. the Hopf line."""
     with user_errors():
@@ -226,12 +254,12 @@ def validate(
         from musclerun.neuron import hopf_margin
 
         exp = load_experiment(experiment, set_)
-        if exp.sweep is not None:
+        if exp.sweep is not None and exp.optimize is None:  # a search: its scenarios
             from musclerun.sweep import expand_study
 
             study = expand_study(experiment, set_)
             ids = [r.run_id for r in study.runs]
-            typer.echo(f"sweep: {len(ids)} runs, all valid; run ids:")
+            typer.echo(f"sweep: {_count(len(ids), 'run')}, all valid; run ids:")
             for run_id in ids[:5]:
                 typer.echo(f"  {run_id}")
             if len(ids) > 5:
@@ -241,11 +269,10 @@ def validate(
             from musclerun.optimize import expand_search
 
             search = expand_search(experiment, set_)
+            evaluations = search.generations * search.evaluations_per_generation
             typer.echo(
-                f"search: {len(search.keys)} parameters, {search.generations} generations x "
-                f"{search.population} candidates x {len(search.seeds)} seed(s) = "
-                f"{search.generations * search.evaluations_per_generation} evaluations of "
-                f"{search.duration_s:g} s; valid"
+                f"search: {_count(len(search.keys), 'parameter')}, {_search_size(search)} = "
+                f"{_count(evaluations, 'evaluation')} of {search.duration_s:g} s; valid"
             )
             typer.echo("the start of the search (the file's own values):")
         run = resolve(exp, experiment)
@@ -423,13 +450,15 @@ def render(
     output: Annotated[
         Path | None, typer.Option("-o", "--output", help="MP4 path (default: LOG.mp4)")
     ] = None,
-    fps: Annotated[int, typer.Option(min=1, max=240, help="frames per second")] = 30,
-    size: Annotated[str, typer.Option(help="frame size WIDTHxHEIGHT")] = "640x480",
+    fps: Annotated[int, typer.Option(min=1, max=240, metavar="FPS", help="frames per second")] = 30,
+    size: Annotated[str, typer.Option(metavar="WxH", help="frame size WIDTHxHEIGHT")] = "640x480",
     from_s: Annotated[float | None, typer.Option("--from", help="start (s)")] = None,
     to_s: Annotated[float | None, typer.Option("--to", help="end (s)")] = None,
     camera: Annotated[
         str | None,
-        typer.Option(help="model camera (default: one framed on the robot, following it)"),
+        typer.Option(
+            metavar="NAME", help="model camera (default: one framed on the robot, following it)"
+        ),
     ] = None,
     gif: Annotated[bool, typer.Option("--gif", help="also write a short GIF")] = False,
     if_available: Annotated[
@@ -505,7 +534,11 @@ def sweep(
     output: OutDirOption = None,
     set_: Annotated[
         list[str] | None,
-        typer.Option("--set", help="override a key of the base experiment (repeatable)"),
+        typer.Option(
+            "--set",
+            metavar="KEY=VALUE",
+            help="override a key of the base experiment (repeatable)",
+        ),
     ] = None,
     workers: WorkersOption = None,
     dask: DaskOption = None,
@@ -528,7 +561,7 @@ def sweep(
         out = output or Path("out") / study.name
         check_output_dir(out, "-o")
         check_sweep_folder(out, study, force=force)
-        typer.echo(f"sweep {study.name}: {len(study)} runs -> {out}", err=True)
+        typer.echo(f"sweep {study.name}: {_count(len(study), 'run')} -> {out}", err=True)
         bar = None if quiet else typer.progressbar(length=len(study), label="runs", file=sys.stderr)
         if bar is not None:
             bar.__enter__()
@@ -547,11 +580,13 @@ def sweep(
                 bar.__exit__(None, None, None)
         counts = ", ".join(f"{n} {status}" for status, n in sorted(result.counts.items()))
         typer.echo(
-            f"{len(result.runs)} runs ({counts}; {result.skipped} skipped as already complete) "
-            f"in {result.wall_time_s:.1f} s ({result.executor}); summary: {result.summary_csv}"
+            f"{_count(len(result.runs), 'run')} ({counts}; {result.skipped} skipped as already "
+            f"complete) in {result.wall_time_s:.1f} s ({result.executor}); "
+            f"summary: {result.summary_csv}"
         )
         if result.interrupted:
-            typer.echo(interruption_line(result, study), err=True)
+            line = interruption_line(result, study, workers=workers, dask=dask, quiet=quiet)
+            typer.echo(line, err=True)
             raise typer.Exit(130)
         for r in result.runs:
             if r.status != "completed":
@@ -568,7 +603,11 @@ def optimize(
     output: OutDirOption = None,
     set_: Annotated[
         list[str] | None,
-        typer.Option("--set", help="override a key of the file, e.g. the budget (repeatable)"),
+        typer.Option(
+            "--set",
+            metavar="KEY=VALUE",
+            help="override a key of the file, such as the budget (repeatable)",
+        ),
     ] = None,
     workers: WorkersOption = None,
     dask: DaskOption = None,
@@ -584,7 +623,7 @@ def optimize(
     with user_errors():
         limit_blas_threads()  # before numpy: runs in this process (--workers 1) and workers
         from musclerun.optimize import expand_search, run_search
-        from musclerun.optimize.run import check_search_folder
+        from musclerun.optimize.run import check_search_folder, resume_command
         from musclerun.paths import check_output_dir
 
         search = expand_search(experiment, set_)
@@ -592,9 +631,8 @@ def optimize(
         check_output_dir(out, "-o")
         check_search_folder(out, search, resume)
         typer.echo(
-            f"search {search.name}: {search.generations} generations x {search.population} "
-            f"candidates x {len(search.seeds)} seed(s) of {search.duration_s:g} s "
-            f"({len(search.keys)} parameters) -> {out}",
+            f"search {search.name}: {_search_size(search)} of {search.duration_s:g} s "
+            f"({_count(len(search.keys), 'parameter')}) -> {out}",
             err=True,
         )
 
@@ -604,10 +642,14 @@ def optimize(
                 what = "none yet"
             else:
                 tag = "" if best.score.status == "ok" else f" ({best.score.status})"
-                what = f"{best.score.score:.4g}{tag} (generation {best.generation})"
+                what = (
+                    f"{best.score.score:.4g}{tag} (generation {best.generation}, "
+                    f"candidate {best.index})"
+                )
+            # generations are named by their index, as in history.csv (from 0)
             typer.echo(
-                f"generation {p.generation}/{p.generations}: best {what}; "
-                f"{p.evaluations} evaluations, {p.per_minute:.0f}/min",
+                f"generation {p.generation - 1} done ({p.generation} of {p.generations}): "
+                f"best {what}; {_count(p.evaluations, 'evaluation')}, {p.per_minute:.0f}/min",
                 err=True,
             )
 
@@ -621,7 +663,7 @@ def optimize(
             progress=None if quiet else report,
         )
         if result.resumed:
-            typer.echo(f"resumed after {result.resumed} recorded generation(s)", err=True)
+            typer.echo(f"resumed after {_count(result.resumed, 'recorded generation')}", err=True)
         best = result.best
         if best is None:
             summary = "no candidate"
@@ -632,14 +674,18 @@ def optimize(
                 f"candidate {best.index}"
             )
         typer.echo(
-            f"{len(result.generations)} generations, {result.evaluations} evaluations in "
+            f"{_count(len(result.generations), 'generation')}, "
+            f"{_count(result.evaluations, 'evaluation')} in "
             f"{result.wall_time_s:.1f} s ({result.executor or 'nothing to run'}); {summary}; "
             f"files: {', '.join(str(f) for f in result.files)}"
         )
         if result.interrupted:
+            command = resume_command(
+                search, out, workers=workers, dask=dask, keep_logs=keep_logs, quiet=quiet
+            )
             typer.echo(
                 f"interrupted: {len(result.generations)} of {search.generations} generations "
-                f"finished; continue with: musclerun optimize {experiment} -o {out} --resume",
+                f"finished; continue with: {command}",
                 err=True,
             )
             raise typer.Exit(130)
@@ -648,47 +694,93 @@ def optimize(
 @app.command("plot-sweep", cls=PlainCommand)
 def plot_sweep_command(
     out_dir: Annotated[Path, typer.Argument(help="folder written by musclerun sweep")],
-    x: Annotated[str, typer.Option("--x", help="swept key on the x axis, e.g. neuron.w_s")],
-    metric: Annotated[str, typer.Option(help="summary.csv column, e.g. r_tri")],
+    x: Annotated[
+        str,
+        typer.Option(
+            "--x",
+            metavar="KEY",
+            help="swept key on the x axis: KEY, KEY[i] (a vector's component) or KEY|norm",
+        ),
+    ],
+    metric: Annotated[
+        list[str],
+        typer.Option(
+            metavar="COLUMN",
+            help="summary.csv column, r_tri or survived (repeatable: stacked line plots)",
+        ),
+    ],
     y: Annotated[
         str | None,
-        typer.Option("--y", help="swept key on the y axis, e.g. neuron.w_y (none: a line plot)"),
+        typer.Option(
+            "--y",
+            metavar="KEY",
+            help="swept key on the y axis, e.g. neuron.w_y (none: a line plot)",
+        ),
+    ] = None,
+    at: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--at",
+            metavar="KEY=VALUE",
+            help="draw only the runs with this swept value: a slice of a bigger sweep (repeatable)",
+        ),
     ] = None,
     output: Annotated[
         Path | None, typer.Option("-o", "--output", help="figure path without suffix")
     ] = None,
     formats: FormatOption = "png",
 ) -> None:
-    """Regime map of a metric over two swept keys (mean over seeds), or without --y a line
-    over one key (mean, min-max over seeds); Hopf line where it applies."""
+    """Regime map of a metric over two swept keys, or a line over one (without --y).
+
+    Means over seeds, with the min-max spread on a line; a true/false metric as the fraction
+    of runs; the Hopf line where it applies."""
     with user_errors():
         from musclerun.paths import parse_formats
         from musclerun.sweep import plot_sweep
 
         fmts = parse_formats(formats)
-        for path in plot_sweep(out_dir, x, y, metric, path=output, formats=fmts):
+        files = plot_sweep(out_dir, x, y, metric, path=output, formats=fmts, at=at or ())
+        for path in files:
             typer.echo(f"figure: {path}")
 
 
 @app.command(cls=PlainCommand)
 def compare(
-    logs: Annotated[list[Path], typer.Argument(help="MCAP logs written by simulate")],
+    logs: Annotated[list[Path], typer.Argument(help="MCAP logs written by simulate or sweep")],
     from_s: Annotated[
         float | None, typer.Option("--from", help="window start (s) (default: 1/3 of each run)")
     ] = None,
     to_s: Annotated[float | None, typer.Option("--to", help="window end (s)")] = None,
+    keys: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--keys",
+            metavar="PATTERN",
+            help="only the metrics matching a glob, r_* or pushes.0.* (repeatable, or a "
+            "comma list)",
+        ),
+    ] = None,
+    group_by: Annotated[
+        str | None,
+        typer.Option(
+            "--group-by",
+            metavar="KEY",
+            help="one column per value of a swept or experiment key: mean +- std over its runs",
+        ),
+    ] = None,
     as_json: Annotated[bool, typer.Option("--json", help="print the table as JSON")] = False,
     as_csv: Annotated[bool, typer.Option("--csv", help="print the table as CSV")] = False,
 ) -> None:
-    """Metrics of several logs side by side (e.g. a run and its control); writes no file."""
+    """Metrics of several logs side by side (a run and its control, or a sweep's runs
+    grouped); a difference column for two; writes no file."""
     with user_errors():
         from musclerun.compare import compare_logs
         from musclerun.errors import ConfigError
 
         if as_json and as_csv:
             raise ConfigError("--json and --csv: choose one output format")
-        result = compare_logs(logs, start_s=from_s, end_s=to_s)
-        for name, notes in zip(result.names, result.warnings, strict=True):
+        result = compare_logs(logs, start_s=from_s, end_s=to_s, keys=keys, group_by=group_by)
+        for name, notes in zip(result.logs, result.warnings, strict=True):
             for note in notes:
                 typer.echo(f"warning: {name}: {note}", err=True)
         if as_json:
@@ -697,6 +789,26 @@ def compare(
             typer.echo(result.to_csv(), nl=False)
         else:
             typer.echo(result.to_table())
+
+
+@app.command(cls=PlainCommand)
+def examples(
+    output: Annotated[
+        Path, typer.Option("-o", "--output", help="folder to copy them into (made if missing)")
+    ],
+    force: Annotated[
+        bool, typer.Option("--force", help="overwrite example files that are already there")
+    ] = False,
+) -> None:
+    """Copy the bundled example models and experiments into DIR/models and DIR/experiments."""
+    with user_errors():
+        from musclerun.examples import copy_examples
+
+        written = copy_examples(output, force=force)
+    for path in written:
+        typer.echo(f"wrote {path}")
+    first = output / "experiments" / "hexapod_tripod.yaml"
+    typer.echo(f"{_count(len(written), 'file')}; run one: musclerun simulate {first}")
 
 
 def main() -> None:  # pragma: no cover - console entry point

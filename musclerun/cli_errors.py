@@ -13,11 +13,16 @@ converter (:func:`plain_value`) that gives typer's result for the usual inputs (
 written as digits, any path) and hands every other input, and every value it would reject,
 to typer's own converter, so that what is accepted and each error message stay typer's.
 A typer without these internals is used as it is.
+
+Help. ``musclerun --help`` lists each command with the first sentence of its docstring,
+whole and wrapped (:func:`command_summary`): click would cut it at the first period (in
+"e.g.") or with "..." at the terminal's width.
 """
 
 from __future__ import annotations
 
 import importlib
+import inspect
 import math
 import re
 import sys
@@ -43,6 +48,8 @@ try:  # typer's value conversion (typer >= 0.2x); without it, nothing to replace
 except ImportError:  # pragma: no cover - another typer
     _RuntimeParam = None  # type: ignore[assignment,misc]
 
+# words that end in a period and do not end a sentence
+_ABBREVIATIONS = frozenset({"e.g.", "i.e.", "etc.", "cf.", "vs.", "w.r.t.", "approx."})
 # numbers written so that float() and int() read them as pydantic does (no "_", no blanks)
 _FLOAT = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?")
 _INT = re.compile(r"[+-]?\d{1,18}")
@@ -143,6 +150,21 @@ def plain_conversion(params: list[Any]) -> list[Any]:
     return params
 
 
+def command_summary(command: Any) -> str:
+    """The line ``musclerun --help`` shows for a command: its ``short_help``, else the first
+    sentence of its help (a period ends a sentence, except in an abbreviation such as
+    "e.g."), whole: the help formatter wraps it."""
+    if command.short_help:
+        return str(inspect.cleandoc(command.short_help))
+    paragraph = inspect.cleandoc(command.help or "").split("\n\n")[0]
+    words = paragraph.split()
+    for i, word in enumerate(words):
+        bare = word.lstrip("(").lower()
+        if word.endswith(".") and bare not in _ABBREVIATIONS:
+            return " ".join(words[: i + 1])
+    return " ".join(words)
+
+
 class PlainCommand(TyperCommand):
     """A command of the app (``@app.command(cls=PlainCommand)``): its option values are
     converted without pydantic where they are plain (see the module docstring)."""
@@ -157,6 +179,17 @@ class OneLineErrors(TyperGroup):
 
     def get_params(self, ctx: Any) -> list[Any]:
         return plain_conversion(super().get_params(ctx))
+
+    def format_commands(self, ctx: Any, formatter: Any) -> None:
+        """The commands, each with its whole first sentence (:func:`command_summary`)."""
+        rows = []
+        for name in self.list_commands(ctx):
+            command = self.get_command(ctx, name)
+            if command is not None and not command.hidden:
+                rows.append((name, command_summary(command)))
+        if rows:
+            with formatter.section("Commands"):
+                formatter.write_dl(rows)
 
     def main(  # type: ignore[override]
         self,

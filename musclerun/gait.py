@@ -247,12 +247,25 @@ class GaitSettings:
             label is ``"unclassified"``. 1/2 is the largest radius at which the templates'
             neighbourhoods do not overlap (the distance is a metric), so a labelled pattern
             is always nearer to its own template than to any other.
-        min_swing_stride_fraction: contact stance only: a gap in the contact shorter than
-            this fraction of the stride period is part of the stance (landing bounces, the
-            chatter of a foot at the end of stance); a touchdown is a contact onset after a
-            longer gap and the stance lasts until the last contact before the next one.
-            None: symmetric debouncing with ``min_phase_s`` only. Swings shorter than this
-            fraction cannot be resolved (the wave template swings for 1/6 of the stride).
+        swing_advance_fraction: contact stance only: a gap in the contact is a swing when,
+            during the gap, the leg moves against its stance direction (forward, for a robot
+            walking forward) by at least this fraction of its protraction range (2nd to 98th
+            percentile over the record; measured on the bundled tripods and trot: every gap
+            scores either at most 0.37 or at least 0.82 of the range in one of the two), ...
+        swing_lift_fraction: ... or when the foot rises by at least this fraction of its lift
+            range. Any other gap (landing bounces, the chatter of a foot at the end of
+            stance) is part of the stance, whatever its duration, so a swing of any length
+            is resolved (duty factors up to 1 less a few samples). None for both: symmetric
+            debouncing with ``min_phase_s`` only.
+        min_phase_locking: a gait label needs every leg phase-locked to the others: the
+            median of its phase-locking values with the other legs at least this. 0.8 is a
+            circular standard deviation of the relative phase of sqrt(-2 ln 0.8) = 38 deg,
+            more than the label radius (29 deg for the hexapod, 22 deg for the quadruped);
+            measured: 0.99-1.00 on the bundled tripods and trot, 0.25-0.69 on the hexapod
+            without inter-leg coupling (:func:`coordination`).
+        max_stride_frequency_deviation: ... and every leg stepping within this relative
+            deviation of the legs' median stride frequency (measured: within 0.01 on the
+            coordinated gaits; 0.26-3.1 times the median for legs that drag or stumble).
         min_oscillation_amplitude_rad: a protraction angle oscillates only when its
             amplitude (half the 2nd-98th percentile range) exceeds this [rad]; below it its
             frequency is undefined (1 deg).
@@ -279,7 +292,10 @@ class GaitSettings:
     band_rel_halfwidth: float = 0.5
     mirror_templates: bool = True
     label_separation_fraction: float = 0.5
-    min_swing_stride_fraction: float | None = None
+    swing_advance_fraction: float | None = 0.5
+    swing_lift_fraction: float | None = 0.5
+    min_phase_locking: float = 0.8
+    max_stride_frequency_deviation: float = 0.1
     min_oscillation_amplitude_rad: float = math.radians(1.0)
     min_travel_body_lengths: float = 1.0
     min_window_strides: float = 3.0
@@ -478,6 +494,18 @@ def _circular_mean(phase_diff_rad: FloatArray) -> tuple[float, float]:
     return (float(wrap(math.atan2(z.imag, z.real))) if r > 0 else math.nan), r
 
 
+def round_floats(value: Any, digits: int) -> Any:
+    """A JSON-like value (of :func:`to_jsonable`) with every float rounded to ``digits``
+    significant digits (``float(f"{x:.{digits}g}")``); everything else unchanged."""
+    if type(value) is float:
+        return float(f"{value:.{digits}g}")
+    if type(value) is dict:
+        return {k: round_floats(v, digits) for k, v in value.items()}
+    if type(value) is list:
+        return [round_floats(v, digits) for v in value]
+    return value
+
+
 def to_jsonable(value: Any) -> Any:
     """Convert nested dicts/lists/tuples of numpy or Python scalars to plain JSON types.
 
@@ -641,6 +669,105 @@ def _contact_stances(contact: BoolArray, min_gap_samples: int, min_phase_samples
     short = stops - starts < min_phase_samples
     s &= ~_in_ranges(s.size, starts[short], stops[short])
     return np.ascontiguousarray(padded[:, 1:-1].T)
+
+
+def swing_gaps(
+    contact: npt.ArrayLike,
+    protraction_rad: npt.ArrayLike,
+    lift_rad: npt.ArrayLike,
+    advance_fraction: float | None,
+    lift_fraction: float | None,
+    min_range_rad: float,
+) -> list[tuple[IntArray, IntArray, BoolArray]]:
+    """The gaps in the contact of each leg and which of them are swings, by the leg's motion.
+
+    A gap ``[a, b)`` (no contact between a contact ending at sample ``a - 1`` and one starting
+    at ``b``) is a swing when, from sample ``a - 1`` to sample ``b``, the leg moves against
+    its stance direction by at least ``advance_fraction`` of its protraction range, or its
+    foot rises by at least ``lift_fraction`` of its lift range. The ranges are the 2nd to
+    98th percentile of each leg over the record; a range not above ``min_range_rad`` (a leg
+    that does not move) makes no swing. The stance direction is the sign of the leg's net
+    protraction change over the samples where it is in contact on both sides (negative for
+    a robot walking forward: the foot moves backward under the body). Gaps at the ends of
+    the record (no contact before or after) are not listed.
+
+    Args:
+        contact: raw contact per leg (force above threshold), shape (n, legs).
+        protraction_rad: protraction angle per leg [rad], shape (n, legs).
+        lift_rad: lift angle per leg [rad] (positive = foot raised), shape (n, legs).
+        advance_fraction, lift_fraction: the two criteria (None: that criterion is unused).
+        min_range_rad: smallest protraction or lift range that counts as motion [rad].
+
+    Returns:
+        Per leg: (gap starts, gap stops, swing), each shape (gaps,).
+    """
+    c = np.asarray(contact, dtype=bool)
+    prot = np.asarray(protraction_rad, dtype=float)
+    lift = np.asarray(lift_rad, dtype=float)
+    if c.ndim != 2 or prot.shape != c.shape or lift.shape != c.shape:
+        raise ValueError(
+            "contact, protraction_rad and lift_rad need one shape (n, legs), got "
+            f"{c.shape}, {prot.shape}, {lift.shape}"
+        )
+    out = []
+    for j in range(c.shape[1]):
+        starts, stops = _runs(c[:, j])
+        a, b = stops[:-1], starts[1:]  # the gaps between two contacts
+        swing = np.zeros(a.size, dtype=bool)
+        if a.size:
+            p, lf = prot[:, j], lift[:, j]
+            both = c[:-1, j] & c[1:, j]
+            net = float(np.sum(np.diff(p)[both]))
+            bounds = np.stack((a - 1, b + 1), axis=1).ravel()  # slices [a - 1, b]
+            if advance_fraction is not None and net != 0.0:
+                p_range = float(np.subtract(*np.nanpercentile(p, [98.0, 2.0])))
+                if p_range > min_range_rad:
+                    d = -math.copysign(1.0, net) * p  # grows while the leg swings
+                    advance = np.maximum.reduceat(np.append(d, 0.0), bounds)[::2] - d[a - 1]
+                    swing |= advance >= advance_fraction * p_range
+            if lift_fraction is not None:
+                l_range = float(np.subtract(*np.nanpercentile(lf, [98.0, 2.0])))
+                if l_range > min_range_rad:
+                    rise = np.maximum.reduceat(np.append(lf, 0.0), bounds)[::2] - lf[a - 1]
+                    swing |= rise >= lift_fraction * l_range
+        out.append((a, b, swing))
+    return out
+
+
+def motion_stance(
+    contact: npt.ArrayLike,
+    protraction_rad: npt.ArrayLike,
+    lift_rad: npt.ArrayLike,
+    min_phase_samples: int,
+    advance_fraction: float | None = GaitSettings.swing_advance_fraction,
+    lift_fraction: float | None = GaitSettings.swing_lift_fraction,
+    min_range_rad: float = GaitSettings.min_oscillation_amplitude_rad,
+) -> BoolArray:
+    """Stance per leg from its raw contact, with the gaps in which the leg does not swing
+    (:func:`swing_gaps`) bridged: a touchdown is a contact onset after a swing, and the
+    stance lasts until the last contact before the next swing, however short the swing.
+    Then stance runs shorter than ``min_phase_samples`` (isolated touches during a swing)
+    are dropped. Gaps at the ends of the record are kept as they are.
+
+    Args:
+        contact: raw contact per leg (force above threshold), shape (n, legs).
+        protraction_rad, lift_rad: the leg angles [rad], shape (n, legs).
+        min_phase_samples: shortest stance [samples].
+        advance_fraction, lift_fraction, min_range_rad: see :func:`swing_gaps`.
+
+    Returns:
+        Stance per leg, shape (n, legs).
+    """
+    c = np.asarray(contact, dtype=bool)
+    gaps = swing_gaps(c, protraction_rad, lift_rad, advance_fraction, lift_fraction, min_range_rad)
+    stance = c.copy()
+    for j, (a, b, swing) in enumerate(gaps):
+        still = ~swing
+        stance[:, j] |= _in_ranges(c.shape[0], a[still], b[still])
+        starts, stops = _runs(stance[:, j])
+        short = stops - starts < min_phase_samples
+        stance[:, j] &= ~_in_ranges(c.shape[0], starts[short], stops[short])
+    return stance
 
 
 def stance_from_contacts(
@@ -1217,6 +1344,110 @@ def nearest_template_name(distances: Mapping[str, float]) -> str | None:
     return min(distances, key=lambda name: distances[name])
 
 
+@dataclass(frozen=True)
+class Coordination:
+    """Whether legs step together, as a gait label needs (see :func:`coordination`).
+
+    Attributes:
+        phase_locking: per leg, the median of its phase-locking values with the other legs
+            (NaN where undefined), shape (legs,).
+        frequency_ratio: per leg, its stride frequency over the common one (NaN for a leg
+            without a complete stride), shape (legs,).
+        coordinated: every leg steps, at the common frequency and locked to the others.
+        reasons: one phrase per leg that is not (empty when coordinated).
+    """
+
+    phase_locking: FloatArray
+    frequency_ratio: FloatArray
+    coordinated: bool
+    reasons: list[str]
+
+
+def _legs_phrase(names: Sequence[str], singular: str = "does", plural: str = "do") -> str:
+    """'leg L1 does' or 'legs L1, R2 do' (the verb after the names)."""
+    if len(names) == 1:
+        return f"leg {names[0]} {singular}"
+    return f"legs {', '.join(names)} {plural}"
+
+
+def _common_frequency(freq_hz: FloatArray, max_deviation: float) -> float:
+    """The legs' common stride frequency [Hz] (see :func:`coordination`); NaN for none."""
+    best: tuple[int, float, float] | None = None
+    for f in freq_hz.tolist():
+        group = freq_hz[np.abs(freq_hz / f - 1.0) <= max_deviation]
+        key = (group.size, f, float(np_median(group)))
+        if best is None or key[:2] > best[:2]:
+            best = key
+    return math.nan if best is None else best[2]
+
+
+def coordination(
+    legs: Sequence[str],
+    plv_matrix: npt.ArrayLike,
+    stride_frequency_hz: npt.ArrayLike,
+    min_phase_locking: float | None = None,
+    max_frequency_deviation: float | None = None,
+) -> Coordination:
+    """Which legs step at the common stride frequency and phase-locked to the others.
+
+    A leg is locked when the median of its PLVs with the other legs is at least
+    ``min_phase_locking``, and at the common frequency when its stride frequency is within
+    ``max_frequency_deviation`` (relative) of it: the median frequency of the largest group
+    of legs that step within that deviation of one of them (the faster group on a tie, so
+    that legs which drag are the ones named). A single leg is coordinated with itself when
+    it steps.
+
+    Args:
+        legs: the leg names, in the order of the matrix rows.
+        plv_matrix: phase-locking values between the legs, shape (legs, legs) (NaN where a
+            phase is undefined).
+        stride_frequency_hz: per leg [Hz], shape (legs,) (NaN: no complete stride).
+        min_phase_locking, max_frequency_deviation: default :class:`GaitSettings`'.
+    """
+    if min_phase_locking is None:
+        min_phase_locking = GaitSettings.min_phase_locking
+    if max_frequency_deviation is None:
+        max_frequency_deviation = GaitSettings.max_stride_frequency_deviation
+    plv = np.asarray(plv_matrix, dtype=float)
+    freq = np.asarray(stride_frequency_hz, dtype=float)
+    n = len(legs)
+    locking = np.full(n, np.nan)
+    for i in range(n):
+        others = np.delete(plv[i], i)
+        others = others[np.isfinite(others)]
+        if others.size:
+            locking[i] = float(np_median(others))
+    stepping = np.isfinite(freq) & (freq > 0)
+    common = _common_frequency(freq[stepping], max_frequency_deviation)
+    ratio = freq / common if math.isfinite(common) else np.full(n, np.nan)
+    reasons: list[str] = []
+    if not stepping.any():
+        reasons.append("no leg steps")
+    else:
+        still = [legs[i] for i in range(n) if not stepping[i]]
+        off = [i for i in range(n) if stepping[i] and abs(ratio[i] - 1.0) > max_frequency_deviation]
+        loose = [
+            i
+            for i in range(n)
+            if stepping[i] and i not in off and n > 1 and not locking[i] >= min_phase_locking
+        ]
+        if still:
+            reasons.append(f"{_legs_phrase(still)} not step")
+        if off:
+            hz = ", ".join(f"{freq[i]:.2f}" for i in off)
+            reasons.append(
+                f"{_legs_phrase([legs[i] for i in off], 'strides', 'stride')} at "
+                f"{hz} Hz against {common:.2f} Hz"
+            )
+        if loose:
+            plvs = ", ".join(f"{locking[i]:.2f}" for i in loose)
+            reasons.append(
+                f"{_legs_phrase([legs[i] for i in loose], 'is', 'are')} not "
+                f"phase-locked (PLV {plvs})"
+            )
+    return Coordination(locking, ratio, not reasons, reasons)
+
+
 def swings(time_s: npt.ArrayLike, stance: npt.ArrayLike) -> FloatArray:
     """Complete swings of one leg as time intervals [t(lift-off), t(touchdown)) [s].
 
@@ -1627,9 +1858,10 @@ class _Reliability:
 
 
 def _stride_reliability(
-    window_s: float, dt_s: float, stride_period_s: float, cfg: GaitSettings
+    window_s: float, dt_s: float, stride_period_s: float, cfg: GaitSettings, coord: Coordination
 ) -> _Reliability:
-    """Whether the window and the sampling rate support stride metrics (see GaitSettings)."""
+    """Whether the window, the sampling rate and the legs' coordination support stride
+    metrics (see GaitSettings)."""
     if not (math.isfinite(stride_period_s) and stride_period_s > 0):
         return _Reliability(math.nan, math.nan, None, ["no leg oscillates: no stride period"])
     strides = window_s / stride_period_s
@@ -1648,7 +1880,48 @@ def _stride_reliability(
             f"{cfg.min_samples_per_stride / stride_period_s:.3g} Hz for this gait): event "
             "times are quantised to one sample, stride metrics are unreliable"
         )
+    if not coord.coordinated:
+        notes.append(
+            "the legs do not step together (" + "; ".join(coord.reasons) + "): the stride "
+            "metrics describe no common gait"
+        )
     return _Reliability(strides, per_stride, not notes, notes)
+
+
+def _label(
+    rel_phase_rad: FloatArray,
+    coord: Coordination,
+    cfg: GaitSettings,
+    tset: TemplateSet | None,
+    n_legs: int,
+) -> tuple[str, float, dict[str, float], float, str | None]:
+    """(label, distance to the nearest template [rad], {template: distance}, the label
+    radius [rad], why no template label) of measured phases leading the first leg.
+
+    A template label needs the legs coordinated (:func:`coordination`) and the phases within
+    the label radius of the template; otherwise ``"unclassified"`` (``"none"`` when a
+    leg's phase is undefined), with the reason."""
+    if tset is None:
+        label = UNCLASSIFIED if np.all(np.isfinite(rel_phase_rad)) else "none"
+        reasons = [f"no gait templates for {n_legs} legs", *coord.reasons]
+        return label, math.nan, {}, math.nan, "; ".join(reasons)
+    max_distance = label_max_distance(cfg, tset)
+    label, distance, distances = nearest_template(
+        rel_phase_rad, cfg.mirror_templates, max_distance, tset
+    )
+    reasons = list(coord.reasons)
+    if label == "none":
+        reasons = reasons or ["a leg's phase is undefined in the window"]
+    elif label == UNCLASSIFIED:
+        nearest = nearest_template_name(distances)
+        reasons.insert(
+            0,
+            f"{distance:.2f} rad from the nearest template ({nearest}), farther than "
+            f"{max_distance:.2f} rad",
+        )
+    elif reasons:
+        label = UNCLASSIFIED
+    return label, distance, distances, max_distance, "; ".join(reasons) or None
 
 
 TRIPOD_METRIC_KEYS: tuple[str, ...] = (
@@ -1716,9 +1989,11 @@ def analyse_gait(
         - ``legs``: the leg order; ``window_s``: [first, last] sample time of the window [s];
           ``stance_source``: 'contacts' or 'lift'; ``contact_threshold_N`` (None for lift);
           ``min_phase_samples``: shortest stance (lift: also swing) [samples];
-          ``min_swing_s``: contact gaps shorter than this are inside a stance [s] (None:
-          symmetric debouncing); ``protraction_frequency_hz``: median protraction
-          frequency in the window [Hz]; ``stride_period_s``: the stride period these use [s];
+          ``swing_advance_fraction``, ``swing_lift_fraction``: a contact gap is a swing
+          when the leg moves forward (against its stance direction) or its foot rises by at
+          least this fraction of its range (:func:`swing_gaps`; None for lift or when
+          unused); ``protraction_frequency_hz``: median protraction frequency in the window
+          [Hz]; ``stride_period_s``: the stride period these use [s];
           ``window_strides``, ``samples_per_stride``, ``stride_metrics_reliable``,
           ``stride_metrics_notes``: whether window and log rate support stride metrics
           (a :class:`GaitReliabilityWarning` is emitted when not);
@@ -1777,7 +2052,6 @@ def analyse_gait(
 
     # stance
     threshold: float | None = None
-    min_swing_s: float | None = None
     if contact_force_N is not None:
         contacts = _check_shape("contact_force_N", contact_force_N, n, n_legs)
         threshold = (
@@ -1785,13 +2059,19 @@ def analyse_gait(
             if contact_threshold_N is not None
             else cfg.contact_threshold_fraction * mass_kg * cfg.gravity_m_per_s2 / n_legs
         )
-        min_gap: int | None = None
-        if cfg.min_swing_stride_fraction is not None and math.isfinite(stride_period):
-            min_gap = max(
-                min_samples, int(round(cfg.min_swing_stride_fraction * stride_period / dt))
+        raw_contact = np.nan_to_num(contacts, nan=-np.inf) > threshold
+        if cfg.swing_advance_fraction is None and cfg.swing_lift_fraction is None:
+            stance = stance_from_contacts(contacts, threshold, min_samples)
+        else:
+            stance = motion_stance(
+                raw_contact,
+                prot,
+                lift,
+                min_samples,
+                cfg.swing_advance_fraction,
+                cfg.swing_lift_fraction,
+                cfg.min_oscillation_amplitude_rad,
             )
-            min_swing_s = min_gap * dt
-        stance = stance_from_contacts(contacts, threshold, min_samples, min_gap)
         source = "contacts"
     else:
         low, high = lift_thresholds(
@@ -1817,16 +2097,12 @@ def analyse_gait(
     phasors = np.exp(1j * (phase if hexapod else w_phase))
     w_phasors = phasors[i0:i1] if hexapod else phasors
     mean_rel, plv = _relative_phase_matrix(w_phasors)
-    tset = TEMPLATE_SETS.get(n_legs)
-    distances: dict[str, float]
-    if tset is not None:
-        max_distance = label_max_distance(cfg, tset)
-        label, distance, distances = nearest_template(
-            mean_rel[0], cfg.mirror_templates, max_distance, tset
-        )
-    else:
-        max_distance, distance, distances = math.nan, math.nan, {}
-        label = UNCLASSIFIED if np.all(np.isfinite(mean_rel[0])) else "none"
+    coord = coordination(
+        legs, plv, freqs, cfg.min_phase_locking, cfg.max_stride_frequency_deviation
+    )
+    label, distance, distances, max_distance, label_reason = _label(
+        mean_rel[0], coord, cfg, TEMPLATE_SETS.get(n_legs), n_legs
+    )
     tripod: dict[str, Any] = {}
     if hexapod:
         order = _tripod_order(w_phasors[defined], defined_fraction)
@@ -1845,7 +2121,7 @@ def analyse_gait(
             "tcs_qualifying_steps": tcs.qualifying_steps,
             "gait_class_fraction": gait_class_fractions(stance[i0:i1]),
         }
-    rel = _stride_reliability(float(t[i1 - 1] - t[i0]), dt, stride_period, cfg)
+    rel = _stride_reliability(float(t[i1 - 1] - t[i0]), dt, stride_period, cfg, coord)
     for note in rel.notes if rel.reliable is False else []:
         warnings.warn(note, GaitReliabilityWarning, stacklevel=2)
 
@@ -1855,7 +2131,8 @@ def analyse_gait(
         "stance_source": source,
         "contact_threshold_N": threshold,
         "min_phase_samples": min_samples,
-        "min_swing_s": min_swing_s,
+        "swing_advance_fraction": cfg.swing_advance_fraction if threshold is not None else None,
+        "swing_lift_fraction": cfg.swing_lift_fraction if threshold is not None else None,
         "protraction_frequency_hz": f_prot,
         "stride_period_s": stride_period,
         "window_strides": rel.window_strides,
@@ -1865,6 +2142,7 @@ def analyse_gait(
         "phase_defined_fraction": defined_fraction,
         **{k: tripod[k] for k in TRIPOD_METRIC_KEYS[:8] if hexapod},
         "gait_label": label,
+        "gait_label_reason": label_reason,
         "nearest_template": nearest_template_name(distances),
         "template_distance_rad": distance,
         "template_label_max_distance_rad": max_distance,
@@ -1876,6 +2154,7 @@ def analyse_gait(
         "duty_factor_mean": _per_leg(legs, [s.duty_factor_mean for s in strides]),
         "relative_phase_deg": _per_leg(legs, [_deg_0_360(x) for x in mean_rel[0]]),
         "plv": _per_leg(legs, plv[0]),
+        "phase_locking": _per_leg(legs, coord.phase_locking),
         "relative_phase_matrix_deg": [[_deg_0_360(x) for x in row] for row in mean_rel],
         "plv_matrix": plv,
     }

@@ -18,6 +18,7 @@ figure (``LEG_COLOURS``).
 from __future__ import annotations
 
 import math
+import textwrap
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -36,11 +37,14 @@ from musclerun import gait
 
 __all__ = [
     "CAP_FRACTION",
+    "LinePanel",
     "Marker",
     "plot_regime_map",
     "plot_sweep_line",
+    "plot_sweep_lines",
     "DEFAULT_SPAN_S",
     "DPI",
+    "EventMark",
     "FIGSIZE_IN",
     "LEG_COLOURS",
     "activities",
@@ -52,6 +56,7 @@ __all__ = [
     "neuron_portrait",
     "r_tri",
     "relative_phase",
+    "time_series",
 ]
 
 FloatArray = npt.NDArray[np.float64]
@@ -60,6 +65,10 @@ BoolArray = npt.NDArray[np.bool_]
 FIGSIZE_IN: tuple[float, float] = (8.0, 4.5)
 DPI = 120
 DEFAULT_SPAN_S = 6.0  # time-series figures show the last few seconds of the window
+EVENT_MARGIN_S = 2.0  # ... or, with events in the window, from this long before the first
+EVENT_COLOUR = "#9467bd"
+WINDOW_COLOUR = "0.92"
+HEADLINE_COLOUR = "#cfe3f3"
 ARROWS = 8  # direction arrowheads along the last cycle of a loop
 ARROW_STEP = 2  # samples an arrowhead spans
 CAP_FRACTION = 0.99  # regime-map cells at this fraction of the metric's cap or above: "at the cap"
@@ -74,6 +83,16 @@ _TAB10 = (
 )  # fmt: skip
 LEG_COLOURS: dict[str, str] = dict(zip(gait.LEGS, _TAB10, strict=False))
 TRIPOD_COLOURS = {"A": "#1f77b4", "B": "#d62728"}
+
+
+@dataclass(frozen=True)
+class EventMark:
+    """An event to mark on a figure over time: its start and end [s] (equal for an
+    instant) and its label (``push``, ``amputate R2``)."""
+
+    time_s: float
+    end_s: float
+    label: str
 
 
 def _colour(name: str, i: int) -> str:
@@ -113,16 +132,60 @@ def _suptitle(fig: Figure, what: str, title: str) -> None:
     fig.suptitle(f"{title}: {what}" if title else what, fontsize=11)
 
 
-def _span(time_s: FloatArray, window: BoolArray | None, span_s: float | None) -> BoolArray:
-    """Samples of the last ``span_s`` seconds of the window (whole window if None)."""
+def _span(
+    time_s: FloatArray,
+    window: BoolArray | None,
+    span_s: float | None,
+    events: Sequence[EventMark] = (),
+) -> BoolArray:
+    """Samples of the last ``span_s`` seconds of the window (whole window if None). With
+    events in the window the span starts ``EVENT_MARGIN_S`` before the first of them and
+    lasts ``span_s`` or until ``EVENT_MARGIN_S`` after the end of the last, whichever is
+    longer (inside the window)."""
     t = np.asarray(time_s, dtype=float)
     w = np.ones(t.shape, dtype=bool) if window is None else np.asarray(window, dtype=bool)
     if not np.any(w):
         w = np.ones(t.shape, dtype=bool)
-    end = float(t[w][-1])
+    first, end = float(t[w][0]), float(t[w][-1])
     if span_s is None:
         return w
-    return w & (t >= end - span_s)
+    inside = [e for e in events if e.time_s <= end and e.end_s >= first]
+    if not inside:
+        return w & (t >= end - span_s)
+    start = max(first, min(e.time_s for e in inside) - EVENT_MARGIN_S)
+    stop = max(start + span_s, max(e.end_s for e in inside) + EVENT_MARGIN_S)
+    return w & (t >= start) & (t <= stop)
+
+
+def _mark_events(ax: Axes, events: Sequence[EventMark], labels: bool = True) -> None:
+    """Each event inside the axes' time range as a vertical line (a push: a band over its
+    duration), labelled at the top of the axes when ``labels``."""
+    lo, hi = ax.get_xlim()
+    for e in events:
+        if e.end_s < lo or e.time_s > hi:
+            continue
+        ax.axvline(e.time_s, color=EVENT_COLOUR, lw=1.1, ls="--", zorder=3)
+        if e.end_s - e.time_s > 0:
+            ax.axvspan(e.time_s, min(e.end_s, hi), color=EVENT_COLOUR, alpha=0.12, lw=0, zorder=0)
+        if labels:
+            ax.text(
+                e.time_s,
+                0.98,
+                f" {e.label} {e.time_s:.2f} s",
+                transform=ax.get_xaxis_transform(),
+                rotation=90,
+                ha="right",
+                va="top",
+                fontsize=7,
+                color=EVENT_COLOUR,
+                zorder=4,
+                bbox={"facecolor": "white", "edgecolor": "none", "alpha": 0.7, "pad": 0.5},
+            )
+
+
+def _events_note(events: Sequence[EventMark]) -> str:
+    """``; dashed: events`` when there are events, else nothing (for a figure's title)."""
+    return "; dashed: events" if events else ""
 
 
 # --------------------------------------------------------------------------------------------
@@ -138,6 +201,7 @@ def leg_angles(
     *,
     window: npt.ArrayLike | None = None,
     span_s: float | None = DEFAULT_SPAN_S,
+    events: Sequence[EventMark] = (),
     title: str = "",
     formats: Sequence[str] = ("png",),
 ) -> list[Path]:
@@ -153,11 +217,13 @@ def leg_angles(
             to the right one (one panel for all legs when a name starts with neither).
         stem: output path without suffix.
         window: analysed window mask, shape (n,) (default: everything).
-        span_s: show the last ``span_s`` seconds of the window (None: the whole window).
+        span_s: show the last ``span_s`` seconds of the window (None: the whole window);
+            with events in the window, from shortly before the first (see :func:`_span`).
+        events: the run's events, marked where they fall in the span shown.
     """
     t = np.asarray(time_s, dtype=float)
     p = np.asarray(protraction_rad, dtype=float)
-    show = _span(t, None if window is None else np.asarray(window, dtype=bool), span_s)
+    show = _span(t, None if window is None else np.asarray(window, dtype=bool), span_s, events)
     fig = _figure()
     sides: tuple[tuple[str, str], ...] = (("left legs", "L"), ("right legs", "R"))
     if not all(leg.startswith(("L", "R")) for leg in legs):
@@ -176,8 +242,11 @@ def leg_angles(
         ax.axhline(0.0, color="0.8", lw=0.6, zorder=0)
         ax.legend(loc="center left", bbox_to_anchor=(1.0, 0.5), fontsize=8, frameon=False)
         ax.grid(alpha=0.3)
+    for i, ax in enumerate(axes):
+        ax.set_xlim(float(t[show][0]), float(t[show][-1]))
+        _mark_events(ax, events, labels=i == 0)
     axes[-1].set_xlabel("time [s]")
-    _suptitle(fig, "leg protraction angles (dot: last time step)", title)
+    _suptitle(fig, f"leg protraction angles (dot: last time step{_events_note(events)})", title)
     return _save(fig, stem, formats)
 
 
@@ -186,6 +255,7 @@ def footfall(
     stem: Path,
     *,
     span_s: float | None = DEFAULT_SPAN_S,
+    events: Sequence[EventMark] = (),
     title: str = "",
     formats: Sequence[str] = ("png",),
 ) -> list[Path]:
@@ -198,10 +268,12 @@ def footfall(
 
     Args:
         analysis: the gait analysis (``stance`` (n, legs), ``legs``, ``time_s``, ``window``).
-        span_s: show the last ``span_s`` seconds of the window (None: the whole window).
+        span_s: show the last ``span_s`` seconds of the window (None: the whole window);
+            with events in the window, from shortly before the first (see :func:`_span`).
+        events: the run's events, marked where they fall in the span shown.
     """
     t = analysis.time_s
-    show = _span(t, analysis.window, span_s)
+    show = _span(t, analysis.window, span_s, events)
     idx = np.flatnonzero(show)
     dt = float(np.median(np.diff(t)))
     fig = _figure()
@@ -239,12 +311,16 @@ def footfall(
             frameon=False,
         )
     ax.grid(axis="x", alpha=0.3)
+    _mark_events(ax, events)
     w = np.flatnonzero(analysis.window)
     shown = f"{float(t[idx[0]]):.1f}-{float(t[idx[-1]] + dt):.1f} s"
     whole = f"{float(t[w[0]]):.1f}-{float(t[w[-1]] + dt):.1f} s" if w.size else shown
     if shown != whole:
-        ax.set_xlabel(f"time [s] (the last {span_s:g} s of the analysed window {whole})")
-    what = f"footfall diagram, {shown} (bars: stance)"
+        part = "around the events" if events and idx[-1] != w[-1] else f"the last {span_s:g} s"
+        if events and idx[-1] == w[-1] and idx[0] != w[0]:
+            part = "from before the events"
+        ax.set_xlabel(f"time [s] ({part} of the analysed window {whole})")
+    what = f"footfall diagram, {shown} (bars: stance{_events_note(events)})"
     _suptitle(fig, what, title)
     return _save(fig, stem, formats)
 
@@ -364,41 +440,107 @@ def r_tri(
     *,
     r_tri_mean: float | None = None,
     window_s: float = gait.GaitSettings.r_tri_window_s,
+    series: npt.ArrayLike | None = None,
+    series_label: str | None = None,
+    headline_s: Sequence[float] | None = None,
+    events: Sequence[EventMark] = (),
     title: str = "",
     formats: Sequence[str] = ("png",),
 ) -> list[Path]:
-    """Tripod order parameter R_tri in a sliding window over the whole run.
+    """Tripod order parameter R_tri over the whole run.
 
-    The analysed window is shaded; ``r_tri_mean`` (the window's R_tri) is drawn as a line.
+    The analysed window is shaded, the headline window (``headline_s``, [start, end], where
+    the headline metrics come from) shaded darker; ``r_tri_mean`` (the headline's R_tri) is
+    drawn as a line over it; events are dashed lines. ``series``: the curve to draw, shape
+    (n,) (default ``analysis.r_tri_series``, the centred sliding mean over ``window_s``),
+    with its legend ``series_label``.
     """
     t = analysis.time_s
     fig = _figure()
     ax = fig.subplots()
     w = np.flatnonzero(analysis.window)
-    ax.axvspan(float(t[w[0]]), float(t[w[-1]]), color="0.9", label="analysed window")
-    ax.plot(
-        t,
-        analysis.r_tri_series,
-        color="black",
-        lw=1.2,
-        label=f"R_tri, sliding {window_s:g} s window",
-    )
+    w0, w1 = float(t[w[0]]), float(t[w[-1]])
+    h0, h1 = (w0, w1) if headline_s is None else (float(headline_s[0]), float(headline_s[1]))
+    ax.axvspan(w0, w1, color=WINDOW_COLOUR, label="analysed window")
+    if (h0, h1) != (w0, w1):
+        ax.axvspan(h0, h1, color=HEADLINE_COLOUR, label="headline window")
+    y = analysis.r_tri_series if series is None else np.asarray(series, dtype=float)
+    label = f"R_tri, sliding {window_s:g} s window" if series_label is None else series_label
+    ax.plot(t, y, color="black", lw=1.2, label=label)
     if r_tri_mean is not None and math.isfinite(r_tri_mean):
         ax.hlines(
-            r_tri_mean,
-            float(t[w[0]]),
-            float(t[w[-1]]),
-            colors="#d62728",
-            ls="--",
-            label=f"window mean {r_tri_mean:.3f}",
+            r_tri_mean, h0, h1, colors="#d62728", ls="--", label=f"headline R_tri {r_tri_mean:.3f}"
         )
     ax.set_ylim(0.0, 1.05)
     ax.set_xlim(float(t[0]), float(t[-1]))
+    _mark_events(ax, events)
     ax.set_xlabel("time [s]")
     ax.set_ylabel("R_tri [1]")
-    ax.legend(loc="lower right", fontsize=8)
+    ax.legend(loc="lower left", fontsize=8)
     ax.grid(alpha=0.3)
-    _suptitle(fig, "tripod order parameter R_tri (1 = ideal tripod)", title)
+    _suptitle(fig, f"tripod order parameter R_tri (1 = ideal tripod{_events_note(events)})", title)
+    return _save(fig, stem, formats)
+
+
+def time_series(
+    time_s: npt.ArrayLike,
+    speed_m_per_s: npt.ArrayLike,
+    heading_deg: npt.ArrayLike,
+    tilt_deg: npt.ArrayLike,
+    order: npt.ArrayLike,
+    stem: Path,
+    *,
+    order_label: str = "gait order [1]",
+    order_note: str = "",
+    window_s: Sequence[float] | None = None,
+    headline_s: Sequence[float] | None = None,
+    events: Sequence[EventMark] = (),
+    title: str = "",
+    formats: Sequence[str] = ("png",),
+) -> list[Path]:
+    """Speed, heading, tilt and the gait order parameter over the whole run, 2 x 2 panels
+    sharing the time axis; every event a dashed line (labelled in the top panels), the
+    analysed window (``window_s``) shaded and the headline window (``headline_s``) shaded
+    darker.
+
+    Args:
+        time_s: sample times [s], shape (n,); the other series have the same shape.
+        speed_m_per_s: horizontal torso speed [m/s]. heading_deg: unwrapped heading [deg].
+        tilt_deg: angle of the torso's up axis from the vertical [deg].
+        order: the gait order parameter [1] (R_tri for the hexapod).
+        order_label: its axis label; order_note: a line under the figure (how the series
+            are averaged).
+    """
+    t = np.asarray(time_s, dtype=float)
+    panels = (
+        (np.asarray(speed_m_per_s, dtype=float), "speed [m/s]"),
+        (np.asarray(heading_deg, dtype=float), "heading [deg]"),
+        (np.asarray(tilt_deg, dtype=float), "tilt [deg]"),
+        (np.asarray(order, dtype=float), order_label),
+    )
+    fig = _figure()
+    axes = fig.subplots(2, 2, sharex=True, squeeze=False)
+    for k, (ax, (y, label)) in enumerate(zip(axes.flat, panels, strict=True)):
+        if window_s is not None:
+            ax.axvspan(float(window_s[0]), float(window_s[1]), color=WINDOW_COLOUR, lw=0)
+        if headline_s is not None and (window_s is None or list(headline_s) != list(window_s)):
+            ax.axvspan(float(headline_s[0]), float(headline_s[1]), color=HEADLINE_COLOUR, lw=0)
+        ax.plot(t, y, color="black", lw=1.0)
+        ax.set_ylabel(label, fontsize=8)
+        ax.tick_params(labelsize=7)
+        ax.grid(alpha=0.3)
+        ax.set_xlim(float(t[0]), float(t[-1]))
+        _mark_events(ax, events, labels=k < 2)
+    axes[3 // 2, 3 % 2].set_ylim(0.0, 1.05)
+    for ax in axes[-1]:
+        ax.set_xlabel("time [s]", fontsize=8)
+    handles = [Patch(color=WINDOW_COLOUR, label="analysed window")]
+    if headline_s is not None and (window_s is None or list(headline_s) != list(window_s)):
+        handles.append(Patch(color=HEADLINE_COLOUR, label="headline window (event-free)"))
+    fig.legend(handles=handles, loc="outside lower left", ncol=2, fontsize=7, frameon=False)
+    if order_note:
+        fig.text(0.99, 0.01, order_note, ha="right", va="bottom", fontsize=7, color="0.3")
+    _suptitle(fig, f"the run over time{_events_note(events)}", title)
     return _save(fig, stem, formats)
 
 
@@ -725,6 +867,9 @@ def plot_regime_map(
     marker: Marker | None = None,
     caption: str = "",
     annotate: bool = True,
+    x_ticks: Sequence[str] | None = None,
+    y_ticks: Sequence[str] | None = None,
+    limits: tuple[float, float] | None = None,
 ) -> list[Path]:
     """Regime map of a two-parameter sweep: one cell per (x, y) point, coloured by a metric.
 
@@ -753,6 +898,10 @@ def plot_regime_map(
             it is a grid point, else a white star.
         caption: text under the figure (seeds, run length, metric window).
         annotate: write each cell's value in it.
+        x_ticks, y_ticks: names of the swept values (a categorical axis, e.g. leg names;
+            ``xs``/``ys`` are then their positions 0, 1, ...), or None.
+        limits: the colour scale's (min, max), e.g. (0, 1) for a fraction; default the
+            range of the cells below the cap.
 
     Returns:
         The written files.
@@ -781,6 +930,8 @@ def plot_regime_map(
     coloured = np.where(at_cap, np.nan, z)
     finite = coloured[np.isfinite(coloured)]
     vmin, vmax = (float(finite.min()), float(finite.max())) if finite.size else (0.0, 1.0)
+    if limits is not None:
+        vmin, vmax = limits
     if vmax <= vmin:
         vmin, vmax = vmin - 0.5, vmax + 0.5
     cmap = colormaps["viridis"]
@@ -856,8 +1007,10 @@ def plot_regime_map(
             frameon=False,
         )
     kx, ky = math.ceil(vx.size / MAX_TICKS), math.ceil(vy.size / MAX_TICKS)
-    ax.set_xticks(x[::kx], [f"{v:g}" for v in vx[::kx]])
-    ax.set_yticks(y[::ky], [f"{v:g}" for v in vy[::ky]])
+    x_names = list(x_ticks) if x_ticks is not None else [f"{v:g}" for v in vx]
+    y_names = list(y_ticks) if y_ticks is not None else [f"{v:g}" for v in vy]
+    ax.set_xticks(x[::kx], x_names[::kx])
+    ax.set_yticks(y[::ky], y_names[::ky])
     ax.set_xlim(xe[0], xe[-1])
     ax.set_ylim(ye[0], ye[-1])
     ax.set_xlabel(_wrap_label(x_label, 70))
@@ -870,6 +1023,137 @@ def plot_regime_map(
         lines.append("hatched cells are at the cap; the colour scale spans the cells below it")
     if lines:
         fig.supxlabel("\n".join(lines), fontsize=8, color="0.3")
+    return _save(fig, Path(path), formats)
+
+
+@dataclass(frozen=True)
+class LinePanel:
+    """One metric of a sweep line figure.
+
+    Attributes:
+        values: for each x the metric of its completed runs (any number, maybe none).
+        label: the metric as a reader names it (the y axis shows it up to its first " (").
+        fraction: the values are 1/0 (true/false): drawn as the fraction of the runs at
+            each x [%], with k/n written at each point, instead of mean and spread.
+        cap: (the metric's ceiling, what sets it), drawn as a grey line, or None.
+    """
+
+    values: Sequence[npt.ArrayLike]
+    label: str
+    fraction: bool = False
+    cap: tuple[float, str] | None = None
+
+
+def _short_label(text: str, width: int = 24) -> str:
+    """A y-axis label broken into lines of at most ``width`` characters."""
+    return "\n".join(textwrap.wrap(text, width)) or text
+
+
+def _draw_line_panel(ax: Axes, x: FloatArray, panel: LinePanel) -> int:
+    """One panel of :func:`plot_sweep_lines`; returns how many x have no completed run."""
+    runs = [np.asarray(v, dtype=float).ravel() for v in panel.values]
+    if len(runs) != x.size:
+        raise ValueError(f"{panel.label}: {len(runs)} value lists for {x.size} x values")
+    n = np.array([r.size for r in runs])
+    mean = np.array([r.mean() if r.size else np.nan for r in runs])
+    if panel.fraction:
+        ax.plot(x, 100 * mean, "-s", color="#d62728", lw=1.8, ms=5, label="fraction of runs")
+        for xv, r, m in zip(x, runs, mean, strict=True):
+            if r.size:
+                ax.annotate(
+                    f"{int(round(r.sum()))}/{r.size}",
+                    (xv, 100 * m),
+                    textcoords="offset points",
+                    xytext=(0, 6 if m < 0.85 else -13),
+                    ha="center",
+                    fontsize=7,
+                    color="0.3",
+                )
+        ax.set_ylim(-5, 105)
+        ax.set_ylabel(_short_label(f"{panel.label.split(' (', 1)[0]} [% of runs]"), fontsize=8)
+    else:
+        lo = np.array([r.min() if r.size else np.nan for r in runs])
+        hi = np.array([r.max() if r.size else np.nan for r in runs])
+        most = int(n.max()) if n.size else 0
+        if most > 1:
+            ax.fill_between(x, lo, hi, color="#1f77b4", alpha=0.2, lw=0, label="min-max over runs")
+            px = np.concatenate([np.full(r.size, xv) for r, xv in zip(runs, x, strict=True)])
+            ax.plot(px, np.concatenate(runs), "o", ms=3, color="0.35", alpha=0.7, label="each run")
+        label = "mean" if most > 1 else "value"
+        ax.plot(x, mean, "-o", color="#1f77b4", lw=1.8, ms=5, label=label)
+        ax.set_ylabel(_short_label(panel.label.split(" (", 1)[0]), fontsize=8)
+    if panel.cap is not None:
+        cap = panel.cap
+        ax.axhline(cap[0], color="0.5", lw=1.0, ls="-.", label=f"cap {cap[0]:.3g} ({cap[1]})")
+    ax.grid(alpha=0.3)
+    return int(np.sum(n == 0))
+
+
+def plot_sweep_lines(
+    xs: npt.ArrayLike,
+    panels: Sequence[LinePanel],
+    x_label: str,
+    path: Path | str,
+    *,
+    ticks: Sequence[str] | None = None,
+    marker: Marker | None = None,
+    caption: str = "",
+    vline: tuple[float, str] | None = None,
+    formats: Sequence[str] = ("png",),
+) -> list[Path]:
+    """Metrics along one swept key, one panel each over a shared x: the mean over seeds,
+    the min-max band and every run; a true/false metric as the fraction of its runs.
+
+    Args:
+        xs: swept values (or category positions 0, 1, ...), sorted, shape (nx,).
+        panels: the metrics, top to bottom (:class:`LinePanel`).
+        x_label: the x axis label.
+        path: output path stem; writes ``<stem>.<fmt>`` for each format.
+        ticks: names of the x values (a categorical axis, e.g. leg names), or None.
+        marker: the base experiment's x (a vertical dotted line), or None.
+        caption: text under the figure (seeds, run length, metric window).
+        vline: (x, label) drawn dashed, e.g. the Hopf line of the isolated neuron.
+        formats: any of ``"png"``, ``"svg"``, ``"pdf"``.
+
+    Returns:
+        The written files.
+    """
+    x = np.asarray(xs, dtype=float)
+    if x.ndim != 1 or x.size == 0 or not panels:
+        raise ValueError(f"xs must be a non-empty 1-D array and panels non-empty, got {x.shape}")
+    fig = _figure()  # one size for every figure: the panels share it (fractions smaller)
+    ratios = [1.4 if p.fraction else 3.0 for p in panels]
+    axes = fig.subplots(
+        len(panels), 1, sharex=True, squeeze=False, gridspec_kw={"height_ratios": ratios}
+    )[:, 0]
+    missing = 0
+    for k, (ax, panel) in enumerate(zip(axes, panels, strict=True)):
+        missing = max(missing, _draw_line_panel(ax, x, panel))
+        if vline is not None:  # the lines across every panel, in the first one's legend
+            ax.axvline(
+                vline[0], color="#d62728", lw=1.6, ls="--", label=vline[1] if k == 0 else None
+            )
+        if marker is not None:
+            label = marker.label if k == 0 else None
+            ax.axvline(marker.x, color="black", lw=1.2, ls=":", label=label)
+        ax.legend(loc="best", fontsize=8)
+    bottom = axes[-1]
+    if ticks is not None:
+        bottom.set_xticks(x, list(ticks))
+        bottom.set_xlim(x[0] - 0.5, x[-1] + 0.5)
+    elif x.size <= 12:
+        bottom.set_xticks(x, [f"{v:g}" for v in x])
+    bottom.set_xlabel(_wrap_label(x_label, 90))
+    note = f" ({missing} point(s) without a completed run)" if missing else ""
+    if len(panels) == 1:
+        title = f"{panels[0].label} over {x_label}{note}"
+    else:
+        names = ", ".join(p.label.split(" (", 1)[0] for p in panels)
+        title = f"{names} over {x_label.split(' (', 1)[0]}{note}"
+    axes[0].set_title("\n".join(textwrap.wrap(title, 90)), fontsize=10)
+    if caption:
+        text = "\n".join(textwrap.wrap(f"each point: {caption}", 125))
+        fig.supxlabel(text, fontsize=8, color="0.3")
     return _save(fig, Path(path), formats)
 
 
@@ -886,7 +1170,8 @@ def plot_sweep_line(
     vline: tuple[float, str] | None = None,
     formats: Sequence[str] = ("png",),
 ) -> list[Path]:
-    """A metric along one swept key: the mean over seeds, the min-max band, every run.
+    """A metric along one swept key: the mean over seeds, the min-max band, every run
+    (:func:`plot_sweep_lines` with one panel).
 
     Args:
         xs: swept values, sorted, shape (nx,).
@@ -905,41 +1190,20 @@ def plot_sweep_line(
         The written files.
     """
     x = np.asarray(xs, dtype=float)
-    runs = [np.asarray(v, dtype=float).ravel() for v in values]
-    if x.ndim != 1 or x.size == 0 or len(runs) != x.size:
+    if x.ndim != 1 or x.size == 0 or len(values) != x.size:
         raise ValueError(
             f"xs must be a non-empty 1-D array with one value list each, got {x.shape}"
         )
-    n = np.array([r.size for r in runs])
-    mean = np.array([r.mean() if r.size else np.nan for r in runs])
-    lo = np.array([r.min() if r.size else np.nan for r in runs])
-    hi = np.array([r.max() if r.size else np.nan for r in runs])
-    fig = _figure()
-    ax = fig.add_subplot()
-    most = int(n.max()) if n.size else 0
-    if most > 1:
-        ax.fill_between(x, lo, hi, color="#1f77b4", alpha=0.2, lw=0, label="min-max over runs")
-        px = np.concatenate([np.full(r.size, xv) for r, xv in zip(runs, x, strict=True)])
-        ax.plot(px, np.concatenate(runs), "o", ms=3, color="0.35", alpha=0.7, label="each run")
-    ax.plot(x, mean, "-o", color="#1f77b4", lw=1.8, ms=5, label="mean" if most > 1 else "value")
-    if cap is not None:
-        ax.axhline(cap[0], color="0.5", lw=1.0, ls="-.", label=f"cap {cap[0]:.3g} ({cap[1]})")
-    if vline is not None:
-        ax.axvline(vline[0], color="#d62728", lw=1.6, ls="--", label=vline[1])
-    if marker is not None:
-        ax.axvline(marker.x, color="black", lw=1.2, ls=":", label=marker.label)
-    if x.size <= 12:
-        ax.set_xticks(x, [f"{v:g}" for v in x])
-    ax.set_xlabel(x_label)
-    ax.set_ylabel(metric.split(" (", 1)[0])
-    ax.grid(alpha=0.3)
-    ax.legend(loc="best", fontsize=8)
-    missing = int(np.sum(n == 0))
-    note = f" ({missing} point(s) without a completed run)" if missing else ""
-    ax.set_title(f"{metric} over {x_label}{note}", fontsize=10)
-    if caption:
-        fig.supxlabel(f"each point: {caption}", fontsize=8, color="0.3")
-    return _save(fig, Path(path), formats)
+    return plot_sweep_lines(
+        x,
+        [LinePanel(values, metric, cap=cap)],
+        x_label,
+        path,
+        marker=marker,
+        caption=caption,
+        vline=vline,
+        formats=formats,
+    )
 
 
 def search_convergence(
@@ -1055,67 +1319,4 @@ def search_parameters(
         color="0.3",
     )
     _suptitle(fig, f"search: parameters against {label}", title)
-    return _save(fig, Path(path), formats)
-
-
-def robustness_ladder(
-    groups: Mapping[
-        str,
-        tuple[
-            Sequence[float],
-            Sequence[float | None],
-            Sequence[float | None],
-            Sequence[float | None],
-            Sequence[float],
-        ],
-    ],
-    x_label: str,
-    title: str,
-    path: Path | str,
-    *,
-    formats: Sequence[str] = ("png",),
-) -> list[Path]:
-    """Speed and survival against difficulty: per group (e.g. fore-aft and lateral pushes)
-    the median forward speed of the surviving runs with its 10-90 % band (left axis) and
-    the fraction of runs that survived (right axis, dashed).
-
-    Args:
-        groups: name -> (levels, median speeds, 10th and 90th percentiles [BL/s] (None
-            where no run survived), survival fractions 0..1).
-        x_label: the level's axis label; title: the figure title.
-    """
-    fig = _figure()
-    gs = fig.add_gridspec(2, 1, height_ratios=(3, 1.2))
-    ax = fig.add_subplot(gs[0])
-    surv = fig.add_subplot(gs[1], sharex=ax)
-    colours = ("#1f77b4", "#d62728", "#2ca02c")
-    for (name, (x, speed, lo, hi, alive)), colour in zip(groups.items(), colours, strict=False):
-        xs = np.asarray(x, dtype=float)
-        med = np.array([np.nan if v is None else v for v in speed], dtype=float)
-        low = np.array([np.nan if v is None else v for v in lo], dtype=float)
-        high = np.array([np.nan if v is None else v for v in hi], dtype=float)
-        label = f" ({name})" if name else ""
-        ax.fill_between(xs, low, high, color=colour, alpha=0.18, lw=0)
-        ax.plot(xs, med, "-o", color=colour, ms=4, label=f"median speed{label}")
-        surv.plot(
-            xs,
-            100 * np.asarray(alive, dtype=float),
-            "--s",
-            color=colour,
-            ms=4,
-            label=f"survived{label}",
-        )
-    ax.set_ylabel("forward speed [BL/s]")
-    ax.set_ylim(bottom=min(0.0, ax.get_ylim()[0]))
-    ax.grid(alpha=0.3)
-    ax.legend(loc="best", fontsize=8)
-    ax.tick_params(labelbottom=False)
-    surv.set_ylabel("survived [%]", fontsize=8)
-    surv.set_ylim(-5, 105)
-    surv.set_xlabel(x_label)
-    surv.grid(alpha=0.3)
-    ax.set_title(title, fontsize=10)
-    fig.supxlabel(
-        "speed over the surviving runs (band: 10th-90th percentile)", fontsize=8, color="0.3"
-    )
     return _save(fig, Path(path), formats)

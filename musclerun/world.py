@@ -4,8 +4,13 @@
 :func:`build_world` takes the model a run would simulate (:class:`~musclerun.body.ModelSource`,
 muscle actuators added) and returns the built one, written out by ``spec.to_xml()``: that
 text is what the run compiles and what its log carries as ``model.xml``, so a rerun
-simulates exactly the same world. An environment with every key at its default returns
-the model unchanged.
+simulates exactly the same world. An environment that leaves the model's world as it is
+returns the model unchanged, so that it gives the same run as no environment section, bit
+for bit (``to_xml`` rounds floats to 6 digits: a round trip alone moves joint ranges by
+up to 2e-7 rad, and a walking robot by millimetres after some seconds): every key at its
+default, a slope of 0 deg, rough ground of no amplitude, steps of no height, and a
+friction every floor already has where nothing that touches the floor has other contact
+parameters (:func:`friction_is_the_models`).
 
 - The *floor* is the model's plane geoms of the world body (the highest one carries the
   robot). A slope, a heightfield or a friction needs one; an error says so otherwise.
@@ -161,6 +166,8 @@ def build_world(
     kind = effective_terrain(terrain)
     if not needs_building(env):
         return source
+    if _friction_only(env) and friction_is_the_models(source.compile(label), env.friction):
+        return source
     spec = mujoco.MjSpec.from_string(source.xml, assets=source.assets or None)
     floors = _floor_geoms(spec)
     root = _free_root(spec)
@@ -294,12 +301,60 @@ def _add_obstacle(
 
 
 def effective_terrain(terrain: TerrainConfig) -> str:
-    """The terrain kind as built: rough or steps without height is flat ground."""
+    """The terrain kind as built: rough or steps without height, or a slope of 0 deg, is
+    flat ground."""
     if terrain.kind == "rough" and terrain.amplitude_m == 0:
         return "flat"
     if terrain.kind == "steps" and terrain.step_height_m == 0:
         return "flat"
+    if terrain.kind == "slope" and terrain.slope_deg == 0:
+        return "flat"
     return terrain.kind
+
+
+def _friction_only(env: EnvironmentConfig) -> bool:
+    """Whether a friction is all the environment builds."""
+    return (
+        env.friction is not None
+        and effective_terrain(env.terrain) == "flat"
+        and env.payload_kg == 0
+        and not env.obstacles
+    )
+
+
+def friction_is_the_models(model: mujoco.MjModel, friction: float | None) -> bool:
+    """Whether a ground ``friction`` leaves the compiled ``model``'s contacts as they are.
+
+    True when every floor (a plane geom of the world body) already has this sliding
+    friction, and every geom that can touch a floor has the floor's contact parameters
+    (friction, condim, solref, solimp, solmix): then MuJoCo's mixing gives the floor's
+    parameters with or without the floor's priority, and the model is left as written.
+    """
+    plane = int(mujoco.mjtGeom.mjGEOM_PLANE)
+    floors = [
+        g for g in range(model.ngeom) if model.geom_bodyid[g] == 0 and model.geom_type[g] == plane
+    ]
+    if friction is None or not floors:
+        return False
+    params = (
+        model.geom_friction,
+        model.geom_condim,
+        model.geom_solref,
+        model.geom_solimp,
+        model.geom_solmix,
+    )
+    for f in floors:
+        if float(model.geom_friction[f, 0]) != float(friction):
+            return False
+        for g in range(model.ngeom):
+            touches = (model.geom_contype[g] & model.geom_conaffinity[f]) or (
+                model.geom_contype[f] & model.geom_conaffinity[g]
+            )
+            if g in floors or not touches:
+                continue
+            if not all(np.array_equal(p[g], p[f]) for p in params):
+                return False
+    return True
 
 
 def needs_building(env: EnvironmentConfig) -> bool:
@@ -317,7 +372,8 @@ def world_info(model: mujoco.MjModel, env: EnvironmentConfig, seed: int) -> Worl
     compiled model and the environment, so a rerun of the logged model gives the same."""
     kind = effective_terrain(env.terrain)
     t = env.terrain
-    info = WorldInfo(built=needs_building(env))
+    own = _friction_only(env) and friction_is_the_models(model, env.friction)
+    info = WorldInfo(built=needs_building(env) and not own)
     plane = int(mujoco.mjtGeom.mjGEOM_PLANE)
     floors = [
         g for g in range(model.ngeom) if model.geom_bodyid[g] == 0 and model.geom_type[g] == plane

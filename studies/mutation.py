@@ -356,7 +356,72 @@ MUTATIONS: tuple[Mutation, ...] = (
         "threshold = OBSTACLE_CONTACT_FRACTION * run.walk.mass_kg",
         "the obstacle contact threshold in kg, not N (5% of the mass, not of the weight)",
     ),
+    M(
+        "speed-band-wider",
+        "musclerun/analysis/robustness.py",
+        "SPEED_BAND_FRACTION = 0.25",
+        "SPEED_BAND_FRACTION = 0.3",
+        "the push-recovery speed band +-30 % instead of +-25 %",
+    ),
+    M(
+        "recovery-on-a-wider-band",
+        "musclerun/analysis/robustness.py",
+        "ok = (np.abs(speed - v_ref) <= band) &",
+        "ok = (np.abs(speed - v_ref) <= 1.2 * band) &",
+        "push recovery judged on a speed band 20 % wider than the one reported",
+    ),
+    M(
+        "speed-band-floor-higher",
+        "musclerun/analysis/robustness.py",
+        "MIN_SPEED_BAND_BODY_LENGTHS_PER_S = 0.05",
+        "MIN_SPEED_BAND_BODY_LENGTHS_PER_S = 0.06",
+        "the speed band's floor 0.06 instead of 0.05 body lengths/s",
+    ),
+    # ------------------------------------------------------------ the world's own world
+    M(
+        "slope-0-built",
+        "musclerun/world.py",
+        '    if terrain.kind == "slope" and terrain.slope_deg == 0:\n        return "flat"\n',
+        "",
+        "a slope of 0 deg is built (to_xml's rounding changes the run) instead of flat",
+    ),
+    M(
+        "the-floors-friction-built",
+        "musclerun/world.py",
+        "if _friction_only(env) and friction_is_the_models(source.compile(label), env.friction):",
+        "if False:",
+        "a friction the floor already has is built (to_xml's rounding changes the run)",
+    ),
+    # ------------------------------------------------------------ body length
+    M(
+        "body-length-numeric-ignored",
+        "musclerun/body.py",
+        'else self._custom_number("body_length_m")',
+        'else float("nan")',
+        "the model's numeric body_length_m ignored (the torso's extent used)",
+    ),
+    M(
+        "body-length-torso-first",
+        "musclerun/body.py",
+        "if not np.isfinite(self.body_length_m) and self.torso_id is not None:",
+        "if cfg.body_length_m is None and self.torso_id is not None:",
+        "the torso's extent wins over the model's numeric body_length_m",
+    ),
     # ------------------------------------------------------------ optimize
+    M(
+        "budget-ignores-scenarios",
+        "musclerun/optimize/search.py",
+        "per_generation = population * len(seeds) * len(scenarios)",
+        "per_generation = population * len(seeds)",
+        "an evaluation budget counts a candidate once per seed, not per seed and scenario",
+    ),
+    M(
+        "budget-ignores-seeds",
+        "musclerun/optimize/search.py",
+        "per_generation = population * len(seeds) * len(scenarios)",
+        "per_generation = population * len(scenarios)",
+        "an evaluation budget counts a candidate once per scenario, not per seed and scenario",
+    ),
     M(
         "over-seeds-min-is-best",
         "musclerun/optimize/score.py",

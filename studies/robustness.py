@@ -1,16 +1,18 @@
-"""The README's robustness table and figures, from fresh runs: ``make robustness``.
+"""The README's robustness table from the ladders' sweep folders: ``make robustness``.
 
-Runs every ladder ``experiments/study_robustness_<name>.yaml`` (a sweep of one environment
-key over its levels, 20 seeds per level, the tripod of hexapod_tripod.yaml) into
-``out/robustness/<name>/`` (a second run resumes: finished runs are skipped), and writes:
+``make robustness`` runs every ladder ``experiments/study_robustness_<name>.yaml`` (a sweep
+of one environment key over its levels, 20 seeds per level, the tripod of
+hexapod_tripod.yaml) with ``musclerun sweep`` into ``out/robustness/<name>/`` (a second
+run resumes: finished runs are skipped) and draws ``figures/robustness/<name>.png`` with
+``musclerun plot-sweep`` (speed and survival against the level; the push ladder in two
+slices, fore-aft and lateral, with the recovery time); the README shows those commands.
+This script then reads the finished folders (it runs nothing) and writes:
 
 - the README block ``<!-- results:robustness-ladders -->``: per ladder and level the
   survival rate (and how the others failed: flip or collapse), and over the runs that
   survived the forward speed [body lengths/s], R_tri, TCS, cost of transport and heading
   drift (medians, with the 10th-90th percentile range of the speed), and for pushes the
   recovery time (median over the runs that recovered, and how many recovered);
-- ``figures/robustness/<name>.png``: speed (median and 10-90 % band) and survival rate
-  against the level;
 - ``figures/robustness.json``: the aggregated numbers.
 
 The metrics are those of ``musclerun analyze`` over its default window (the last two
@@ -18,7 +20,8 @@ thirds of each 30 s run: 10-30 s), so a push at 15 s and a leg lost at 10 s fall
 it; ``survived`` looks at the whole run. tests/test_readme_claims.py reruns one level of
 each ladder on a few seeds and checks the block against them.
 
-Run: ``.venv/bin/python studies/robustness.py [--workers N] [--ladders rough,slope]``.
+Run: ``.venv/bin/python studies/robustness.py [--out out/robustness] [--ladders rough,slope]``
+after the sweeps.
 """
 
 from __future__ import annotations
@@ -41,7 +44,6 @@ from results import replace_block  # noqa: E402 - the README block mechanism
 
 EXPERIMENTS = ROOT / "experiments"
 OUT = ROOT / "out" / "robustness"
-FIGURES = ROOT / "figures" / "robustness"
 BLOCK = "robustness-ladders"
 
 
@@ -87,20 +89,32 @@ LADDERS = (
 )
 
 
-def run_ladder(ladder: Ladder, workers: int | None) -> list[dict[str, Any]]:
-    """Every run of a ladder: its level value, seed, status and metrics."""
-    from musclerun.sweep import expand_study, run_sweep
+def run_ladder(ladder: Ladder, out: Path = OUT) -> list[dict[str, Any]]:
+    """Every run of a ladder's finished sweep folder ``out/<name>``: its level value, seed,
+    status and metrics (the study as its sweep.yaml records it; nothing is run)."""
+    from musclerun.sweep import RUN_FILE, SWEEP_FILE, expand_study
 
-    result = run_sweep(expand_study(ladder.file), OUT / ladder.name, workers=workers)
-    return [
-        {
-            "value": r.overrides[ladder.key],
-            "seed": r.overrides.get("seed"),
-            "status": r.status,
-            "metrics": r.metrics,
-        }
-        for r in result.runs
-    ]
+    folder = out / ladder.name
+    if not (folder / SWEEP_FILE).is_file():
+        raise SystemExit(
+            f"{folder}: no {SWEEP_FILE}; run the ladder first: musclerun sweep {ladder.file} "
+            f"-o {folder} (or make robustness)"
+        )
+    runs = []
+    for spec in expand_study(folder / SWEEP_FILE).runs:
+        try:
+            record = json.loads((folder / spec.run_id / RUN_FILE).read_text())
+        except (OSError, ValueError):
+            record = {"status": "pending", "metrics": {}}
+        runs.append(
+            {
+                "value": spec.overrides[ladder.key],
+                "seed": spec.overrides.get("seed"),
+                "status": record.get("status", "failed"),
+                "metrics": record.get("metrics") or {},
+            }
+        )
+    return runs
 
 
 def _median(values: Sequence[float]) -> float | None:
@@ -206,41 +220,6 @@ def table(results: Mapping[str, Sequence[Mapping[str, Any]]]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def figure(ladder: Ladder, rows: Sequence[Mapping[str, Any]]) -> Path:
-    from musclerun import plots
-
-    x_label = {
-        "rough": "terrain amplitude [mm]",
-        "slope": "slope [deg] (positive: uphill)",
-        "push": "impulse [N s]",
-        "payload": "payload [kg]",
-        "leg_loss": "amputated leg (1 = L1 front, 2 = L2 middle, 3 = L3 hind)",
-        "friction": "ground friction",
-    }[ladder.name]
-    groups: dict[str, list[Mapping[str, Any]]] = {}
-    for r in rows:
-        name = (
-            "lateral" if "lateral" in r["level"] else "fore-aft" if "fore-aft" in r["level"] else ""
-        )
-        groups.setdefault(name, []).append(r)
-    FIGURES.mkdir(parents=True, exist_ok=True)
-    return plots.robustness_ladder(
-        {
-            name: (
-                [r["x"] for r in rs],
-                [r["speed"] for r in rs],
-                [r["speed_p10"] for r in rs],
-                [r["speed_p90"] for r in rs],
-                [r["survived"] / r["runs"] for r in rs],
-            )
-            for name, rs in groups.items()
-        },
-        x_label,
-        f"robustness: {ladder.title} (20 seeds per level)",
-        FIGURES / ladder.name,
-    )[0]
-
-
 RUN_KEYS = (
     "survived",
     "failure_kind",
@@ -266,7 +245,7 @@ def run_record(r: Mapping[str, Any]) -> dict[str, Any]:
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--workers", type=int, default=None)
+    parser.add_argument("--out", type=Path, default=OUT, help="the ladders' sweep folders")
     parser.add_argument("--ladders", default=",".join(ladder.name for ladder in LADDERS))
     parser.add_argument("--readme", type=Path, default=ROOT / "README.md")
     args = parser.parse_args(argv)
@@ -274,10 +253,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     results = {}
     runs = {}
     for ladder in chosen:
-        ladder_runs = run_ladder(ladder, args.workers)
+        ladder_runs = run_ladder(ladder, args.out)
         runs[ladder.name] = [run_record(r) for r in ladder_runs]
         results[ladder.name] = aggregate(ladder, ladder_runs)
-        figure(ladder, results[ladder.name])
         print(f"{ladder.name}: {sum(r['runs'] for r in results[ladder.name])} runs", flush=True)
     if len(chosen) == len(LADDERS):
         text = args.readme.read_text()

@@ -4,8 +4,11 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import re
 import shutil
+import subprocess
+import sys
 import warnings
 from pathlib import Path
 
@@ -13,8 +16,9 @@ import numpy as np
 import pytest
 from contact_events import touchdowns_from_contacts
 
-from musclerun import analysis, gait
+from musclerun import gait
 from musclerun.analysis import (
+    METRIC_DIGITS,
     METRIC_KEYS,
     AnalysisError,
     analyze_log,
@@ -115,9 +119,8 @@ def test_hexapod_walks_a_tripod(hexapod) -> None:
     assert _circular_diff_deg(hexapod["tripod_phase_deg"], 180.0) < 30.0
     assert hexapod["forward_speed_m_per_s"] > 0.0
     assert hexapod["cost_of_transport"] > 0.0
-    assert hexapod["min_swing_s"] == pytest.approx(
-        analysis.MIN_SWING_STRIDE_FRACTION * hexapod["stride_period_s"], abs=0.006
-    )
+    assert hexapod["gait_label_reason"] is None
+    assert min(hexapod["phase_locking"].values()) > 0.95  # every leg locked to the others
     assert hexapod["stride_metrics_reliable"] is True
 
 
@@ -169,8 +172,8 @@ def test_single_joint_antagonists_in_anti_phase(joint_log, tmp_path) -> None:
     assert abs(abs(lag) - 180.0) < 30.0
     assert m["antagonist_plv"]["flexor/extensor"] > 0.9
     assert m["antagonist_anti_phase_error_deg"]["flexor/extensor"] == pytest.approx(
-        180.0 - abs(lag)
-    )
+        180.0 - abs(lag), abs=1e-6
+    )  # lag has METRIC_DIGITS significant digits: 1e-7 deg at 180 deg
     assert m["muscle_force_max_N"] <= 0.0  # pull-only
     assert m["muscle_force_min_N"] < -1.0  # and they do pull
     assert m["joint_sustained"]["hinge"] is True
@@ -448,3 +451,59 @@ def test_r_tri_does_not_depend_on_the_log_rate(tmp_path_factory, hexapod) -> Non
     with pytest.warns(gait.GaitReliabilityWarning, match="samples per stride"):
         m10 = analyze_log(log10, figures=False, write=False).metrics
     assert m10["stride_metrics_reliable"] is False
+
+
+def _simd_targets() -> list[str]:
+    """numpy's dispatch targets above its baseline on this processor (e.g. X86_V3, X86_V4)."""
+    from numpy.lib.introspect import opt_func_info
+
+    found: set[str] = set()
+    for signatures in opt_func_info().values():
+        for info in signatures.values():
+            found.update(t for t in info["available"].split() if not t.startswith("baseline"))
+    return sorted(found)
+
+
+def test_metrics_do_not_depend_on_the_processors_simd_paths(hexapod_log, tmp_path) -> None:
+    """metrics.json is the same whichever SIMD code paths numpy takes (those of an x86 CPU
+    without AVX-512 or AVX2 here: NPY_DISABLE_CPU_FEATURES), because its numbers are written
+    with METRIC_DIGITS significant digits; the unrounded analysis differs in the last bits."""
+    targets = _simd_targets()
+    if not targets:
+        pytest.skip("numpy has no SIMD paths above its baseline on this processor")
+    analyze_log(hexapod_log, tmp_path / "here", figures=False)
+    env = dict(os.environ, NPY_DISABLE_CPU_FEATURES=" ".join(targets))
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "musclerun.cli",
+            "analyze",
+            str(hexapod_log),
+            "-o",
+            str(tmp_path / "baseline"),
+            "--no-figures",
+        ],
+        env=env,
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert proc.returncode == 0, proc.stderr
+    here = (tmp_path / "here" / "metrics.json").read_text()
+    assert (tmp_path / "baseline" / "metrics.json").read_text() == here
+    floats = [v for v in _leaves(json.loads(here)) if isinstance(v, float)]
+    assert len(floats) > 100
+    assert all(float(f"{v:.{METRIC_DIGITS}g}") == v for v in floats)
+
+
+def _leaves(value):
+    """Every scalar of a JSON value."""
+    if isinstance(value, dict):
+        for v in value.values():
+            yield from _leaves(v)
+    elif isinstance(value, list):
+        for v in value:
+            yield from _leaves(v)
+    else:
+        yield value

@@ -74,10 +74,16 @@ def test_compare_cli_json_and_csv(logs) -> None:
     proc = _cli("compare", str(logs[0]), str(logs[2]), "--csv")
     assert proc.returncode == 0, proc.stderr
     rows = list(csv.reader(io.StringIO(proc.stdout)))
-    assert rows[0] == ["key", logs[0].name, logs[2].name]
+    assert rows[0] == ["key", logs[0].name, logs[2].name, "difference"]  # two logs
     by_key = {r[0]: r[1:] for r in rows[1:]}
-    assert by_key["kind"] == ["hexapod", "joint"]
-    assert float(by_key["r_tri"][0]) > 0.5 and by_key["r_tri"][1] == ""
+    assert by_key["kind"] == ["hexapod", "joint", ""]
+    assert float(by_key["r_tri"][0]) > 0.5 and by_key["r_tri"][1:] == ["", ""]
+    a, b, diff = (float(v) for v in by_key["duration_s"])
+    assert diff == b - a
+    proc = _cli("compare", *(str(p) for p in logs), "--csv", "--keys", "r_*")
+    rows = list(csv.reader(io.StringIO(proc.stdout)))
+    assert rows[0] == ["key", *(p.name for p in logs)]  # three logs: no difference
+    assert {r[0] for r in rows[1:]} == {"r_tri", "r_a", "r_b", "r_tri_analytic"}
 
 
 def test_compare_errors_are_one_line(logs, tmp_path) -> None:

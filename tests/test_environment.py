@@ -18,12 +18,12 @@ import numpy as np
 import pytest
 from mcap.reader import make_reader
 
-from musclerun.body import load_model
+from musclerun.body import ModelSource, load_model
 from musclerun.config import EnvironmentConfig
 from musclerun.provenance import load_run
 from musclerun.record import read_log
 from musclerun.simulate import simulate
-from musclerun.world import PATCH_X_M, build_world, world_info
+from musclerun.world import PATCH_X_M, build_world, friction_is_the_models, world_info
 
 ROOT = Path(__file__).resolve().parents[1]
 HEXAPOD = ROOT / "experiments" / "hexapod_tripod.yaml"
@@ -133,6 +133,61 @@ def test_ground_friction_is_the_contact_friction(tmp_path) -> None:
         con = d.contact[c]
         if con.geom1 in floor or con.geom2 in floor:
             assert con.friction[0] == pytest.approx(0.3)  # the feet's own friction is 1.0
+
+
+def _streams(path: Path) -> dict[str, dict[str, np.ndarray]]:
+    log = read_log(path)
+    return {t: {"time_s": s.time_s, **s.fields} for t, s in log.streams.items()}
+
+
+@pytest.mark.parametrize(
+    "sets",
+    [
+        [f"environment={json.dumps(EnvironmentConfig().model_dump(mode='json'))}"],
+        ["environment.terrain={kind: slope, slope_deg: 0}"],
+        ["environment.terrain={kind: rough, amplitude_m: 0}"],
+        ["environment.friction=1.0"],  # the hexapod floor's own: its feet have the same
+    ],
+    ids=["every-default", "slope-0", "rough-0", "the-floors-friction"],
+)
+def test_an_environment_of_the_models_own_world_gives_the_same_run(tmp_path, sets) -> None:
+    # a built world is written out by MjSpec.to_xml, which rounds floats: compiled again,
+    # joint ranges move by 2e-7 rad and the robot by millimetres; none of that here
+    plain = simulate(load_run(HEXAPOD, duration_s=2.0), tmp_path / "plain.mcap").log_path
+    run = load_run(HEXAPOD, sets, duration_s=2.0)
+    assert run.model.xml == (ROOT / "models" / "hexapod.xml").read_text()
+    assert run.world is not None and not run.world.built
+    same = simulate(run, tmp_path / "same.mcap").log_path
+    a, b = _streams(plain), _streams(same)
+    assert a.keys() == b.keys()
+    for topic in a:
+        assert a[topic].keys() == b[topic].keys()
+        for name in a[topic]:
+            np.testing.assert_array_equal(b[topic][name], a[topic][name], err_msg=topic)
+
+
+def test_a_friction_the_floor_has_still_builds_where_a_foot_has_another(tmp_path) -> None:
+    # feet with a higher friction than the floor's 1.0: MuJoCo would take the larger one,
+    # so friction: 1.0 must give the floor priority, a world of its own
+    text = (ROOT / "models" / "hexapod.xml").read_text()
+    floor = '<geom name="floor" type="plane"'
+    assert text.count(floor) == 1 and text.count('<geom friction="1 0.005 0.0001"') == 1
+    text = text.replace('<geom friction="1 0.005 0.0001"', '<geom friction="1.5 0.005 0.0001"')
+    text = text.replace(floor, floor + ' friction="1 0.005 0.0001"')
+    source = ModelSource(text, {})
+    env = EnvironmentConfig.model_validate({"friction": 1.0})
+    assert not friction_is_the_models(source.compile("t"), 1.0)
+    model = build_world(source, env, 0, "t").compile("t")
+    plane = [
+        g for g in range(model.ngeom) if model.geom_type[g] == int(mujoco.mjtGeom.mjGEOM_PLANE)
+    ]
+    assert model.geom_priority[plane[0]] == 1
+    assert world_info(model, env, 0).built
+    # and on the model as written, the same friction leaves the world alone
+    plain, _ = load_model(ROOT / "models" / "hexapod.xml")
+    assert friction_is_the_models(plain.compile("t"), 1.0)
+    assert build_world(plain, env, 0, "t") is plain
+    assert not friction_is_the_models(plain.compile("t"), 0.3)
 
 
 def test_a_payload_adds_its_mass_to_the_torso() -> None:

@@ -53,6 +53,28 @@ class Synthetic:
         ).metrics
 
 
+def _chatter_gaps(
+    t: np.ndarray, td: np.ndarray, lo: np.ndarray, rng: np.random.Generator
+) -> list[tuple[int, int, float]]:
+    """(first sample, stop sample, lift rise as a fraction of the swing's) of the contact
+    gaps of one leg's stances [td_k, lo_k): a landing bounce and end-of-stance chatter."""
+    dt = t[1] - t[0]
+    out = []
+    for a, b in zip(td[:-1], lo[:-1], strict=True):
+        i0, i1 = np.searchsorted(t, [a, b])
+        n = i1 - i0
+        if n < int(0.2 / dt):
+            continue
+        start = i0 + int(round(rng.uniform(0.01, 0.03) / dt))  # bounce
+        out.append((start, start + int(round(rng.uniform(0.02, 0.04) / dt)), rng.uniform(0, 0.15)))
+        k = i1 - int(round(0.1 / dt))  # chatter: short gaps, short contacts, up to the lift-off
+        while k < i1 - 2:
+            g = int(round(rng.uniform(0.01, 0.03) / dt))
+            out.append((k, min(k + g, i1 - 1), rng.uniform(0, 0.3)))
+            k += g + int(round(rng.uniform(0.01, 0.02) / dt))
+    return [(a, b, r) for a, b, r in out if b > a]
+
+
 def synthetic_gait(
     offsets_cycles: tuple[float, ...],
     duty: float,
@@ -63,6 +85,7 @@ def synthetic_gait(
     leg_jitter_s: float = 0.006,
     seed: int = 0,
     legs: tuple[str, ...] | None = None,
+    chatter: bool = False,
 ) -> Synthetic:
     """Legs stepping a template: leg j touches down at cycle k - offset_j (it leads the first
     leg). One leg per offset; ``legs`` names them (default the hexapod's ``LEGS``, or
@@ -73,6 +96,12 @@ def synthetic_gait(
     shifted independently (std ``leg_jitter_s``). Stance: foot down (lift ~0), loaded
     (force = body weight / legs in stance), protraction moving backward linearly from +A to
     -A. Swing: foot up (lift = L sin), unloaded, moving forward (-A cos). Sensor noise on all.
+
+    ``chatter``: the contact as the hexapod's feet make it (measured on its logs): a landing
+    bounce (the foot leaves the ground for 20-40 ms soon after touchdown, rising by up to
+    15 % of its lift) and chatter at the end of stance (two or three gaps of 10-30 ms in the
+    last 0.1 s, the foot rising by up to 30 %); neither moves the leg forward. ``stance``
+    stays the constructed one.
     """
     rng = np.random.default_rng(seed)
     t = np.arange(0.0, duration_s, 1.0 / FS_HZ)
@@ -89,6 +118,7 @@ def synthetic_gait(
     prot = np.zeros((t.size, n_legs))
     lift = np.zeros((t.size, n_legs))
     stance = np.zeros((t.size, n_legs), dtype=bool)
+    gaps: dict[int, list[tuple[int, int, float]]] = {}
     for j, o in enumerate(offsets_cycles):
         k = np.arange(-2, n_cycles - 5)
         td = np.interp(np.round(k - o, 12), cycles, cycle_time)
@@ -105,9 +135,18 @@ def synthetic_gait(
             in_stance, amp_p * (1 - 2 * frac_st), -amp_p * np.cos(np.pi * frac_sw)
         )
         lift[:, j] = np.where(in_stance, 0.0, amp_l * np.sin(np.pi * frac_sw))
+        if chatter:
+            gaps[j] = _chatter_gaps(t, td, lo, rng)
+            for g0, g1, rise in gaps[j]:
+                lift[g0:g1, j] += (
+                    rise * amp_l * np.sin(np.pi * (np.arange(g0, g1) - g0 + 1) / (g1 - g0 + 1))
+                )
     n_stance = stance.sum(axis=1, keepdims=True)
     load = np.where(stance, MASS_KG * G / np.maximum(n_stance, 1), 0.0)
     contact = np.abs(load + 0.008 * rng.standard_normal(load.shape))
+    for j, leg_gaps in gaps.items():
+        for g0, g1, _ in leg_gaps:
+            contact[g0:g1, j] = 0.0
     prot += 0.01 * rng.standard_normal(prot.shape)
     lift += 0.003 * rng.standard_normal(lift.shape)
     pos = np.stack((SPEED_M_PER_S * t, np.zeros_like(t), np.full_like(t, 0.05)), axis=1)
@@ -778,3 +817,109 @@ def test_tripod_metrics_need_the_hexapod_legs_in_order(tripod: Synthetic) -> Non
         tripod.metrics(legs=("L1", "L1", "L3", "R1", "R2", "R3"))
     with pytest.raises(ValueError, match="shape"):
         tripod.metrics(legs=QUADRUPED_LEGS)
+
+
+@pytest.mark.parametrize("duty", [0.5, 0.6, 0.7, 0.8, 0.9])
+@pytest.mark.parametrize("name", ["tripod", "tetrapod", "wave"])
+def test_any_duty_factor_with_chatter_and_bounces(name: str, duty: float) -> None:
+    """Stance and swing by the leg's motion, not the gap's duration: template gaits at duty
+    factors 0.5-0.9 with landing bounces and end-of-stance chatter are labelled and measured
+    right (duty factor within 0.03, phases within 5 deg), the swings at duty 0.9 lasting
+    0.1 s, shorter than the chatter's span."""
+    offsets = TEMPLATES[name]
+    syn = synthetic_gait(
+        offsets, duty, freq_hz=1.0, duration_s=30.0, leg_jitter_s=0.0, seed=5, chatter=True
+    )
+    raw = syn.contact_force_N > 0.05 * MASS_KG * G / 6
+    assert np.count_nonzero(raw[:-1] & ~raw[1:]) > 4 * np.count_nonzero(
+        syn.stance[:-1] & ~syn.stance[1:]
+    )  # many more contact gaps than swings
+    m = syn.metrics()
+    assert m["gait_label"] == name and m["gait_label_reason"] is None
+    assert m["stride_metrics_reliable"] is True
+    for leg, o in zip(LEGS, offsets, strict=True):
+        assert m["duty_factor"][leg] == pytest.approx(duty, abs=0.03)
+        assert circ_diff_deg(m["relative_phase_deg"][leg], 360.0 * o) < 5.0
+        assert m["stride_frequency_hz"][leg] == pytest.approx(1.0, rel=0.05)
+
+
+def test_wave_is_recognised_at_its_own_duty_factor() -> None:
+    syn = synthetic_gait(TEMPLATES["wave"], 5 / 6, freq_hz=1.2, seed=6, chatter=True)
+    m = syn.metrics()
+    assert m["gait_label"] == "wave"
+    for leg in LEGS:
+        assert m["duty_factor"][leg] == pytest.approx(5 / 6, abs=0.03)
+
+
+def _spliced(base: Synthetic, other: Synthetic, legs: tuple[str, ...]) -> Synthetic:
+    """``base`` with the leg signals of ``legs`` taken from ``other`` (same time base)."""
+    cols = [base.legs.index(leg) for leg in legs]
+    out = {}
+    for name in ("protraction_rad", "lift_rad", "contact_force_N", "stance"):
+        arr = getattr(base, name).copy()
+        arr[:, cols] = getattr(other, name)[:, cols]
+        out[name] = arr
+    return Synthetic(
+        base.time_s,
+        out["protraction_rad"],
+        out["lift_rad"],
+        out["contact_force_N"],
+        out["stance"],
+        base.body_position_m,
+        base.body_quat_wxyz,
+        base.force_N,
+        base.velocity_m_per_s,
+        base.legs,
+    )
+
+
+def test_dragging_hind_legs_get_no_label() -> None:
+    """A quadruped trotting in front while its hind legs step at a quarter of the rate (as
+    a quadruped without inter-leg coupling does) is not a trot."""
+    trot = QUADRUPED_TEMPLATES["trot"]
+    fore = synthetic_gait(trot, 0.5, freq_hz=1.0, duration_s=40.0, seed=7)
+    hind = synthetic_gait(trot, 0.85, freq_hz=0.25, duration_s=40.0, seed=8)
+    with pytest.warns(gait.GaitReliabilityWarning, match="do not step together"):
+        m = _spliced(fore, hind, ("LH", "RH")).metrics()
+    assert m["nearest_template"] is not None
+    assert m["gait_label"] == gait.UNCLASSIFIED
+    reason = m["gait_label_reason"]
+    assert "legs LH, RH stride at" in reason and "against" in reason
+    assert m["stride_metrics_reliable"] is False
+    # the label needs the legs locked, the fore legs alone are
+    assert m["plv_matrix"][0][1] > 0.95
+
+
+def test_a_leg_that_drifts_is_not_phase_locked() -> None:
+    """One leg stepping 4 % faster than the others drifts through every phase over the window:
+    the stride frequencies agree within 10 %, but the leg is not phase-locked."""
+    tripod = synthetic_gait(TEMPLATES["tripod"], 0.5, freq_hz=1.0, duration_s=45.0, seed=9)
+    fast = synthetic_gait(TEMPLATES["tripod"], 0.5, freq_hz=1.04, duration_s=45.0, seed=10)
+    with pytest.warns(gait.GaitReliabilityWarning, match="do not step together"):
+        m = _spliced(tripod, fast, ("R3",)).metrics()
+    assert m["gait_label"] == gait.UNCLASSIFIED
+    assert m["gait_label_reason"].startswith("leg R3 is not phase-locked (PLV 0.")
+    assert m["phase_locking"]["R3"] < gait.GaitSettings.min_phase_locking
+    assert all(m["phase_locking"][leg] > 0.9 for leg in LEGS if leg != "R3")
+    assert m["stride_metrics_reliable"] is False
+
+
+def test_coordination_thresholds() -> None:
+    """coordination(): the PLV and frequency rules, leg by leg, with their reasons."""
+    legs = ("A", "B", "C")
+    plv = np.array([[1.0, 0.9, 0.5], [0.9, 1.0, 0.5], [0.5, 0.5, 1.0]])
+    c = gait.coordination(legs, plv, [1.0, 1.0, 1.0])
+    np.testing.assert_allclose(c.phase_locking, [0.7, 0.7, 0.5])  # medians of the others
+    assert not c.coordinated and c.reasons == [
+        "legs A, B, C are not phase-locked (PLV 0.70, 0.70, 0.50)"
+    ]
+    c = gait.coordination(legs, np.ones((3, 3)), [1.0, 1.04, 1.2])
+    assert c.reasons == ["leg C strides at 1.20 Hz against 1.02 Hz"]
+    np.testing.assert_allclose(c.frequency_ratio, np.array([1.0, 1.04, 1.2]) / 1.02)
+    # two groups of two: the faster one is the common frequency, the slow legs are named
+    c = gait.coordination("ABCD", np.ones((4, 4)), [0.25, 1.0, 0.26, 1.01])
+    assert c.reasons == ["legs A, C stride at 0.25, 0.26 Hz against 1.00 Hz"]
+    c = gait.coordination(legs, np.ones((3, 3)), [1.0, math.nan, 1.0])
+    assert c.reasons == ["leg B does not step"]
+    assert gait.coordination(legs, np.ones((3, 3)), [math.nan] * 3).reasons == ["no leg steps"]
+    assert gait.coordination(legs, np.ones((3, 3)), [1.0, 1.0, 1.0]).coordinated

@@ -13,6 +13,7 @@ from __future__ import annotations
 import csv
 import json
 import os
+import shlex
 import signal
 import subprocess
 import sys
@@ -116,6 +117,32 @@ def test_best_yaml_runs_and_scores_what_the_history_says(amplitude_search, tmp_p
     assert amplitude == pytest.approx(result.best.score.score, rel=1e-9)
 
 
+def test_best_yaml_names_its_model_relative_to_its_folder(tmp_path) -> None:
+    # a project folder with its own model, the search folder inside it
+    project = tmp_path / "project"
+    (project / "models").mkdir(parents=True)
+    (project / "models" / "single_joint.xml").write_bytes(
+        (ROOT / "models" / "single_joint.xml").read_bytes()
+    )
+    path = search_file(project, {**AMPLITUDE, "budget": {"generations": 1}})
+    data = yaml.safe_load(path.read_text())
+    data["model"] = "models/single_joint.xml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    run_search(expand_search(path), project / "out" / "search", workers=1)
+    best = yaml.safe_load((project / "out" / "search" / "best.yaml").read_text())
+    assert best["model"] == "../../models/single_joint.xml"
+    # the project moves: best.yaml still finds its model, from any working directory
+    moved = tmp_path / "moved"
+    project.rename(moved)
+    best_file = moved / "out" / "search" / "best.yaml"
+    checked = cli("validate", str(best_file), "--no-matrix", cwd=tmp_path)
+    assert checked.returncode == 0, checked.stderr
+    assert f"model: {moved / 'models' / 'single_joint.xml'}" in checked.stdout
+    log = moved / "best.mcap"
+    done = cli("simulate", str(best_file), "-o", str(log), "-q", "--duration", "0.5", cwd=moved)
+    assert done.returncode == 0 and log.is_file(), done.stderr
+
+
 def test_the_figures_are_written(amplitude_search) -> None:
     _, out, _ = amplitude_search
     for name in ("convergence.png", "search.png"):
@@ -198,6 +225,47 @@ def test_ctrl_c_stops_a_search_that_resume_continues(amplitude_search, tmp_path)
     assert (target / "history.csv").read_text() == reference
 
 
+def test_the_printed_resume_command_continues_the_search_as_printed(tmp_path) -> None:
+    # started with a --set (which search.yaml records) and an output folder with a blank
+    slow = search_file(tmp_path, {**AMPLITUDE}, duration_s=4.0)
+    target = tmp_path / "stopped search"
+    setting = "initial_state.b=[0.2, 0.8]"
+    started = ["optimize", str(slow), "-o", str(target), "--set", setting, "--workers", "1"]
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "musclerun.cli", *started],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    deadline = time.monotonic() + 120
+    gens = target / "generations.jsonl"
+    while time.monotonic() < deadline and proc.poll() is None:
+        if gens.is_file() and gens.read_text().count("\n") >= 1:
+            break
+        time.sleep(0.02)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    if proc.returncode == 0:
+        pytest.skip("the search finished before the signal (machine too fast for this test)")
+    assert proc.returncode == 130, err
+    line = err.strip().splitlines()[-1]
+    assert line.startswith("interrupted: ") and "; continue with: " in line, err
+    command = shlex.split(line.split("; continue with: ", 1)[1])
+    assert command == ["musclerun", *started, "--resume"]
+    resumed = subprocess.run(
+        [sys.executable, "-m", "musclerun.cli", *command[1:], "-q"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert resumed.returncode == 0, resumed.stderr
+    assert "resumed after" in resumed.stderr
+    assert gens.read_text().count("\n") == AMPLITUDE["budget"]["generations"]
+    # what it continued is the search it was started as: the --set is in every evaluation
+    config = yaml.safe_load(next((target / "evaluations").rglob("config.yaml")).read_text())
+    assert config["initial_state"]["b"] == [0.2, 0.8]
+
+
 def test_failed_candidates_are_recorded_and_the_search_goes_on(tmp_path) -> None:
     # w_y up to 0.8 crosses the Hopf line (0.5): those candidates fail before simulating
     optimize = {
@@ -251,6 +319,10 @@ def test_constraints_rank_feasible_candidates_first(tmp_path) -> None:
         ({"parameters": {"neuron.w_s": [1.0, 0.5]}}, ["neuron.w_s", "low must be below high"]),
         ({"parameters": {"neuron.nope": [0, 1]}}, ["optimize.parameters.neuron.nope", "w_s"]),
         ({"objective": {"maximize": "speed_of_light"}}, ["unknown metric", "speed_of_light"]),
+        (
+            {"objective": {"maximize": "forward_sped_m_per_s"}},
+            ["unknown metric", "did you mean forward_speed_m_per_s"],
+        ),
         ({"objective": {"maximize": "r_tri", "minimize": "r_tri"}}, ["exactly one of"]),
         ({"objective": {"maximize": "r_tri", "constraints": {"tcs": "about 1"}}}, ["operator"]),
         ({"budget": {"evaluations": 3}}, ["optimize.budget.evaluations", "one generation"]),
@@ -276,6 +348,15 @@ def test_an_objective_the_robot_does_not_have_stops_with_one_line(tmp_path) -> N
     assert done.returncode != 0
     assert "Traceback" not in done.stderr
     assert "r_tri" in done.stderr and "joint_amplitude_deg" in done.stderr
+
+
+def test_a_misspelt_member_of_a_per_joint_metric_is_answered_with_the_closest() -> None:
+    from musclerun.optimize.score import MetricMissing, metric_value
+
+    metrics = {"kind": "joint", "joint_amplitude_deg": {"hinge": 30.0}, "duration_s": 4.0}
+    assert metric_value(metrics, "joint_amplitude_deg.hinge") == 30.0
+    with pytest.raises(MetricMissing, match="did you mean joint_amplitude_deg.hinge\\?"):
+        metric_value(metrics, "joint_amplitude_deg.hing")
 
 
 def test_simulate_and_sweep_refuse_a_search_file(tmp_path) -> None:
@@ -347,15 +428,16 @@ def test_the_readme_search_results_are_what_the_searches_found(tmp_path) -> None
     best0 = tripod["searches"]["0"]
     row = next(line for line in block.splitlines() if line.startswith("| 0 |"))
     assert f"| {best0['best_score']:.3f} |" in row
+    # the metrics have METRIC_DIGITS (10) significant digits
     assert _r_tri(best0["best_values"], [0, 1], tmp_path) == pytest.approx(
-        best0["best_score"], abs=1e-12
+        best0["best_score"], rel=1e-9
     )
     points = tripod["random_points"]
     for level in ("0.95", "0.98"):
         k = sum(p["min_r_tri"] >= float(level) for p in points)
         assert k == tripod[f"random_{level}"] and f"{k} of {len(points)} reach {level}" in block
     for p in points[:2]:
-        assert _r_tri(p["values"], [0, 1], tmp_path) == pytest.approx(p["min_r_tri"], abs=1e-12)
+        assert _r_tri(p["values"], [0, 1], tmp_path) == pytest.approx(p["min_r_tri"], rel=1e-9)
     fast_block = _block("search-fast-tripod")
     unseen = fast["unseen"]["3"]
     metrics = analyze_log(
@@ -366,7 +448,7 @@ def test_the_readme_search_results_are_what_the_searches_found(tmp_path) -> None
         write=False,
     ).metrics
     assert metrics["forward_speed_body_lengths_per_s"] == pytest.approx(
-        unseen["forward_speed_body_lengths_per_s"], abs=1e-12
+        unseen["forward_speed_body_lengths_per_s"], rel=1e-9
     )
     assert metrics["gait_label"] == unseen["gait_label"] == "tripod"
     assert (
@@ -409,6 +491,33 @@ def test_a_search_over_scenarios_scores_every_candidate_on_each(tmp_path) -> Non
     text = (tmp_path / "o" / "best.yaml").read_text()
     header = " ".join(line[2:].strip() for line in text.splitlines() if line.startswith("# "))
     assert "x 2 scenarios" in header and "muscle.K_s_N=60, seed 1:" in header
+
+
+def test_an_evaluation_budget_runs_exactly_that_many_simulations(tmp_path) -> None:
+    # 2 seeds x 2 scenarios: a candidate is 4 simulations, a generation of 3 is 12, and a
+    # budget of 36 evaluations is 3 generations: 36 simulations, not 72 nor 18
+    optimize = {
+        **AMPLITUDE,
+        "seeds": [0, 1],
+        "method": {"population": 3, "sigma0": 0.3, "seed": 1},
+        "budget": {"evaluations": 36},
+    }
+    path = search_file(
+        tmp_path, optimize, duration_s=0.5, sweep={"grid": {"muscle.K_s_N": [60.0, 140.0]}}
+    )
+    search = expand_search(path)
+    assert (search.generations, search.evaluations_per_generation) == (3, 12)
+    result = run_search(search, tmp_path / "o", workers=1)
+    simulated = list((tmp_path / "o" / "evaluations").rglob("run.json"))
+    assert len(simulated) == 36 == result.evaluations
+    assert len(rows(tmp_path / "o" / "history.csv")) == 36
+    assert len({p.parent.parent.name for p in simulated}) == 3  # g0000 .. g0002
+    # a budget that is not a whole number of generations is not overspent
+    fewer = expand_search(path, ["optimize.budget.evaluations=35"])
+    assert fewer.generations * fewer.evaluations_per_generation == 24
+    done = cli("validate", str(path), "--no-matrix")
+    assert done.returncode == 0, done.stderr
+    assert "3 generations x 3 candidates x 2 seeds x 2 scenarios = 36 evaluations" in done.stdout
 
 
 def test_a_scenario_key_cannot_also_be_searched(tmp_path) -> None:

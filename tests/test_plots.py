@@ -26,6 +26,7 @@ FIGURES = {
         "fig_relative_phase",
         "fig_limit_cycles",
         "fig_r_tri",
+        "fig_time_series",
     },
     "joint": {"fig_neuron_portrait", "fig_activities", "fig_joint_angle"},
     "leg": {"fig_neuron_portrait", "fig_activities", "fig_foot_loop"},
@@ -179,10 +180,14 @@ def test_sweep_figures_name_the_axes_and_draw_one_key_as_a_line(tmp_path, captur
     assert "QuadMesh" not in ax["collections"]
     assert "mean over 3 seeds (0-2)" in ax["supxlabel"]
     (out / "summary.csv").write_text(
-        "run_id,neuron.w_s,neuron.w_y,status,error,m\na,0,0,completed,,1\nb,1,0,completed,,2\n"
+        "run_id,neuron.w_s,neuron.w_y,status,error,m\na,0,0,completed,,1\nb,1,0.5,completed,,2\n"
     )
     with pytest.raises(ConfigError, match="also varies neuron.w_y"):
         sw.plot_sweep(out, "neuron.w_s", None, "m", path=tmp_path / "line2")
+    (out / "summary.csv").write_text(
+        "run_id,neuron.w_s,neuron.w_y,status,error,m\na,0,0,completed,,1\nb,1,0,completed,,2\n"
+    )
+    sw.plot_sweep(out, "neuron.w_s", None, "m", path=tmp_path / "line3")  # w_y is one value
     sw.plot_sweep(out, "neuron.w_s", "neuron.w_y", "m", path=tmp_path / "map")
     assert "QuadMesh" in captured[-1][0]["collections"]
     assert sorted(captured[-1][0]["texts"]) == ["1.00", "2.00"]

@@ -22,6 +22,7 @@ from quadruped_model import SIX_LEG_RENAME, simulate_renamed_hexapod
 
 from musclerun.analysis import (
     COLLAPSE_HEIGHT_FRACTION,
+    METRIC_DIGITS,
     METRIC_KEYS,
     OBSTACLE_KEYS,
     PUSH_KEYS,
@@ -332,6 +333,12 @@ def _documented_fields(prefix: str) -> set[str]:
 
 
 def test_every_field_of_the_event_dicts_is_documented(metrics) -> None:
+    from musclerun.analysis import LOST_LEG_KEYS, WINDOW_EVENT_KEYS
+
+    assert _documented_fields("window_events") == set(WINDOW_EVENT_KEYS)
+    assert set(metrics["amputate"]["window_events"][0]) == set(WINDOW_EVENT_KEYS)
+    assert _documented_fields("lost_legs") == set(LOST_LEG_KEYS)
+    assert set(metrics["amputate"]["lost_legs"][0]) == set(LOST_LEG_KEYS)
     assert _documented_fields("pushes") == set(PUSH_KEYS)
     assert _documented_fields("obstacles") == set(OBSTACLE_KEYS)
     damage = _documented_fields("damage")
@@ -481,3 +488,271 @@ def test_an_obstacle_is_touched_above_five_percent_of_the_robot_s_weight(metrics
     first = int(np.argmax(force > 0.05 * weight))
     assert force[first] > 0.05 * weight
     assert o["first_contact_s"] == pytest.approx(float(stream.time_s[first]), abs=1e-9)
+
+
+def _speed_dip(v0: float, drop: float, dip_end_s: float, body_length_m: float):
+    """A 20 s walk at ``v0`` [m/s] with a 1 s stride in the tripod pattern at 100 Hz, slowed
+    to ``(1 - drop) v0`` from the push at 10 s until ``dip_end_s``, then at ``v0`` again."""
+    from musclerun.analysis.robustness import _Torso
+
+    t = np.arange(0.0, 20.0, 0.01)
+    v = np.where((t >= 10.0 - 1e-9) & (t < dip_end_s - 1e-9), (1.0 - drop) * v0, v0)
+    x = np.concatenate([[0.0], np.cumsum(v[:-1] * np.diff(t))])
+    pos = np.stack([x, np.zeros_like(t), np.full_like(t, 0.09)], axis=1)
+    tripod = np.array([0.0, math.pi, 0.0, math.pi, 0.0, math.pi])
+    phase = 2 * math.pi * t[:, None] + tripod
+    n = t.size
+    tor = _Torso(
+        t, pos, np.zeros(n), np.ones(n), pos[:, 2], 0.09, None, None, 1.0, 50, body_length_m
+    )
+    return tor, phase, tripod
+
+
+@pytest.mark.parametrize(
+    ("v0", "drop", "body_length_m", "band"),
+    [
+        (0.1, 0.6, 0.2, 0.25 * 0.1),  # +-25 % of the speed before the push
+        (0.02, 0.7, 0.2, 0.05 * 0.2),  # a slow robot: at least +-0.05 body lengths/s
+    ],
+    ids=["a-quarter-of-the-speed", "a-twentieth-body-length-per-s"],
+)
+def test_the_recovery_time_is_where_the_speed_re_enters_the_documented_band(
+    v0, drop, body_length_m, band
+) -> None:
+    # The one-stride centred speed after the dip ends at 13 s is v0 - drop v0 (13.5 - c)/1 s
+    # at the window centre c: back within the band (docs/metrics.md) from
+    # c = 13.5 - band / (drop v0) on, the first sample at or after it
+    from musclerun.analysis.robustness import _push_response
+
+    tor, phase, tripod = _speed_dip(v0, drop, 13.0, body_length_m)
+    out = _push_response(tor, phase, tripod, 10.0, 0.1, 0.0)
+    assert out["speed_before_m_per_s"] == pytest.approx(v0, rel=1e-9)
+    assert out["speed_band_m_per_s"] == pytest.approx(band, rel=1e-9)
+    entry_s = 13.5 - band / (drop * v0)
+    expected = math.ceil(round(entry_s / 0.01, 6)) * 0.01 - 10.0
+    assert 2.5 < expected < 3.5  # well inside the run, after the dip
+    assert out["recovered"] is True
+    assert out["recovery_time_s"] == pytest.approx(expected, abs=1e-6)
+
+
+# --------------------------------------------------------------------------------------------
+# events inside the analysed window: the headline window, lost legs, the figures over time
+# --------------------------------------------------------------------------------------------
+
+
+def _meets(event: dict[str, Any], window: list[float]) -> bool:
+    return event["time_s"] <= window[1] and event["end_s"] >= window[0]
+
+
+def test_an_amputation_inside_the_window_moves_the_headline_after_it(metrics) -> None:
+    m = metrics["amputate"]  # R2 at 8 s; the window 5.3-16 s
+    (e,) = m["window_events"]
+    assert e == {"kind": "amputate", "time_s": e["time_s"], "end_s": e["time_s"], "leg": "R2",
+                 "obstacle": None}  # fmt: skip
+    assert e["time_s"] == pytest.approx(8.0, abs=0.011)
+    h0, h1 = m["headline_window_s"]
+    period = m["stride_period_s"]
+    assert m["headline_window_reason"] == "the longest event-free stretch of the window"
+    # after the loss and the two strides in which the body settles, to the window's end
+    assert h0 > 8.0 + 1.8 * period and h1 == m["window_s"][1]
+    assert not _meets(e, [h0, h1]) and (h1 - h0) / period >= 3.0
+    # no tripod label and no R_tri from before the loss: R2 is lost, and says so
+    assert m["lost_legs"] == [{"leg": "R2", "kind": "amputate", "time_s": e["time_s"]}]
+    assert "leg R2 lost at 8.00 s" in m["lost_legs_reason"]
+    assert m["gait_label"] != "tripod" and m["nearest_template"] is None
+    assert all(m[k] is None for k in ("r_tri", "r_a", "r_b", "tcs_mean", "gait_class_fraction"))
+    for key in ("duty_factor", "stride_frequency_hz", "relative_phase_deg", "plv"):
+        assert m[key]["R2"] is None and set(m[key]) == set(m["legs"]), key
+    row = m["legs"].index("R2")
+    assert all(v is None for v in m["plv_matrix"][row])
+    assert "R_tri, TCS, gait classes: undefined (R2 lost)" in format_table(m)
+
+
+def test_the_remaining_legs_get_a_gait_analysis_of_their_own(metrics, logs) -> None:
+    """The headline's per-leg values are gait.analyse_gait of the five other legs' columns
+    over the headline window (read here by an independent reader of the log)."""
+    from musclerun import gait
+
+    m = metrics["amputate"]
+    log = read_log(logs["amputate"])
+    legs, contacts = log.stream("/legs"), log.stream("/contacts")
+    body, muscles = log.stream("/body"), log.stream("/muscles")
+    five = [leg for leg in gait.LEGS if leg != "R2"]
+    cols = [list(legs.names).index(leg) for leg in five]
+    fcols = [list(contacts.names).index(leg) for leg in five]
+    h0, h1 = m["headline_window_s"]
+    own = gait.analyse_gait(
+        legs.time_s, legs.fields["protraction"][:, cols], legs.fields["lift"][:, cols],
+        contacts.fields["normal_force"][:, fcols], body.fields["position"],
+        body.fields["orientation"], muscles.fields["force"], muscles.fields["velocity"],
+        m["mass_kg"], m["body_length_m"], start_s=h0, end_s=h1,
+        contact_threshold_N=m["contact_threshold_N"], legs=five,
+        settings=__import__("musclerun.analysis.part", fromlist=["_"])._gait_settings(),
+    ).metrics  # fmt: skip
+    own = gait.round_floats(own, METRIC_DIGITS)  # as metrics.json writes them
+    for key in ("relative_phase_deg", "duty_factor", "stride_frequency_hz", "plv"):
+        assert {k: v for k, v in m[key].items() if k != "R2"} == own[key], key
+    assert m["forward_speed_m_per_s"] == own["forward_speed_m_per_s"]
+    assert m["gait_label"] == own["gait_label"]  # five legs have no templates
+    # the left legs still walk in their own pattern: L2 in anti-phase with L1
+    phase = m["relative_phase_deg"]
+    assert phase["L1"] == 0.0 and abs((phase["L2"] - 180.0 + 180.0) % 360.0 - 180.0) < 45.0
+
+
+def test_a_window_without_an_event_free_stretch_is_flagged(logs) -> None:
+    from musclerun.analysis.headline import WindowEventWarning
+
+    with pytest.warns(WindowEventWarning, match=r"amputate R2 at 8\.00 s inside the analysed"):
+        m = analyze_log(logs["amputate"], start_s=6.5, end_s=11.0, write=False).metrics
+    assert m["headline_window_s"] == m["window_s"]
+    assert "(flagged)" in m["headline_window_reason"]
+    assert m["stride_metrics_reliable"] is False
+    assert any("amputate R2 at 8.00 s" in n for n in m["stride_metrics_notes"])
+    assert "[UNRELIABLE]" in format_table(m)
+
+
+@pytest.mark.parametrize("name", ["amputate", "push", "wall"])
+def test_no_window_gives_an_unflagged_headline_across_an_event(logs, name) -> None:
+    for start, end in ((None, None), (6.5, 11.0), (5.0, 9.5), (7.0, None), (9.5, None)):
+        m = analyze_log(logs[name], start_s=start, end_s=end, write=False).metrics
+        assert m["window_events"], (name, start, end)  # every one of these holds the event
+        for e in m["window_events"]:
+            crosses = _meets(e, m["headline_window_s"])
+            assert not crosses or m["stride_metrics_reliable"] is False, (name, start, end, e)
+
+
+def test_a_leg_lost_before_the_window_is_still_lost(logs) -> None:
+    m = analyze_log(logs["amputate"], start_s=12.0, write=False).metrics
+    assert m["window_events"] == [] and m["headline_window_reason"] == "no event in the window"
+    assert m["headline_window_s"] == m["window_s"]
+    assert [x["leg"] for x in m["lost_legs"]] == ["R2"] and m["r_tri"] is None
+
+
+def test_an_undisturbed_run_keeps_the_whole_window(metrics) -> None:
+    m = metrics["flat"]
+    assert m["window_events"] == [] and m["lost_legs"] == [] and m["lost_legs_reason"] is None
+    assert m["headline_window_s"] == m["window_s"]
+    assert m["headline_window_reason"] == "no event in the window"
+    assert m["r_tri"] > 0.95 and m["gait_label"] == "tripod"
+
+
+def test_a_push_inside_the_window_is_recorded_and_warned_in_one_line(tmp_path, logs) -> None:
+    import subprocess
+    import sys
+
+    out = tmp_path / "push"
+    proc = subprocess.run(
+        [sys.executable, "-m", "musclerun.cli", "analyze", str(logs["push"]), "-o", str(out),
+         "--no-figures"],
+        capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    m = json.loads((out / "metrics.json").read_text())
+    (e,) = m["window_events"]
+    assert e["kind"] == "push" and e["time_s"] == pytest.approx(PUSH_S, abs=0.011)
+    assert e["end_s"] == pytest.approx(PUSH_S + 0.1, abs=0.011)
+    lines = [ln for ln in proc.stderr.splitlines() if "push at 10.00 s" in ln]
+    assert len(lines) == 1 and lines[0].startswith("warning: push at 10.00 s inside the")
+    assert "headline metrics over its longest event-free stretch" in lines[0]
+    h = m["headline_window_s"]
+    assert not _meets(e, h) and (h[1] - h[0]) / m["stride_period_s"] >= 3.0
+    assert f"{h[0]:.2f}-{h[1]:.2f} s" in lines[0]
+    # over the event-free stretch the tripod is the undisturbed one
+    assert m["gait_label"] == "tripod" and m["r_tri"] > 0.95
+    assert "events in the window: push at 10.00 s" in proc.stdout
+
+
+@pytest.fixture
+def drawn(monkeypatch: pytest.MonkeyPatch) -> dict[str, list[dict[str, Any]]]:
+    """The axes of every figure saved, by file stem: x range, vertical lines and texts."""
+    from musclerun import plots
+
+    figures: dict[str, list[dict[str, Any]]] = {}
+    save = plots._save
+
+    def keep(fig, stem, formats):  # type: ignore[no-untyped-def]
+        figures[Path(stem).name] = [
+            {
+                "xlim": ax.get_xlim(),
+                "vlines": [
+                    float(ln.get_xdata()[0])
+                    for ln in ax.lines
+                    if len(ln.get_xdata()) == 2 and ln.get_xdata()[0] == ln.get_xdata()[1]
+                ],
+                "texts": [t.get_text() for t in ax.texts],
+            }
+            for ax in fig.axes
+        ]
+        return save(fig, stem, formats)
+
+    monkeypatch.setattr(plots, "_save", keep)
+    return figures
+
+
+def test_the_figures_over_time_show_and_mark_the_events(tmp_path, logs, drawn) -> None:
+    result = analyze_log(logs["amputate"], tmp_path / "out")
+    assert (tmp_path / "out" / "fig_time_series.png").is_file()
+    at = result.metrics["window_events"][0]["time_s"]
+    for name in ("fig_time_series", "fig_r_tri", "fig_leg_angles", "fig_footfall"):
+        axes = drawn[name]
+        for ax in axes:
+            assert ax["xlim"][0] <= at <= ax["xlim"][1], name  # the span shows the event
+            assert at in ax["vlines"], name
+        assert any("amputate R2" in t for ax in axes for t in ax["texts"]), name
+    # the time series: speed, heading, tilt and R_tri over the whole run
+    assert len(drawn["fig_time_series"]) == 4
+    assert drawn["fig_time_series"][0]["xlim"] == pytest.approx((0.0, DURATION_S), abs=0.02)
+
+
+def test_an_event_moves_the_figure_span_to_it() -> None:
+    from musclerun import plots
+
+    t = np.arange(0.0, 30.0, 0.01)
+    window = t >= 10.0
+    last = plots._span(t, window, 6.0)
+    assert t[last][0] == pytest.approx(24.0, abs=0.011)  # no event: the last 6 s
+    event = plots.EventMark(12.0, 12.0, "amputate R2")
+    around = plots._span(t, window, 6.0, [event])
+    assert t[around][0] == pytest.approx(10.0) and t[around][-1] >= 16.0 - 0.011
+    late = plots._span(t, window, 6.0, [plots.EventMark(20.0, 20.1, "push")])
+    assert t[late][0] == pytest.approx(18.0, abs=0.011) and t[late][-1] >= 24.0 - 0.011
+
+
+def test_a_trailing_window_does_not_move_an_event_earlier() -> None:
+    """A tripod that turns into a wave at t_e = 10 s (touchdowns every 1 s, 100 Hz): the
+    causal phase with a trailing mean keeps the tripod's order 1 up to t_e and changes from
+    there; the event phase with a centred mean (as the metrics use) starts to change before."""
+    from musclerun import gait
+    from musclerun.analysis.series import (
+        active_order,
+        causal_phase,
+        trailing_mean,
+        trailing_speed,
+    )
+
+    t = np.round(np.arange(0.0, 20.0, 0.01), 10)
+    t_e, dt = 10.0, 0.01
+    tripod = np.array([0.0, 0.5, 0.0, 0.5, 0.0, 0.5])  # L1 L2 L3 R1 R2 R3 [cycles]
+    wave = np.arange(6) / 6.0
+    touchdowns = []
+    for j in range(6):
+        times = [k + tripod[j] for k in range(10)] + [k + wave[j] for k in range(10, 20)]
+        touchdowns.append(np.searchsorted(t, np.array([x for x in times if x < 20.0]) - 1e-9))
+    offsets = np.pi * np.array([0.0, 1.0, 0.0, 1.0, 0.0, 1.0])
+    w = 100  # one stride
+    phase = causal_phase(t, touchdowns)
+    causal = trailing_mean(active_order(phase, offsets, np.ones(phase.shape, dtype=bool)), w)
+    before = (t >= 3.0) & (t < t_e)
+    np.testing.assert_allclose(causal[before], 1.0, atol=1e-9)
+    assert np.nanmin(causal[(t >= t_e) & (t < t_e + 1.0)]) < 0.9  # the change is drawn
+    centred = sliding_mean(phase_order(gait.event_phase(t, [t[i] for i in touchdowns]), offsets),
+                           w // 2)  # fmt: skip
+    assert np.nanmin(centred[before]) < 0.99  # what a centred window would have drawn
+    # the speed: a step from 0.1 to 0.2 m/s at t_e
+    v = np.where(t < t_e, 0.1, 0.2)
+    x = np.concatenate([[0.0], np.cumsum(v[:-1] * dt)])
+    pos = np.stack([x, np.zeros_like(t), np.zeros_like(t)], axis=1)
+    speed = trailing_speed(t, pos, w)
+    np.testing.assert_allclose(speed[(t >= 1.0) & (t <= t_e)], 0.1, rtol=1e-9)
+    assert speed[int(round((t_e + 0.5) / dt))] > 0.14
+    assert sliding_speed(t, pos, w // 2)[int(round((t_e - 0.3) / dt))] > 0.11  # centred: early

@@ -575,7 +575,8 @@ def test_ctrl_c_says_what_finished_and_how_to_resume(tmp_path, workers) -> None:
     durations = [0.5, 60.0, 60.0, 60.0, 60.0, 60.0]
     path = write_study(tmp_path, {"zip": {"neuron.w_s": values, "duration_s": durations}})
     out = tmp_path / "out"
-    proc = _sweep_cli(str(path), "-o", str(out), "-q", "--workers", workers)
+    setting = "initial_state.b=[0.2, 0.8]"  # a --set the line must quote for the shell
+    proc = _sweep_cli(str(path), "-o", str(out), "-q", "--workers", workers, "--set", setting)
     _wait_for_a_completed_run(out, proc)
     os.killpg(proc.pid, signal.SIGINT)  # Ctrl-C: the whole foreground process group
     stdout, stderr = proc.communicate(timeout=90)
@@ -591,9 +592,20 @@ def test_ctrl_c_says_what_finished_and_how_to_resume(tmp_path, workers) -> None:
     assert statuses.count("completed") == finished and "completed" in statuses
     assert set(statuses) <= {"completed", "interrupted", "pending"}
     command = shlex.split(match.group(2))
-    assert command == ["musclerun", "sweep", str(path), "-o", str(out)]
-    resumed = subprocess.run(
-        [sys.executable, "-m", "musclerun.cli", *command[1:], "-q"],
+    assert command == [
+        "musclerun",
+        "sweep",
+        str(path),
+        "-o",
+        str(out),
+        "--set",
+        setting,
+        "--workers",
+        workers,
+        "-q",
+    ]
+    resumed = subprocess.run(  # the command as printed
+        [sys.executable, "-m", "musclerun.cli", *command[1:]],
         capture_output=True,
         text=True,
         timeout=120,

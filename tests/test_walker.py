@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from contact_events import touchdowns_from_contacts
+from contact_events import touchdowns_after_swings
 from quadruped_model import SIX_LEG_RENAME, simulate_quadruped, simulate_renamed_hexapod
 
 from musclerun import gait
@@ -71,15 +71,25 @@ def test_walker_metrics_are_named_after_the_log_legs(quadruped) -> None:
 
 def test_walker_phases_agree_with_touchdowns_from_contact_forces(quadruped_log, quadruped):
     """Stride frequencies and, for legs locked to LF, relative phases match a step count
-    straight from the /contacts forces (see the hexapod's test in test_analysis.py)."""
+    straight from the /contacts forces and the leg angles, by the analysis's swing rule in
+    plain loops (see the hexapod's test in test_analysis.py)."""
     m = quadruped.metrics
-    contacts = read_log(quadruped_log, ["/contacts"]).stream("/contacts")
+    log = read_log(quadruped_log, ["/contacts", "/legs"])
+    contacts, legs = log.stream("/contacts"), log.stream("/legs")
     t = contacts.time_s
     start, end = m["window_s"]
     tds = {}
     for leg in m["legs"]:
         force = contacts.fields["normal_force"][:, contacts.names.index(leg)]
-        td = touchdowns_from_contacts(t, force, m["contact_threshold_N"], m["min_swing_s"])
+        j = legs.names.index(leg)
+        td = touchdowns_after_swings(
+            t,
+            force,
+            m["contact_threshold_N"],
+            legs.fields["protraction"][:, j],
+            legs.fields["lift"][:, j],
+            m["swing_advance_fraction"],
+        )
         tds[leg] = td[(td >= start) & (td <= end)]
     ref = tds["LF"]
     assert ref.size >= 5
@@ -108,6 +118,7 @@ def test_walker_figures_have_a_panel_per_leg(quadruped) -> None:
         "fig_footfall",
         "fig_relative_phase",
         "fig_limit_cycles",
+        "fig_time_series",
     }
     for path in quadruped.figures:
         assert path.stat().st_size > 10_000

@@ -56,8 +56,15 @@ emits a :class:`~musclerun.record.LogRecoveryWarning`, and ``complete`` is ``fal
 Window: metrics use the samples with ``start_s <= t <= end_s``; default the last two thirds
 of the run (the first third is the initial transient), as :mod:`musclerun.gait` does.
 
+Headline window (``headline``): a push, a lost leg, an obstacle contact or a failure inside
+the window moves the gait and tripod metrics of a walking robot to the longest event-free
+stretch of the window, or flags them (a :class:`WindowEventWarning` either way); legs lost
+before its end get a gait analysis of the others. The figures over time (``series``) are
+causal: an event changes nothing drawn before it.
+
 ``metrics.json``: every key, per kind, with its definition, formula, unit and thresholds is
-in ``docs/metrics.md`` (``METRIC_KEYS`` lists the keys written per kind, the parts' keys
+in ``docs/metrics.md``; its numbers have ``METRIC_DIGITS`` (10) significant digits
+(``METRIC_KEYS`` lists the keys written per kind, the parts' keys
 after the common ones; a test keeps the two in step). The keys come in the order the parts
 write them (the gait part in :func:`musclerun.gait.analyse_gait`'s order, the tripod keys
 among them). Undefined values are ``null``.
@@ -68,6 +75,7 @@ from __future__ import annotations
 from musclerun.analysis.analyze import (
     KIND_PARTS,
     KINDS,
+    METRIC_DIGITS,
     METRIC_KEYS,
     PARTS,
     REQUIRED_TOPICS,
@@ -75,10 +83,16 @@ from musclerun.analysis.analyze import (
     detect_kind,
     format_table,
 )
+from musclerun.analysis.headline import (
+    EVENT_LEAD_STRIDES,
+    EVENT_SETTLE_STRIDES,
+    LOST_LEG_KEYS,
+    WINDOW_EVENT_KEYS,
+    WindowEventWarning,
+)
 from musclerun.analysis.limb import loop_direction
 from musclerun.analysis.muscles import antagonist_pairs
 from musclerun.analysis.part import (
-    MIN_SWING_STRIDE_FRACTION,
     AnalysisError,
     AnalysisResult,
     LogDescription,
@@ -103,11 +117,14 @@ __all__ = [
     "AnalysisError",
     "AnalysisResult",
     "COLLAPSE_HEIGHT_FRACTION",
+    "EVENT_LEAD_STRIDES",
+    "EVENT_SETTLE_STRIDES",
     "KIND_PARTS",
     "KINDS",
+    "LOST_LEG_KEYS",
     "LogDescription",
+    "METRIC_DIGITS",
     "METRIC_KEYS",
-    "MIN_SWING_STRIDE_FRACTION",
     "OBSTACLE_KEYS",
     "PARTS",
     "PUSH_KEYS",
@@ -115,6 +132,8 @@ __all__ = [
     "REQUIRED_TOPICS",
     "ROBUSTNESS_KEYS",
     "SEGMENT_KEYS",
+    "WINDOW_EVENT_KEYS",
+    "WindowEventWarning",
     "analyze_log",
     "antagonist_pairs",
     "default_out_dir",

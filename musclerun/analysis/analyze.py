@@ -73,6 +73,7 @@ FIGURE_ORDER: tuple[str, ...] = (
     "relative_phase",
     "limit_cycles",
     "r_tri",
+    "time_series",
     "neuron_portrait",
     "joint_angle",
     "foot_loop",
@@ -98,6 +99,12 @@ KINDS: tuple[str, ...] = tuple(KIND_PARTS)
 REQUIRED_TOPICS: dict[str, tuple[str, ...]] = {
     kind: _union([p.required for p in parts]) for kind, parts in KIND_PARTS.items()
 }
+# Significant digits of every number of the metrics (metrics.json, summary.csv, compare).
+# The analysis's numpy functions (sin, cos, exp, complex products) take other code paths on
+# other x86 processors (AVX-512 or not) and differ there by an ulp or a few (measured: 1 to
+# 2 of 154 numbers of a hexapod's metrics, 1.8e-16 relative); rounded to 10 digits, such a
+# difference shows only when a value lies within it of a rounding boundary.
+METRIC_DIGITS = 10
 # The keys of metrics.json per kind (docs/metrics.md defines each).
 METRIC_KEYS: dict[str, tuple[str, ...]] = {
     kind: COMMON_KEYS + _union([p.keys for p in parts]) for kind, parts in KIND_PARTS.items()
@@ -190,7 +197,7 @@ def analyze_log(
     }
     for part in run.parts:
         metrics.update(part.metrics(run))
-    metrics = gait.to_jsonable(metrics)
+    metrics = gait.round_floats(gait.to_jsonable(metrics), METRIC_DIGITS)
     if not write:
         return AnalysisResult(kind, metrics)
 

@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from musclerun.analysis.columns import columns
 from musclerun.analysis.part import Part, _f, _Figure, _oscillation_metrics, _Run, _Section, _Target
 
 FloatArray = npt.NDArray[np.float64]
@@ -55,13 +56,16 @@ def _joint_angle_figure(run: _Run, m: Mapping[str, Any], to: _Target) -> list[Pa
 
 
 def _joint_lines(m: Mapping[str, Any]) -> list[str]:
-    lines = ["joint            amplitude[deg]  freq[Hz]  sustained"]
-    for j in m.get("joints") or []:
-        lines.append(
-            f"  {j:14s} {_f(m['joint_amplitude_deg'].get(j), '14.2f')}  "
-            f"{_f(m['joint_frequency_hz'].get(j), '8.3f')}  {_f(m['joint_sustained'].get(j))}"
-        )
-    return lines
+    rows = [
+        [
+            f"  {j}",
+            _f(m["joint_amplitude_deg"].get(j), ".2f"),
+            _f(m["joint_frequency_hz"].get(j), ".3f"),
+            _f(m["joint_sustained"].get(j)),
+        ]
+        for j in m.get("joints") or []
+    ]
+    return columns(["joint", "amplitude[deg]", "freq[Hz]", "sustained"], rows, left=(0, 3))
 
 
 JOINTS = Part(

@@ -12,6 +12,7 @@ import numpy as np
 import numpy.typing as npt
 
 from musclerun import gait
+from musclerun.analysis.columns import columns
 from musclerun.analysis.part import Part, _f, _Figure, _oscillation_metrics, _Run, _Section, _Target
 
 FloatArray = npt.NDArray[np.float64]
@@ -96,16 +97,21 @@ def _foot_loop_figure(run: _Run, m: Mapping[str, Any], to: _Target) -> list[Path
 
 
 def _limb_lines(m: Mapping[str, Any]) -> list[str]:
-    lines = ["leg    lift[deg]  swing[deg]  f_lift[Hz]  f_swing[Hz]  lag[deg]   PLV  loop"]
-    for leg in m.get("legs") or []:
-        lines.append(
-            f"  {leg:4s} {_f(m['lift_amplitude_deg'].get(leg), '9.2f')}  "
-            f"{_f(m['swing_amplitude_deg'].get(leg), '10.2f')}  "
-            f"{_f(m['lift_frequency_hz'].get(leg), '10.3f')}  "
-            f"{_f(m['swing_frequency_hz'].get(leg), '11.3f')}  "
-            f"{_f(m['lift_swing_lag_deg'].get(leg), '8.1f')}  "
-            f"{_f(m['lift_swing_plv'].get(leg), '4.2f')}  {m['loop_direction'].get(leg)}"
-        )
+    rows = [
+        [
+            f"  {leg}",
+            _f(m["lift_amplitude_deg"].get(leg), ".2f"),
+            _f(m["swing_amplitude_deg"].get(leg), ".2f"),
+            _f(m["lift_frequency_hz"].get(leg), ".3f"),
+            _f(m["swing_frequency_hz"].get(leg), ".3f"),
+            _f(m["lift_swing_lag_deg"].get(leg), ".1f"),
+            _f(m["lift_swing_plv"].get(leg), ".2f"),
+            str(m["loop_direction"].get(leg)),
+        ]
+        for leg in m.get("legs") or []
+    ]
+    header = ["leg", "lift[deg]", "swing[deg]", "f_lift[Hz]", "f_swing[Hz]", "lag[deg]", "PLV"]
+    lines = columns([*header, "loop"], rows, left=(0, 7))
     lines.append("  (lag: swing behind lift, positive = swing lags)")
     return lines
 

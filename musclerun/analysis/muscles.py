@@ -11,6 +11,7 @@ import numpy as np
 import numpy.typing as npt
 
 from musclerun import gait
+from musclerun.analysis.columns import columns
 from musclerun.analysis.part import Part, _f, _Figure, _Run, _Section, _Target
 
 FloatArray = npt.NDArray[np.float64]
@@ -125,13 +126,18 @@ def _activities_figure(run: _Run, m: Mapping[str, Any], to: _Target) -> list[Pat
 
 
 def _antagonist_lines(m: Mapping[str, Any]) -> list[str]:
-    lines = ["antagonists (neuron activities y)   lag[deg]   PLV   |180-|lag||[deg]"]
     lags = m.get("antagonist_lag_deg") or {}
-    for key, lag in lags.items():
-        lines.append(
-            f"  {key:32s} {_f(lag, '8.1f')}  {_f(m['antagonist_plv'].get(key), '5.2f')}"
-            f"  {_f(m['antagonist_anti_phase_error_deg'].get(key), '8.1f')}"
-        )
+    rows = [
+        [
+            f"  {key}",
+            _f(lag, ".1f"),
+            _f(m["antagonist_plv"].get(key), ".2f"),
+            _f(m["antagonist_anti_phase_error_deg"].get(key), ".1f"),
+        ]
+        for key, lag in lags.items()
+    ]
+    header = ["antagonists (neuron activities y)", "lag[deg]", "PLV", "|180-|lag||[deg]"]
+    lines = columns(header, rows)
     if not lags:
         lines.append("  (no antagonist pairs found in the muscle names)")
     lines.append(

@@ -6,11 +6,12 @@ from __future__ import annotations
 
 import json
 import math
+import warnings
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import numpy.typing as npt
@@ -19,17 +20,14 @@ from musclerun import gait
 from musclerun.errors import LogFormatError, MusclerunError
 from musclerun.record import Log, Stream
 
+if TYPE_CHECKING:
+    from musclerun.analysis.headline import Headline
+
 FloatArray = npt.NDArray[np.float64]
 BoolArray = npt.NDArray[np.bool_]
 
 FIGURE_FORMATS: tuple[str, ...] = ("png", "svg", "pdf")
 
-# Shortest swing of the hexapod, as a fraction of the stride period. The feet of the hexapod
-# model bounce at touchdown and chatter at the end of stance (gaps of 10-60 ms while still
-# loaded); on experiments/hexapod_tripod.yaml every gap in the contact lasts either at most
-# 0.10 or at least 0.40 stride periods. 0.2 (the geometric centre of that empty range)
-# bridges the first as part of the stance and keeps the second as swings.
-MIN_SWING_STRIDE_FRACTION = 0.2
 # A joint or leg angle oscillates (it has a frequency) and the oscillation counts as
 # sustained only above this amplitude [deg] (a still joint moves by ~1e-15 deg).
 MIN_SUSTAINED_AMPLITUDE_DEG = 1.0
@@ -244,8 +242,18 @@ class _Run:
 
     @cached_property
     def walk(self) -> _Walk:
-        """The gait analysis, shared by the gait and tripod parts (made on first use)."""
+        """The gait analysis of the whole window, shared by the gait, tripod and robustness
+        parts (made on first use)."""
         return _walk(self)
+
+    @cached_property
+    def headline(self) -> Headline:
+        """The headline window, its events and lost legs and the gait analysis over it
+        (:mod:`musclerun.analysis.headline`; made on first use)."""
+        # imported here: the headline module builds on this one and on the robustness part
+        from musclerun.analysis.headline import headline
+
+        return headline(self)
 
 
 @dataclass(frozen=True)
@@ -347,14 +355,16 @@ class _Walk:
     mass_kg: float
     body_length_m: float
     analysis: gait.GaitAnalysis
+    # the analysis's warnings, held back: the headline (musclerun.analysis.headline) gives
+    # them when its metrics are this analysis's, else its own
+    caught: list[warnings.WarningMessage] = field(default_factory=list)
 
 
 def _gait_settings() -> gait.GaitSettings:
     """The settings of every gait analysis of a log (the window's, and the robustness
     part's before and after damage)."""
     return gait.GaitSettings(
-        min_swing_stride_fraction=MIN_SWING_STRIDE_FRACTION,
-        min_oscillation_amplitude_rad=math.radians(MIN_SUSTAINED_AMPLITUDE_DEG),
+        min_oscillation_amplitude_rad=math.radians(MIN_SUSTAINED_AMPLITUDE_DEG)
     )
 
 
@@ -362,7 +372,6 @@ def _walk(run: _Run) -> _Walk:
     """:func:`musclerun.gait.analyse_gait` of the run, legs in :func:`leg_order`."""
     log, streams, t = run.log, run.streams, run.time_s
     legs, contacts = streams["/legs"], streams["/contacts"]
-    body, muscles = streams["/body"], streams["/muscles"]
     order = leg_order(legs.names)
     prot = _columns(log.path, legs, "protraction", order)
     lift = _columns(log.path, legs, "lift", order)
@@ -374,8 +383,27 @@ def _walk(run: _Run) -> _Walk:
             f"{log.path}: musclerun.body metadata needs mass_kg > 0 and body_length_m > 0, "
             f"got {mass} kg and {length} m"
         )
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        ga = _analyse_window(run, t, prot, lift, force, mass, length, order)
+    return _Walk(order, t, prot, lift, force, mass, length, ga, list(caught))
+
+
+def _analyse_window(
+    run: _Run,
+    t: FloatArray,
+    prot: FloatArray,
+    lift: FloatArray,
+    force: FloatArray,
+    mass: float,
+    length: float,
+    order: tuple[str, ...],
+) -> gait.GaitAnalysis:
+    """:func:`musclerun.gait.analyse_gait` of the run's window (a ValueError as an
+    AnalysisError naming the log)."""
+    body, muscles = run.streams["/body"], run.streams["/muscles"]
     try:
-        ga = gait.analyse_gait(
+        return gait.analyse_gait(
             t,
             prot,
             lift,
@@ -392,5 +420,4 @@ def _walk(run: _Run) -> _Walk:
             legs=order,
         )
     except ValueError as e:
-        raise AnalysisError(f"{log.path}: {e}") from None
-    return _Walk(order, t, prot, lift, force, mass, length, ga)
+        raise AnalysisError(f"{run.log.path}: {e}") from None

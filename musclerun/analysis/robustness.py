@@ -8,14 +8,16 @@ import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from functools import cached_property
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
 from musclerun import gait
-from musclerun.analysis.part import Part, _f, _gait_settings, _Run, _Section
-from musclerun.analysis.walking import GAIT, TRIPOD
+from musclerun.analysis import series
+from musclerun.analysis.part import Part, _f, _Figure, _gait_settings, _Run, _Section, _Target
+from musclerun.analysis.walking import GAIT, TRIPOD, event_marks, order_series
 from musclerun.errors import LogFormatError
 from musclerun.record import Log
 
@@ -729,6 +731,39 @@ def _robustness_lines(m: Mapping[str, Any]) -> list[str]:
     return lines
 
 
+def _time_series_figure(run: _Run, m: Mapping[str, Any], to: _Target) -> list[Path]:
+    """Speed, heading, tilt and the gait order over the whole run, causal (each a mean over
+    the stride that ends at its time: :mod:`musclerun.analysis.series`), events marked."""
+    from musclerun import plots
+
+    walk = run.walk
+    t = walk.time_s
+    body = run.streams["/body"]
+    quat = body.fields["orientation"]
+    period = walk.analysis.metrics.get("stride_period_s")
+    span_s = float(period) if period is not None else gait.GaitSettings.r_tri_window_s
+    samples = max(1, int(round(span_s / float(gait.np_median(np.diff(t))))))
+    order, name = order_series(run)
+    return plots.time_series(
+        t,
+        series.trailing_speed(t, body.fields["position"], samples),
+        np.degrees(gait.heading_rad(quat)),
+        np.degrees(np.arccos(np.clip(torso_up_z(quat), -1.0, 1.0))),
+        order,
+        to.path,
+        order_label="R_tri [1]" if walk.legs == gait.LEGS else "phase-pattern order [1]",
+        order_note=(
+            f"speed, order: means over the last stride ({span_s:.2f} s); tilt: up axis "
+            "from vertical"
+        ),
+        window_s=m.get("window_s"),
+        headline_s=m.get("headline_window_s"),
+        events=event_marks(run),
+        title=to.title,
+        formats=to.formats,
+    )
+
+
 ROBUSTNESS_KEYS: tuple[str, ...] = (
     "survived",
     "failure_kind",
@@ -752,6 +787,7 @@ ROBUSTNESS = Part(
     keys=ROBUSTNESS_KEYS,
     metrics=_robustness_metrics,
     builds_on=("gait",),
+    figures=(_Figure("time_series", _time_series_figure),),
     table=(_Section("robustness", _robustness_lines),),
 )
 

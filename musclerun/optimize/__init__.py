@@ -26,8 +26,9 @@ then infeasible ones by how far they miss the constraints, then failed ones.
     OUT/history.csv         every evaluation: generation, candidate, parameters, seed, the
                             metrics used, run status, the candidate's score, loss and
                             status, and why it failed
-    OUT/best.yaml           a runnable experiment with the best parameters; its header
-                            says how it was found and what it scored on each seed
+    OUT/best.yaml           a runnable experiment with the best parameters (its model
+                            path relative to OUT, so OUT can move with the model); its
+                            header says how it was found and what it scored on each seed
     OUT/convergence.png     best-so-far and median score per generation
     OUT/search.png          each parameter against the score, coloured by generation
     OUT/evaluations/gNNNN/cNNN.seed=S/   config.yaml, metrics.json, run.json (the log only
@@ -52,6 +53,7 @@ from musclerun.optimize.run import (
     SearchResult,
     best_yaml,
     history_csv,
+    resume_command,
     run_search,
 )
 from musclerun.optimize.score import Evaluation, Score, score_candidate
@@ -73,6 +75,7 @@ __all__ = [
     "best_yaml",
     "expand_search",
     "history_csv",
+    "resume_command",
     "run_search",
     "score_candidate",
 ]

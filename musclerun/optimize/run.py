@@ -6,6 +6,7 @@ import csv
 import io
 import json
 import os
+import shlex
 import textwrap
 import time
 from collections.abc import Callable, Mapping
@@ -342,8 +343,15 @@ def _fmt(v: Any) -> str:
     return str(v)
 
 
-def best_yaml(search: Search, best: Candidate, evaluations: int) -> str:
-    """A runnable experiment with the best candidate's values, and how it was found."""
+def best_yaml(
+    search: Search, best: Candidate, evaluations: int, directory: Path | str | None = None
+) -> str:
+    """A runnable experiment with the best candidate's values, and how it was found.
+
+    ``directory`` is the folder the file is written to: the model is named relative to it
+    (so the folder can move with its model, as an experiment file names its model); without
+    it, or where no relative path exists, the model path is absolute.
+    """
     import cma
 
     obj = search.config.objective
@@ -378,6 +386,11 @@ def best_yaml(search: Search, best: Candidate, evaluations: int) -> str:
     exp = exp.model_copy(update={"duration_s": search.base.duration_s})
     wrapped = [w for line in lines for w in textwrap.wrap(line, 88, subsequent_indent="  ")]
     header = "".join(f"# {line}\n" for line in wrapped)
+    if directory is not None:
+        try:
+            exp.model = Path(os.path.relpath(exp.model, Path(directory).resolve()))
+        except ValueError:  # another drive: no relative path
+            pass
     return config_yaml(exp, header)
 
 
@@ -389,7 +402,7 @@ def _write_files(search: Search, out: Path, result: SearchResult) -> list[Path]:
     written.append(path)
     if result.best is not None:
         path = out / BEST_FILE
-        _write_text_atomic(path, best_yaml(search, result.best, result.evaluations))
+        _write_text_atomic(path, best_yaml(search, result.best, result.evaluations, out))
         written.append(path)
     if gens:
         from musclerun import plots
@@ -414,6 +427,31 @@ def _write_files(search: Search, out: Path, result: SearchResult) -> list[Path]:
             title=search.name,
         )
     return written
+
+
+def resume_command(
+    search: Search,
+    out_dir: Path | str,
+    *,
+    workers: int | None = None,
+    dask: str | None = None,
+    keep_logs: bool = False,
+    quiet: bool = False,
+) -> str:
+    """The command line that continues an interrupted search (shell-quoted): the file, the
+    folder, every ``--set`` and the options it was started with, and ``--resume``."""
+    args = ["musclerun", "optimize", str(search.path), "-o", str(out_dir)]
+    for assignment in search.sets:
+        args += ["--set", assignment]
+    if workers is not None:
+        args += ["--workers", str(workers)]
+    if dask is not None:
+        args += ["--dask", dask]
+    if keep_logs:
+        args.append("--keep-logs")
+    if quiet:
+        args.append("-q")
+    return shlex.join([*args, "--resume"])
 
 
 # --------------------------------------------------------------------------------------------

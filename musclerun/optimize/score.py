@@ -31,6 +31,7 @@ from typing import Any
 
 from musclerun.config import ObjectiveConfig, parse_constraint
 from musclerun.errors import ConfigError
+from musclerun.optimize.search import did_you_mean
 
 INFEASIBLE_LOSS = 1e12
 FAILED_LOSS = 1e15
@@ -83,7 +84,8 @@ def metric_value(metrics: Mapping[str, Any], key: str) -> float | None:
             numeric = _numeric_keys(metrics)
             raise MetricMissing(
                 f"the analysis of this robot writes no metric '{key}' (kind "
-                f"{metrics.get('kind', '?')}); its numeric metrics: {', '.join(numeric)}"
+                f"{metrics.get('kind', '?')}); {did_you_mean(key, numeric)}its numeric "
+                f"metrics: {', '.join(numeric)}"
             )
         node = node[part]
     if node is None:

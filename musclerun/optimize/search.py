@@ -15,8 +15,9 @@ sweep values are: the run id and history.csv then reproduce the value exactly).
 from __future__ import annotations
 
 import copy
+import difflib
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Collection, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -138,9 +139,15 @@ def _check_metric(key: str, where: str, source: str, known: set[str]) -> None:
     if key in known or head in known:
         return
     raise ConfigError(
-        f"{source}: {where}: unknown metric '{key}'; valid: a metrics.json key "
-        f"(docs/metrics.md), e.g. {', '.join(sorted(known)[:12])}, ..."
+        f"{source}: {where}: unknown metric '{key}'; {did_you_mean(key, known)}valid: a "
+        f"metrics.json key (docs/metrics.md), e.g. {', '.join(sorted(known)[:12])}, ..."
     )
+
+
+def did_you_mean(name: str, names: Collection[str]) -> str:
+    """``"did you mean r_tri? "`` with the names closest to ``name`` (difflib), or ``""``."""
+    close = difflib.get_close_matches(name, sorted(names), n=3, cutoff=0.6)
+    return f"did you mean {' or '.join(close)}? " if close else ""
 
 
 def expand_search(path: Path | str, sets: Sequence[str] | None = None) -> Search:

@@ -44,10 +44,13 @@ digits (``{:.12g}``), values of ``{start, stop, num}`` ranges and random draws a
 
 ``summary.csv`` columns: ``run_id``, one column per override key, ``status`` (completed,
 failed, unstable, interrupted, or pending for a run an interrupted sweep never started),
-``error`` (one line), then the analysis metrics flattened to dotted names
-(``joint_amplitude_deg.hinge``, ``r_tri``, ``gait_class_fraction.tripod``; lists and matrices
-are left to run.json/metrics.json; ``log``, ``experiment`` and ``run_status`` are left out
-because they repeat other columns or depend on the output folder). Wall times are in
+``error`` (one line), then the analysis metrics flattened to dotted names by
+:func:`musclerun.flatten.flatten_metrics` (``joint_amplitude_deg.hinge``, ``r_tri``,
+``gait_class_fraction.tripod``, and per event ``survived``, ``failure_time_s``,
+``pushes.0.recovery_time_s``, ``damage.0.after.forward_speed_m_per_s``,
+``obstacles.0.stopped``; lists of numbers and matrices are left to run.json/metrics.json;
+``log``, ``experiment`` and ``run_status`` are left out because they repeat other columns or
+depend on the output folder). Wall times are in
 run.json only, so the same sweep run twice, in any folder, on any number of workers or on
 Dask, gives a byte-identical summary.csv.
 

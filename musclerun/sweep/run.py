@@ -25,6 +25,7 @@ from musclerun.errors import (
     PathError,
     one_line,
 )
+from musclerun.flatten import flatten_metrics
 from musclerun.interrupt import stop_on_signals
 from musclerun.runid import (
     format_value,
@@ -138,20 +139,6 @@ def finished_record(run_dir: Path, sha256: str) -> dict[str, Any] | None:
     return record if complete else None
 
 
-def _flatten(metrics: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
-    """Scalar metrics by dotted name; lists and matrices are left out."""
-    out: dict[str, Any] = {}
-    for key, value in metrics.items():
-        if not prefix and key in SUMMARY_SKIP:
-            continue
-        name = f"{prefix}{key}"
-        if isinstance(value, Mapping):
-            out.update(_flatten(value, f"{name}."))
-        elif not isinstance(value, list | tuple):
-            out[name] = value
-    return out
-
-
 def _cell(value: Any) -> str:
     if value is None:
         return ""
@@ -171,7 +158,9 @@ def summary_rows(study: Study, outcomes: Mapping[str, RunOutcome]) -> list[dict[
     metric_names: dict[str, None] = {}
     for spec in study.runs:
         outcome = outcomes.get(spec.run_id)
-        flat[spec.run_id] = _flatten(outcome.metrics) if outcome is not None else {}
+        flat[spec.run_id] = (
+            flatten_metrics(outcome.metrics, skip=SUMMARY_SKIP) if outcome is not None else {}
+        )
         for name in flat[spec.run_id]:
             metric_names.setdefault(name, None)
     column_of = {m: (f"metrics.{m}" if m in fixed else m) for m in metric_names}
@@ -253,21 +242,42 @@ def check_sweep_folder(out_dir: Path | str, study: Study, *, force: bool = False
         )
 
 
-def resume_command(study: Study, out_dir: Path | str) -> str:
-    """The command line that runs the rest of an interrupted study (shell-quoted)."""
+def resume_command(
+    study: Study,
+    out_dir: Path | str,
+    *,
+    workers: int | None = None,
+    dask: str | None = None,
+    quiet: bool = False,
+) -> str:
+    """The command line that runs the rest of an interrupted study (shell-quoted): the
+    file, the folder, every ``--set`` and the options it was started with (not
+    ``--no-resume`` or ``--force``: the folder now holds this study)."""
     args = ["musclerun", "sweep", str(study.path), "-o", str(out_dir)]
     for assignment in study.sets:
         args += ["--set", assignment]
+    if workers is not None:
+        args += ["--workers", str(workers)]
+    if dask is not None:
+        args += ["--dask", dask]
+    if quiet:
+        args.append("-q")
     return shlex.join(args)
 
 
-def interruption_line(result: SweepResult, study: Study) -> str:
-    """``interrupted: 7 of 25 runs finished; resume with: musclerun sweep FILE -o OUT``."""
+def interruption_line(
+    result: SweepResult,
+    study: Study,
+    *,
+    workers: int | None = None,
+    dask: str | None = None,
+    quiet: bool = False,
+) -> str:
+    """``interrupted: 7 of 25 runs finished; resume with: musclerun sweep FILE -o OUT``
+    (the options as in :func:`resume_command`)."""
     finished = sum(r.status in ("completed", "failed", "unstable") for r in result.runs)
-    return (
-        f"interrupted: {finished} of {len(result.runs)} runs finished; resume with: "
-        f"{resume_command(study, result.out_dir)}"
-    )
+    command = resume_command(study, result.out_dir, workers=workers, dask=dask, quiet=quiet)
+    return f"interrupted: {finished} of {len(result.runs)} runs finished; resume with: {command}"
 
 
 def run_sweep(
