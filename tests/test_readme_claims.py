@@ -55,6 +55,7 @@ def test_readme_results_are_what_the_code_computes() -> None:
             f"README block {name!r} is stale: run 'make results'\n--- README\n"
             f"{readme_block}--- now\n{content}"
         )
+    _check_sole_prose(results, measured)
     # the science the onset table shows: the embodied estimate w_y + w_s = Hopf line holds
     # on the grid within one grid step (0.1)
     keys, rows = studies[results.SINGLE_JOINT_STUDY]
@@ -192,3 +193,33 @@ def test_readme_speed_table_is_the_committed_bench() -> None:
     bench = json.loads((ROOT / "figures" / "bench.json").read_text())
     assert _results().read_block(README.read_text(), "speed") == report.speed_block(bench)
     assert set(bench["trees"]) == {"before", "after"} and "summary" in bench
+
+
+def _check_sole_prose(results: ModuleType, measured: dict) -> None:
+    """The numbers the quadruped's prose gives of the sphere feet and the 20-25 mm soles."""
+    text = " ".join(README.read_text().split())
+
+    def runs(mm: int) -> list[dict]:
+        variant = (f"{results.VARIANT}{mm / 1000!r}",)
+        return [measured[("quadruped_trot.yaml", s, variant)] for s in results.QUADRUPED_SEEDS]
+
+    def span(values: list[float], spec: str) -> str:
+        return f"{format(min(values), spec)}-{format(max(values), spec)}"
+
+    sphere = runs(0)
+    hind = [m[key][leg] for m in sphere for key in ("duty_factor",) for leg in ("LH", "RH")]
+    locked = [m["plv"][leg] for m in sphere for leg in ("LH", "RH")]
+    assert f"short swings (duty factor {span(hind, '.2f')})" in text
+    assert f"locked to the fore legs (PLV {span(locked, '.2f')})" in text
+    assert all(
+        m["gait_label"] == "unclassified" and m["nearest_template"] == "pace" for m in sphere
+    )
+    pace = [m["template_distance_rad"] for m in sphere]
+    assert f"phases are {span(pace, '.2f')} rad from the nearest template (the pace)" in text
+    for leg in ("LH", "RH"):
+        leads = span([m["relative_phase_deg"][leg] for m in sphere], ".0f")
+        assert leads in text, (leg, leads)
+    loose = runs(20) + runs(25)
+    assert all("not phase-locked" in m["gait_label_reason"] for m in loose)
+    hind_plv = [m["plv"][leg] for m in loose for leg in ("LH", "RH")]
+    assert f"(PLV {span(hind_plv, '.2f')} against LF for the hind legs)" in text

@@ -756,3 +756,29 @@ def test_a_trailing_window_does_not_move_an_event_earlier() -> None:
     np.testing.assert_allclose(speed[(t >= 1.0) & (t <= t_e)], 0.1, rtol=1e-9)
     assert speed[int(round((t_e + 0.5) / dt))] > 0.14
     assert sliding_speed(t, pos, w // 2)[int(round((t_e - 0.3) / dt))] > 0.11  # centred: early
+
+
+def test_the_readme_robustness_prose_is_what_the_table_says() -> None:
+    """The numbers of the prose under the ladders' table come from figures/robustness.json."""
+    root = Path(__file__).resolve().parents[1]
+    levels = json.loads((root / "figures" / "robustness.json").read_text())["levels"]
+    readme = " ".join((root / "README.md").read_text().split())
+    push = {tuple(level["value"]): level for level in levels["push"]}
+    assert f"({push[(1.0, 0.0, 0.0)]['recovery_s']:.1f} s) to recover" in readme
+    fore, side = push[(2.0, 0.0, 0.0)], push[(0.0, 2.0, 0.0)]
+    flips = f"{fore['runs'] - fore['survived']} of {fore['runs']} fore-aft pushes and "
+    assert flips + f"{side['runs'] - side['survived']} of {side['runs']} lateral ones" in readme
+    loss = {level["value"]: level for level in levels["leg_loss"]}
+    turns = (
+        f"{loss['L1']['heading_drift']:+.1f} deg/s without L1, "
+        f"{loss['L3']['heading_drift']:+.1f} without L3, "
+        f"{loss['L2']['heading_drift']:+.1f} without L2"
+    )
+    assert f"({turns})" in readme
+    intact = next(lv["speed"] for lv in levels["slope"] if lv["value"] == 0.0)
+    shares = sorted(round(100 * lv["speed"] / intact) for lv in loss.values())
+    assert f"falls to {shares[0]}-{shares[-1]} % of the intact" in readme
+    steep = next(lv for lv in levels["slope"] if lv["value"] == 15.0)
+    assert f"(R_tri {steep['r_tri']:.2f})" in readme
+    slowest = min(lv["speed"] for lv in levels["payload"])  # up to 1 kg
+    assert f"costs {round(100 * (1 - slowest / intact))} % of the speed" in readme

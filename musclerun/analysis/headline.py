@@ -35,7 +35,7 @@ from typing import Any
 import numpy as np
 
 from musclerun import gait
-from musclerun.analysis.part import AnalysisError, _gait_settings, _Run
+from musclerun.analysis.part import _analyse_walk, _gait_settings, _Run
 from musclerun.analysis.robustness import (
     ENVIRONMENT_RECORD,
     EVENTS_RECORD,
@@ -268,33 +268,6 @@ def _lost_legs(
     return {leg: lost[leg] for leg in run.walk.legs if leg in lost}
 
 
-def _analyse(run: _Run, start_s: float, end_s: float, legs: tuple[str, ...]) -> gait.GaitAnalysis:
-    """:func:`musclerun.gait.analyse_gait` of ``legs`` over [start_s, end_s]."""
-    walk = run.walk
-    cols = [walk.legs.index(leg) for leg in legs]
-    body, muscles = run.streams["/body"], run.streams["/muscles"]
-    try:
-        return gait.analyse_gait(
-            walk.time_s,
-            walk.protraction_rad[:, cols],
-            walk.lift_rad[:, cols],
-            walk.contact_force_N[:, cols],
-            body.fields["position"],
-            body.fields["orientation"],
-            muscles.fields["force"],
-            muscles.fields["velocity"],
-            walk.mass_kg,
-            walk.body_length_m,
-            start_s=start_s,
-            end_s=end_s,
-            contact_threshold_N=walk.analysis.metrics.get("contact_threshold_N"),
-            settings=_gait_settings(),
-            legs=legs,
-        )
-    except ValueError as e:
-        raise AnalysisError(f"{run.log.path}: {e}") from None
-
-
 def _pass_on(caught: Sequence[warnings.WarningMessage], reliability: bool) -> None:
     """Warn again what the whole window's analysis caught (its reliability warnings only
     when ``reliability``: when they are the headline's)."""
@@ -342,7 +315,7 @@ def headline(run: _Run) -> Headline:
     legs = tuple(leg for leg in walk.legs if leg not in lost)
     whole = not lost and (start, end) == (run.start_s, run.end_s)
     _pass_on(walk.caught, reliability=whole)
-    analysis = walk.analysis if whole else _analyse(run, start, end, legs)
+    analysis = walk.analysis if whole else _analyse_walk(run, start, end, legs)
     warning = None
     if inside:
         names = ", ".join(e.text for e in inside)

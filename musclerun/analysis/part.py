@@ -398,9 +398,13 @@ def _analyse_window(
     mass: float,
     length: float,
     order: tuple[str, ...],
+    start_s: float | None = None,
+    end_s: float | None = None,
+    contact_threshold_N: float | None = None,
 ) -> gait.GaitAnalysis:
-    """:func:`musclerun.gait.analyse_gait` of the run's window (a ValueError as an
-    AnalysisError naming the log)."""
+    """:func:`musclerun.gait.analyse_gait` of legs ``order`` (the columns of ``prot``,
+    ``lift`` and ``force``) over [start_s, end_s] (default the run's window); a ValueError
+    as an AnalysisError naming the log."""
     body, muscles = run.streams["/body"], run.streams["/muscles"]
     try:
         return gait.analyse_gait(
@@ -414,10 +418,34 @@ def _analyse_window(
             muscles.fields["velocity"],
             mass,
             length,
-            start_s=run.start_s,
-            end_s=run.end_s,
+            start_s=run.start_s if start_s is None else start_s,
+            end_s=run.end_s if end_s is None else end_s,
+            contact_threshold_N=contact_threshold_N,
             settings=_gait_settings(),
             legs=order,
         )
     except ValueError as e:
         raise AnalysisError(f"{run.log.path}: {e}") from None
+
+
+def _analyse_walk(
+    run: _Run, start_s: float, end_s: float, legs: Sequence[str] | None = None
+) -> gait.GaitAnalysis:
+    """The gait analysis of the run's legs ``legs`` (default all of them) over
+    [start_s, end_s], with the contact threshold of the window's analysis (the same stance)."""
+    walk = run.walk
+    order = walk.legs if legs is None else tuple(legs)
+    cols = [walk.legs.index(leg) for leg in order]
+    return _analyse_window(
+        run,
+        walk.time_s,
+        walk.protraction_rad[:, cols],
+        walk.lift_rad[:, cols],
+        walk.contact_force_N[:, cols],
+        walk.mass_kg,
+        walk.body_length_m,
+        order,
+        start_s,
+        end_s,
+        walk.analysis.metrics.get("contact_threshold_N"),
+    )

@@ -16,7 +16,16 @@ import numpy.typing as npt
 
 from musclerun import gait
 from musclerun.analysis import series
-from musclerun.analysis.part import Part, _f, _Figure, _gait_settings, _Run, _Section, _Target
+from musclerun.analysis.part import (
+    AnalysisError,
+    Part,
+    _analyse_walk,
+    _f,
+    _Figure,
+    _Run,
+    _Section,
+    _Target,
+)
 from musclerun.analysis.walking import GAIT, TRIPOD, event_marks, order_series
 from musclerun.errors import LogFormatError
 from musclerun.record import Log
@@ -435,27 +444,11 @@ def _segment(run: _Run, start_s: float, end_s: float) -> dict[str, Any] | None:
     period = walk.analysis.metrics.get("stride_period_s")
     if period is None or not end_s - start_s >= MIN_SEGMENT_STRIDES * float(period) - 1e-9:
         return None
-    body, muscles = run.streams["/body"], run.streams["/muscles"]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", gait.GaitReliabilityWarning)
         try:
-            ga = gait.analyse_gait(
-                walk.time_s,
-                walk.protraction_rad,
-                walk.lift_rad,
-                walk.contact_force_N,
-                body.fields["position"],
-                body.fields["orientation"],
-                muscles.fields["force"],
-                muscles.fields["velocity"],
-                walk.mass_kg,
-                walk.body_length_m,
-                start_s=start_s,
-                end_s=end_s,
-                settings=_gait_settings(),
-                legs=walk.legs,
-            )
-        except ValueError:
+            ga = _analyse_walk(run, start_s, end_s)
+        except AnalysisError:
             return None
     m = ga.metrics
     stepping = [leg for leg in walk.legs if (m["stride_count"].get(leg) or 0) >= 1]
