@@ -330,7 +330,7 @@ MUTATIONS: tuple[Mutation, ...] = (
     # ------------------------------------------------------------ robustness metrics
     M(
         "up-z-wrong-axis",
-        "musclerun/analysis/robustness.py",
+        "musclerun/analysis/environment.py",
         "_, x, y, _ = (q / np.linalg.norm(q, axis=1, keepdims=True)).T",
         "_, x, _, y = (q / np.linalg.norm(q, axis=1, keepdims=True)).T",
         "torso up_z from (x, z) of the quaternion: yaw counts as tilt, pitch does not",
@@ -471,6 +471,35 @@ MUTATIONS: tuple[Mutation, ...] = (
         'name="LH_foot_geom" type="capsule" fromto="-0.035 0.05 -0.07 0.035 0.05 -0.07"',
         'name="LH_foot_geom" type="capsule" fromto="0 0.015 -0.07 0 0.085 -0.07"',
         "the left hind sole runs across the body instead of fore-aft",
+    ),
+    # ------------------------------------------------------------ swings and coordination
+    M(
+        "swing-lift-rule-halved",
+        "musclerun/gait.py",
+        "swing |= rise >= lift_fraction * l_range",
+        "swing |= rise >= 0.5 * lift_fraction * l_range",
+        "a foot that rises a quarter of its lift range (chatter) counts as a swing",
+    ),
+    M(
+        "swing-advance-backwards",
+        "musclerun/gait.py",
+        "d = -math.copysign(1.0, net) * p  # grows while the leg swings",
+        "d = math.copysign(1.0, net) * p  # grows while the leg swings",
+        "a swing is measured in the stance direction: the leg's retraction counts as a swing",
+    ),
+    M(
+        "coordination-no-locking",
+        "musclerun/gait.py",
+        "and not locking[i] >= min_phase_locking",
+        "and locking[i] < 0.0",
+        "a leg that drifts through the others' phases still gets a template label",
+    ),
+    M(
+        "coordination-frequency-tenfold",
+        "musclerun/gait.py",
+        "abs(ratio[i] - 1.0) > max_frequency_deviation",
+        "abs(ratio[i] - 1.0) > 10 * max_frequency_deviation",
+        "legs that step at a quarter of the others' rate still count as coordinated",
     ),
 )
 

@@ -421,7 +421,7 @@ def test_up_z_ignores_the_heading_and_sees_pitch() -> None:
 def _synthetic_torso(speed_after: float, pattern_after: np.ndarray, push_s: float):
     """A 20 s walk at 0.1 m/s with a 1 s stride in the tripod pattern, sampled at 100 Hz;
     from ``push_s`` on it walks at ``speed_after`` with ``pattern_after``."""
-    from musclerun.analysis.robustness import _Torso
+    from musclerun.analysis.environment import Torso
 
     t = np.arange(0.0, 20.0, 0.01)
     v = np.where(t < push_s, 0.1, speed_after)
@@ -431,7 +431,7 @@ def _synthetic_torso(speed_after: float, pattern_after: np.ndarray, push_s: floa
     offsets = np.where(t[:, None] < push_s, tripod, pattern_after)
     phase = 2 * math.pi * t[:, None] + offsets
     n = t.size
-    tor = _Torso(t, pos, np.zeros(n), np.ones(n), pos[:, 2], 0.09, None, None, 1.0, 50, 0.2)
+    tor = Torso(t, pos, np.zeros(n), np.ones(n), pos[:, 2], 0.09, None, None, 1.0, 50, 0.2)
     return tor, phase, tripod
 
 
@@ -493,7 +493,7 @@ def test_an_obstacle_is_touched_above_five_percent_of_the_robot_s_weight(metrics
 def _speed_dip(v0: float, drop: float, dip_end_s: float, body_length_m: float):
     """A 20 s walk at ``v0`` [m/s] with a 1 s stride in the tripod pattern at 100 Hz, slowed
     to ``(1 - drop) v0`` from the push at 10 s until ``dip_end_s``, then at ``v0`` again."""
-    from musclerun.analysis.robustness import _Torso
+    from musclerun.analysis.environment import Torso
 
     t = np.arange(0.0, 20.0, 0.01)
     v = np.where((t >= 10.0 - 1e-9) & (t < dip_end_s - 1e-9), (1.0 - drop) * v0, v0)
@@ -502,7 +502,7 @@ def _speed_dip(v0: float, drop: float, dip_end_s: float, body_length_m: float):
     tripod = np.array([0.0, math.pi, 0.0, math.pi, 0.0, math.pi])
     phase = 2 * math.pi * t[:, None] + tripod
     n = t.size
-    tor = _Torso(
+    tor = Torso(
         t, pos, np.zeros(n), np.ones(n), pos[:, 2], 0.09, None, None, 1.0, 50, body_length_m
     )
     return tor, phase, tripod

@@ -83,6 +83,12 @@ from musclerun.analysis.analyze import (
     detect_kind,
     format_table,
 )
+from musclerun.analysis.environment import (
+    COLLAPSE_HEIGHT_FRACTION,
+    ground_level,
+    sliding_speed,
+    torso_up_z,
+)
 from musclerun.analysis.headline import (
     EVENT_LEAD_STRIDES,
     EVENT_SETTLE_STRIDES,
@@ -101,16 +107,12 @@ from musclerun.analysis.part import (
     leg_order,
 )
 from musclerun.analysis.robustness import (
-    COLLAPSE_HEIGHT_FRACTION,
     OBSTACLE_KEYS,
     PUSH_KEYS,
     ROBUSTNESS_KEYS,
     SEGMENT_KEYS,
-    ground_level,
     phase_order,
     sliding_mean,
-    sliding_speed,
-    torso_up_z,
 )
 
 __all__ = [

@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import math
 import warnings
+import weakref
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -35,19 +36,19 @@ from typing import Any
 import numpy as np
 
 from musclerun import gait
-from musclerun.analysis.part import _analyse_walk, _gait_settings, _Run
-from musclerun.analysis.robustness import (
+from musclerun.analysis.environment import (
     ENVIRONMENT_RECORD,
     EVENTS_RECORD,
     OBSTACLE_CONTACT_FRACTION,
-    _json_record,
-    _torso,
+    json_record,
+    torso,
 )
-from musclerun.analysis.walking import DAMAGE_KINDS
+from musclerun.analysis.part import _analyse_walk, _gait_settings, _Run
 from musclerun.errors import LogFormatError
 
 EVENT_LEAD_STRIDES = 1.0  # the headline ends this many strides before an event starts
 EVENT_SETTLE_STRIDES = 2.0  # and starts this many strides after it ends
+DAMAGE_KINDS: tuple[str, ...] = ("amputate", "paralyse")  # events that take a leg
 OBSTACLE_CONTACT = "obstacle_contact"
 NO_EVENT = "no event in the window"
 LONGEST_STRETCH = "the longest event-free stretch of the window"
@@ -102,7 +103,7 @@ class LogEvent:
 
 def log_events(run: _Run) -> list[LogEvent]:
     """The events of a log in time order (see the module docstring)."""
-    records = _json_record(run.log, EVENTS_RECORD, [])
+    records = json_record(run.log, EVENTS_RECORD, [])
     if not isinstance(records, list):
         raise LogFormatError(f"{run.log.path}: metadata {EVENTS_RECORD}.json is not a list")
     out: list[LogEvent] = []
@@ -129,9 +130,9 @@ def log_events(run: _Run) -> list[LogEvent]:
             if touching.size:
                 first, last = float(t[touching[0]]), float(t[touching[-1]])
                 out.append(LogEvent(OBSTACLE_CONTACT, first, last, obstacle=str(name)))
-    record = _json_record(run.log, ENVIRONMENT_RECORD, {})
+    record = json_record(run.log, ENVIRONMENT_RECORD, {})
     world = (record.get("world") or {}) if isinstance(record, Mapping) else {}
-    tor = _torso(run, world)
+    tor = torso(run, world)
     if tor.failure is not None and tor.failure_kind is not None:
         out.append(LogEvent(tor.failure_kind, float(t[tor.failure]), float(t[-1])))
     return sorted(out, key=lambda e: (e.time_s, e.kind))
@@ -276,8 +277,19 @@ def _pass_on(caught: Sequence[warnings.WarningMessage], reliability: bool) -> No
             warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
 
 
+_HEADLINES: weakref.WeakKeyDictionary[_Run, Headline] = weakref.WeakKeyDictionary()
+
+
 def headline(run: _Run) -> Headline:
-    """The headline window of a run, its events, lost legs and gait analysis."""
+    """The headline window of a run, its events, lost legs and gait analysis (made on first
+    use, then kept with the run)."""
+    if run not in _HEADLINES:
+        _HEADLINES[run] = _headline(run)
+    return _HEADLINES[run]
+
+
+def _headline(run: _Run) -> Headline:
+    """The headline of a run, made (:func:`headline`)."""
     walk = run.walk
     t = walk.time_s
     tw = t[run.window]

@@ -11,7 +11,7 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -19,9 +19,6 @@ import numpy.typing as npt
 from musclerun import gait
 from musclerun.errors import LogFormatError, MusclerunError
 from musclerun.record import Log, Stream
-
-if TYPE_CHECKING:
-    from musclerun.analysis.headline import Headline
 
 FloatArray = npt.NDArray[np.float64]
 BoolArray = npt.NDArray[np.bool_]
@@ -219,7 +216,7 @@ class LogDescription:
         return cls(frozenset(log.streams), tuple(legs.names) if legs is not None else ())
 
 
-@dataclass
+@dataclass(eq=False)  # one run, one object: it keys the headline cache
 class _Run:
     """One log under analysis: its streams cut to their common sample times and the window.
 
@@ -245,15 +242,6 @@ class _Run:
         """The gait analysis of the whole window, shared by the gait, tripod and robustness
         parts (made on first use)."""
         return _walk(self)
-
-    @cached_property
-    def headline(self) -> Headline:
-        """The headline window, its events and lost legs and the gait analysis over it
-        (:mod:`musclerun.analysis.headline`; made on first use)."""
-        # imported here: the headline module builds on this one and on the robustness part
-        from musclerun.analysis.headline import headline
-
-        return headline(self)
 
 
 @dataclass(frozen=True)

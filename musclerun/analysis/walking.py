@@ -13,12 +13,12 @@ import numpy.typing as npt
 from musclerun import gait
 from musclerun.analysis import series
 from musclerun.analysis.columns import columns
+from musclerun.analysis.headline import DAMAGE_KINDS, headline
 from musclerun.analysis.part import Part, _f, _Figure, _Run, _Section, _Target
 
 if TYPE_CHECKING:
     from musclerun import plots
 
-DAMAGE_KINDS: tuple[str, ...] = ("amputate", "paralyse")  # events that take a leg
 
 FloatArray = npt.NDArray[np.float64]
 BoolArray = npt.NDArray[np.bool_]
@@ -78,7 +78,7 @@ def _gait_metrics(run: _Run) -> dict[str, Any]:
     """The headline window's keys, then the metrics of :func:`musclerun.gait.analyse_gait`
     over it in its order (with the tripod part's for the six legs L1..R3; null for a lost
     leg), window_s aside, then the body's mass and length."""
-    walk, head = run.walk, run.headline
+    walk, head = run.walk, headline(run)
     metrics = head.window_metrics()
     metrics.update(head.gait_metrics())
     metrics.update({"mass_kg": walk.mass_kg, "body_length_m": walk.body_length_m})
@@ -89,7 +89,7 @@ def event_marks(run: _Run) -> list[plots.EventMark]:
     """The marks of the run's events for the figures over time."""
     from musclerun import plots
 
-    return [plots.EventMark(e.time_s, e.end_s, e.label) for e in run.headline.all_events]
+    return [plots.EventMark(e.time_s, e.end_s, e.label) for e in headline(run).all_events]
 
 
 def order_series(run: _Run) -> tuple[FloatArray, str]:
@@ -104,7 +104,7 @@ def order_series(run: _Run) -> tuple[FloatArray, str]:
     whole window before its loss). A leg leaves the average when it is lost (amputated or
     paralysed). Shape (n,).
     """
-    walk, head = run.walk, run.headline
+    walk, head = run.walk, headline(run)
     t = walk.time_s
     phase = series.causal_phase(t, walk.analysis.touchdown_idx)
     active = np.ones(phase.shape, dtype=bool)
@@ -167,14 +167,14 @@ def _relative_phase_figure(run: _Run, m: Mapping[str, Any], to: _Target) -> list
     """The phases of the headline analysis: over the headline window, the legs not lost."""
     from musclerun import plots
 
-    return plots.relative_phase(run.headline.analysis, to.path, title=to.title, formats=to.formats)
+    return plots.relative_phase(headline(run).analysis, to.path, title=to.title, formats=to.formats)
 
 
 def _limit_cycles_figure(run: _Run, m: Mapping[str, Any], to: _Target) -> list[Path]:
     """The loops of the legs not lost, over the headline window."""
     from musclerun import plots
 
-    walk, head = run.walk, run.headline
+    walk, head = run.walk, headline(run)
     cols = [walk.legs.index(leg) for leg in head.analysed_legs]
     return plots.limit_cycles(
         walk.protraction_rad[:, cols],
@@ -293,8 +293,8 @@ GAIT = Part(
 def _tripod_metrics(run: _Run) -> dict[str, Any]:
     """The tripod metrics of the headline analysis (``gait.TRIPOD_METRIC_KEYS``), all null
     when a leg is lost (``lost_legs_reason`` says why)."""
-    metrics = run.headline.analysis.metrics
-    return {k: None if run.headline.lost else metrics[k] for k in gait.TRIPOD_METRIC_KEYS}
+    metrics = headline(run).analysis.metrics
+    return {k: None if headline(run).lost else metrics[k] for k in gait.TRIPOD_METRIC_KEYS}
 
 
 def _r_tri_figure(run: _Run, m: Mapping[str, Any], to: _Target) -> list[Path]:
@@ -303,7 +303,7 @@ def _r_tri_figure(run: _Run, m: Mapping[str, Any], to: _Target) -> list[Path]:
     order, _ = order_series(run)
     lost = (
         " (after a loss: the other legs)"
-        if any(e.kind in DAMAGE_KINDS for e in run.headline.all_events)
+        if any(e.kind in DAMAGE_KINDS for e in headline(run).all_events)
         else ""
     )
     return plots.r_tri(
