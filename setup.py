@@ -5,7 +5,11 @@
 - musclerun/_tfencode.c, the /tf messages of the log's 3D scene (musclerun.scene).
 
 Without a C compiler the build leaves them out and musclerun runs its Python step loop
-and encoder, which give the same results.
+and encoder, which give the same results. Each is compiled with the SHA-256 of its source
+(``MUSCLERUN_SOURCE_SHA256``, exported as the module's ``SOURCE_SHA256``): where the
+source lies beside the package, musclerun refuses a build of another version of it
+(musclerun.extensions). After an edit to a C source, rebuild in place with
+``python setup.py build_ext --inplace`` (``make venv`` does it too).
 
 The build also copies the repository's example models and experiments into the package, as
 musclerun/_bundled/models and musclerun/_bundled/experiments (read by musclerun.examples:
@@ -13,6 +17,7 @@ musclerun/_bundled/models and musclerun/_bundled/experiments (read by musclerun.
 install reads the repository's folders instead.
 """
 
+import hashlib
 import os
 from pathlib import Path
 
@@ -49,22 +54,25 @@ def _mujoco_include() -> list[str]:
     return [os.path.join(os.path.dirname(mujoco.__file__), "include")]
 
 
+def _extension(name: str, include_dirs: list[str] | None = None) -> Extension:
+    """musclerun.<name> from musclerun/<name>.c, compiled with the source's SHA-256
+    (musclerun.extensions compares it with the file's at import)."""
+    source = f"musclerun/{name}.c"
+    digest = hashlib.sha256((HERE / source).read_bytes()).hexdigest()
+    return Extension(
+        f"musclerun.{name}",
+        [source],
+        include_dirs=include_dirs or [],
+        define_macros=[("MUSCLERUN_SOURCE_SHA256", f'"{digest}"')],
+        extra_compile_args=FLAGS,
+        optional=True,
+    )
+
+
 # IEEE arithmetic exactly as written: no fused multiply-add, no fast math
 FLAGS = ["-O2", "-ffp-contract=off", "-fno-fast-math"]
 include = _mujoco_include()
-extensions = [
-    Extension(
-        "musclerun._tfencode", ["musclerun/_tfencode.c"], extra_compile_args=FLAGS, optional=True
-    )
-]
+extensions = [_extension("_tfencode")]
 if include:
-    extensions.append(
-        Extension(
-            "musclerun._steploop",
-            ["musclerun/_steploop.c"],
-            include_dirs=include,
-            extra_compile_args=FLAGS,
-            optional=True,
-        )
-    )
+    extensions.append(_extension("_steploop", include))
 setup(ext_modules=extensions, cmdclass={"build_py": BuildPyWithExamples})

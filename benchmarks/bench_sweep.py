@@ -11,9 +11,9 @@ weights beta) with ``duration_s`` set to 10 s, dt 2 ms (5000 steps per run).
    ``musclerun sweep`` does; the second runs on a warm server.
 2. The stepping alone (no log, no analysis), all 16 runs: a serial loop of ``simulate``;
    a process pool of 2 running ``simulate``; and ``mujoco.batch.Batch`` (16 copies of the
-   model stepped in C threads, persistent) with the neuron controller vectorised over
-   (16, 24), on 1 and 2 threads. The batched final states are compared with the serial
-   ones (max |qpos difference|).
+   model stepped in C threads, persistent) with each run's own controller (simulate()'s,
+   ``musclerun.simulate.controller``), on 1 and 2 threads. The batched final states are
+   compared with the serial ones (max |qpos difference|).
 
 Prints runs per minute for each (best of ``--repeat``). Timings depend on the load of the
 machine: compare numbers from one invocation only.
@@ -37,8 +37,7 @@ import numpy as np
 
 from musclerun.config import Experiment
 from musclerun.expand import ResolvedRun, resolve
-from musclerun.neuron import sigmoid_activity
-from musclerun.simulate import simulate
+from musclerun.simulate import controller, simulate
 from musclerun.sweep import Study, expand_study, run_sweep
 
 STUDY = Path(__file__).resolve().parents[1] / "experiments" / "study_hexapod_coupling.yaml"
@@ -82,132 +81,38 @@ def pool_stepping(study: Study, workers: int) -> np.ndarray:
         return np.stack(list(pool.map(_simulate_final_qpos, jobs)))
 
 
-def batched_stepping(
-    runs: list[ResolvedRun], nthread: int, log_dir: Path | None = None
-) -> np.ndarray:
-    """All runs in one mujoco.batch.Batch; the controller of simulate(), vectorised.
+def batched_stepping(runs: list[ResolvedRun], nthread: int) -> np.ndarray:
+    """All runs' physics in one mujoco.batch.Batch, each run with its own controller (the
+    one simulate() starts, musclerun.simulate.controller); the final qpos, shape (runs, nq).
 
-    Same order of operations as simulate(): positions/velocities of the state (mj_step1),
-    neurons read the tendon lengths and set the targets, then the rest of the step; with
-    ``stage=mjSTAGE_VEL`` each batch step ends with the next step's mj_step1 stages.
-    With ``log_dir``, each run also writes simulate()'s log (same topics, rate, metadata)
-    to ``log_dir/<i>.mcap``, from this one process.
+    The order of a control period is simulate()'s: the neurons read the tendon lengths of
+    the state's position and velocity stages (with ``stage=mjSTAGE_VEL`` each batch step
+    ends with the next period's mj_step1 stages) and set the targets, then the period's
+    ``substeps`` physics steps. No log: a log's samples are read from each run's own
+    MjData (musclerun.streams.Sampler).
     """
     from mujoco.batch import Batch
 
-    from musclerun.simulate import _open_log  # the log of simulate(), reused
-    from musclerun.streams import topics, write_topics
-
     r0 = runs[0]
     exp = r0.experiment
-    if any(r.experiment.substeps != 1 for r in runs):
-        raise ValueError("this benchmark steps one physics step per control period")
+    if any(r.experiment.substeps != exp.substeps for r in runs):
+        raise ValueError("the runs of one batch take the same physics steps per period")
     model = r0.body.model
-    n = len(runs)
-    batch = Batch(model, n, nthread=nthread, persistent=True)
-    acts = r0.body.actuator_ids
+    batch = Batch(model, len(runs), nthread=nthread, persistent=True)
     for name in ("actuator_gainprm", "actuator_biasprm", "actuator_forcerange"):
         values = np.stack([getattr(r.body.model, name) for r in runs])
         if not np.array_equal(values, np.broadcast_to(values[0], values.shape)):
             batch.expand(name)[...] = values  # per-run muscle parameters
-    tendon_length = batch.bind("ten_length")
-    ctrl = batch.bind("ctrl")
-    tendons = r0.body.tendon_ids
-
-    def stack(attr: str) -> np.ndarray:
-        return np.stack([getattr(r.neuron, attr) for r in runs])
-
-    a, w_s, w_y, y_b = stack("a"), stack("w_s"), stack("w_y"), stack("y_b")
-    dt = exp.control_dt_s
-    decay = np.exp(-dt / stack("tau_x_s"))
-    db_gain = dt / stack("tau_b_s")
-    mixing = np.stack([r.mixing for r in runs])  # (n, m, m)
-    s_min = np.stack([r.s_min_m for r in runs])
-    span = np.stack([r.s_max_m for r in runs]) - s_min
-    x = np.stack([r.x0 for r in runs])
-    b = np.stack([r.b0 for r in runs])
-    y = sigmoid_activity(x, b, a)
-    writers = (
-        [] if log_dir is None else [_open_log(r, log_dir / f"{i}.mcap") for i, r in enumerate(runs)]
-    )
-    body = r0.body
-    layout = topics(body)
-    qpos, qvel, time_s = batch.bind("qpos"), batch.bind("qvel"), batch.bind("time")
-    tendon_velocity = batch.bind("ten_velocity")
-    force, sensors = batch.bind("actuator_force"), batch.bind("sensordata")
-    fq = body.free_qpos if body.free_qpos is not None else 0
+    tendon_length, ctrl = batch.bind("ten_length"), batch.bind("ctrl")
+    tendons, acts = r0.body.tendon_ids, r0.body.actuator_ids
+    controllers = [controller(r) for r in runs]
     batch.reset(stage=mujoco.mjtStage.mjSTAGE_VEL)
-    for k in range(int(round(exp.duration_s / dt))):
-        length = tendon_length[:, tendons]
-        s_rel = (length - s_min) / span
-        u = w_s * s_rel + w_y * y
-        x = u + (x - u) * decay
-        b += db_gain * (y - y_b)
-        y = sigmoid_activity(x, b, a)
-        target = s_min + span * np.matmul(mixing, y[:, :, None])[:, :, 0]
-        ctrl[:, acts] = target
-        log_now = bool(writers) and k % exp.log_every == 0
-        if log_now:
-            t_ns = np.round(time_s * 1e9).astype(np.int64)
-            velocity = tendon_velocity[:, tendons]
-            q, v = qpos.copy(), qvel.copy()
-        batch.step(stage=mujoco.mjtStage.mjSTAGE_VEL)
-        if log_now:
-            muscle_force = force[:, acts]
-            feet = sensors[:, body.foot_sensor_adr]
-            for i, w in enumerate(writers):
-                sample = {
-                    "x": x[i],
-                    "b": b[i],
-                    "y": y[i],
-                    "length": length[i],
-                    "length_rel": s_rel[i],
-                    "target": target[i],
-                    "velocity": velocity[i],
-                    "force": muscle_force[i],
-                    "joint_position": q[i, body.joint_qpos],
-                    "joint_velocity": v[i, body.joint_dof],
-                    "protraction": q[i, body.swing_qpos],
-                    "lift": q[i, body.lift_qpos],
-                    "torso_position": q[i, fq : fq + 3],
-                    "torso_quat": q[i, fq + 3 : fq + 7],
-                    "foot_force": feet[i],
-                }
-                write_topics(w, layout, int(t_ns[i]), sample)
-    for w in writers:
-        w.add_metadata("musclerun.run", {"status": "completed", "message": ""})
-        w.close()
-    return np.array(qpos)
-
-
-def _analyze(path: Path) -> dict[str, Any]:
-    from musclerun.analysis import analyze_log
-
-    return analyze_log(path, path.with_suffix(""), figures=False).metrics
-
-
-def batched_pipeline(study: Study, nthread: int) -> tuple[float, float]:
-    """Wall time [s] of batched stepping with the logs, then the analysis on 2 processes;
-    and the largest difference of any logged value from run_sweep's logs (run 0)."""
-    from musclerun.record import read_log
-
-    runs = [resolve(r.experiment) for r in study.runs]
-    with tempfile.TemporaryDirectory() as tmp:
-        t0 = time.perf_counter()
-        batched_stepping(runs, nthread, Path(tmp))
-        logs = [Path(tmp) / f"{i}.mcap" for i in range(len(runs))]
-        with ProcessPoolExecutor(2, mp_context=multiprocessing.get_context("forkserver")) as pool:
-            list(pool.map(_analyze, logs))
-        wall = time.perf_counter() - t0
-        reference = Path(tmp) / "reference.mcap"
-        simulate(resolve(study.runs[0].experiment), reference)
-        ours, theirs = read_log(logs[0]), read_log(reference)
-        diff = max(
-            float(np.abs(ours.stream(t).fields[f] - theirs.stream(t).fields[f]).max())
-            for t in theirs.streams
-            for f in theirs.stream(t).fields
-        )
-    return wall, diff
+    for _ in range(int(round(exp.duration_s / exp.control_dt_s))):
+        lengths = tendon_length[:, tendons]
+        for i, c in enumerate(controllers):
+            ctrl[i, acts] = c.step(lengths[i])
+        batch.step(nstep=exp.substeps, stage=mujoco.mjtStage.mjSTAGE_VEL)
+    return np.array(batch.bind("qpos"))
 
 
 def sixteen_runs(duration_s: float) -> Study:
@@ -251,13 +156,6 @@ def main() -> None:
     print(f"  1 worker (serial)            {rate(t)}")
     t, _ = best_of(args.repeat, lambda: pipeline(study, 2))
     print(f"  2 workers (process pool)     {rate(t)}")
-
-    for nthread in (1, 2):
-        t, (_, diff) = best_of(args.repeat, lambda: batched_pipeline(study, nthread))  # noqa: B023
-        print(
-            f"  mujoco.batch {nthread} thread(s) + logs, analysis on 2 processes {rate(t)}  "
-            f"max|logged difference| {diff:.1e}"
-        )
 
     print("stepping only (no log, no analysis):")
     t, reference = best_of(args.repeat, lambda: serial_stepping(study))

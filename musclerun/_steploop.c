@@ -413,10 +413,15 @@ static struct PyModuleDef module = {
     PyModuleDef_HEAD_INIT, "_steploop", "The step loop's control periods in C.", -1, methods,
 };
 
+#ifndef MUSCLERUN_SOURCE_SHA256 /* setup.py defines it: the SHA-256 of this file */
+#define MUSCLERUN_SOURCE_SHA256 ""
+#endif
+
 PyMODINIT_FUNC PyInit__steploop(void) {
     PyObject *mod = PyModule_Create(&module);
     if (mod == NULL) return NULL;
-    if (PyModule_AddIntConstant(mod, "MJVERSION_HEADER", mjVERSION_HEADER) < 0) {
+    if (PyModule_AddIntConstant(mod, "MJVERSION_HEADER", mjVERSION_HEADER) < 0 ||
+        PyModule_AddStringConstant(mod, "SOURCE_SHA256", MUSCLERUN_SOURCE_SHA256) < 0) {
         Py_DECREF(mod);
         return NULL;
     }

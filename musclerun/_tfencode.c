@@ -211,4 +211,16 @@ static struct PyModuleDef module = {
     PyModuleDef_HEAD_INIT, "_tfencode", "The /tf messages in C.", -1, methods,
 };
 
-PyMODINIT_FUNC PyInit__tfencode(void) { return PyModule_Create(&module); }
+#ifndef MUSCLERUN_SOURCE_SHA256 /* setup.py defines it: the SHA-256 of this file */
+#define MUSCLERUN_SOURCE_SHA256 ""
+#endif
+
+PyMODINIT_FUNC PyInit__tfencode(void) {
+    PyObject *mod = PyModule_Create(&module);
+    if (mod == NULL) return NULL;
+    if (PyModule_AddStringConstant(mod, "SOURCE_SHA256", MUSCLERUN_SOURCE_SHA256) < 0) {
+        Py_DECREF(mod);
+        return NULL;
+    }
+    return mod;
+}

@@ -56,6 +56,10 @@ instead of a video when it cannot (``musclerun render --if-available``). When ``
 was already imported with another backend (a Python session, the test suite),
 :func:`render_log` renders in a child process that has the right ``MUJOCO_GL``; the
 result is the same.
+
+Packages: the MP4 is written by ``imageio-ffmpeg`` and the GIF by Pillow, both
+dependencies of musclerun; :func:`check_writer_packages` names the one to install where
+an environment lacks it, before anything is rendered.
 """
 
 from __future__ import annotations
@@ -83,6 +87,7 @@ __all__ = [
     "RenderError",
     "RenderResult",
     "available_gl_backend",
+    "check_writer_packages",
     "ensure_gl_backend",
     "frame_indices",
     "gl_candidates",
@@ -147,6 +152,24 @@ class RenderError(MusclerunError):
 
 class GLBackendError(RenderError):
     """No OpenGL backend for offscreen rendering works on this machine."""
+
+
+WRITER_PACKAGES = {"imageio_ffmpeg": ("imageio-ffmpeg", "the MP4"), "PIL": ("Pillow", "the GIF")}
+"""The modules that write the video files: module -> (package to install, what it writes)."""
+
+
+def check_writer_packages(modules: Sequence[str]) -> None:
+    """Raise :class:`RenderError` naming the package to install for the first of ``modules``
+    (keys of ``WRITER_PACKAGES``) that cannot be imported; nothing is imported."""
+    from importlib.util import find_spec
+
+    for module in modules:
+        if find_spec(module) is None:
+            package, what = WRITER_PACKAGES[module]
+            raise RenderError(
+                f"musclerun render needs the package {package} to write {what}, and it is "
+                f"not installed here: pip install {package}"
+            )
 
 
 @dataclass(frozen=True)
@@ -361,6 +384,7 @@ def render_log(
         "gif": bool(gif),
     }
     _check_args(params)
+    check_writer_packages(["imageio_ffmpeg", "PIL"] if gif else ["imageio_ffmpeg"])
     backend = ensure_gl_backend()
     imported = _mujoco_backend()
     if imported is None or imported == backend:

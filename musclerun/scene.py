@@ -55,12 +55,12 @@ from foxglove_schemas_protobuf.Vector3_pb2 import Vector3
 from google.protobuf.descriptor import FileDescriptor
 from google.protobuf.descriptor_pb2 import FileDescriptorSet
 
+from musclerun import extensions
 from musclerun.record import LogWriter
 
-try:  # the /tf messages in C (setup.py builds it where a C compiler is found)
-    from musclerun import _tfencode  # type: ignore[attr-defined]
-except ImportError:  # pragma: no cover - an install without a compiler
-    _tfencode = None
+# the /tf messages in C (setup.py builds it where a C compiler is found), where it is built
+# from its source as it is now (musclerun.extensions); else the numpy encoder
+_tfencode, _TFENCODE_WHY, _ = extensions.load("_tfencode")
 
 __all__ = [
     "FrameTransformsEncoder",
@@ -70,6 +70,7 @@ __all__ = [
     "hfield_triangles",
     "open_scene",
     "scene_update",
+    "tf_encoder_status",
 ]
 
 SCENE_TOPIC = "/scene"
@@ -80,6 +81,11 @@ VISIBLE_GROUPS = 3  # geom groups 0..2 are drawn (MuJoCo's default)
 HFIELD_MAX_POINTS = 50_000  # heightfield samples in /scene at most (~2.5 MB of message)
 
 FloatArray = npt.NDArray[np.float64]
+
+
+def tf_encoder_status() -> str:
+    """'' when the compiled /tf encoder (``musclerun/_tfencode.c``) is used, else why not."""
+    return _TFENCODE_WHY
 
 
 def file_descriptor_set(message_class: Any) -> bytes:

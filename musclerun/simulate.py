@@ -112,6 +112,20 @@ def _open_log(run: ResolvedRun, path: Path, compression: Compression | None) -> 
     return writer
 
 
+def controller(run: ResolvedRun) -> NeuronController:
+    """The neuron controller of a run at its initial state (x0, b0), as :func:`simulate`
+    starts it."""
+    return NeuronController(
+        run.neuron,
+        run.mixing,
+        run.s_min_m,
+        run.s_max_m,
+        run.experiment.control_dt_s,
+        run.x0,
+        run.b0,
+    )
+
+
 def simulate(
     run: ResolvedRun,
     log_path: Path | None = None,
@@ -136,9 +150,7 @@ def simulate(
     body = run.body
     m, d = body.model, body.data
     mujoco.mj_resetData(m, d)
-    ctrl = NeuronController(
-        run.neuron, run.mixing, run.s_min_m, run.s_max_m, exp.control_dt_s, run.x0, run.b0
-    )
+    ctrl = controller(run)
     logging_on = exp.log.enabled if log_enabled is None else log_enabled
     path = (log_path or default_log_path(run)) if logging_on else None
     writer = _open_log(run, path, log_compression) if path is not None else None

@@ -29,6 +29,11 @@ per process), and every logged readout is a gather
 are Python). ``MUSCLERUN_STEP_LOOP=python`` forces the Python loop, ``compiled`` makes a
 run fail when the compiled loop cannot run it (for tests and benchmarks); ``auto`` (the
 default) takes the compiled loop where it applies. :func:`compiled_status` says which.
+
+A compiled loop older than its source is never run: where ``musclerun/_steploop.c`` lies
+beside the package (a source checkout, an editable install), a build of another version
+of it is refused (:mod:`musclerun.extensions`), and :func:`compiled_status` names the file
+and the command that rebuilds it.
 """
 
 from __future__ import annotations
@@ -42,6 +47,7 @@ from typing import TYPE_CHECKING, Any, Protocol
 import mujoco
 import numpy as np
 
+from musclerun import extensions
 from musclerun.errors import MusclerunError
 
 if TYPE_CHECKING:
@@ -250,10 +256,9 @@ def mode() -> str:
 @cache
 def _compiled() -> tuple[Any, ctypes.CDLL | None, str]:
     """The extension module and the MuJoCo library, or why the compiled loop is not there."""
-    try:
-        from musclerun import _steploop  # type: ignore[attr-defined]
-    except ImportError:
-        return None, None, "the extension musclerun._steploop is not built (no C compiler?)"
+    _steploop, why, _ = extensions.load("_steploop")
+    if _steploop is None:
+        return None, None, why
     folder = os.path.dirname(mujoco.__file__)
     found = sorted(glob.glob(os.path.join(folder, "libmujoco.so*")))
     found += sorted(glob.glob(os.path.join(folder, "libmujoco*.dylib")))

@@ -243,35 +243,35 @@ MUTATIONS: tuple[Mutation, ...] = (
     # ------------------------------------------------------------ gait metrics
     M(
         "r_tri-sum-not-difference",
-        "musclerun/gait.py",
-        "r_tri = float(_mean(np.abs(0.5 * (za - zb))))",
-        "r_tri = float(_mean(np.abs(0.5 * (za + zb))))",
+        "musclerun/gait/tripod.py",
+        "r_tri = float(np.mean(np.abs(0.5 * (za - zb))))",
+        "r_tri = float(np.mean(np.abs(0.5 * (za + zb))))",
         "R_tri adds the tripods instead of taking them in anti-phase",
     ),
     M(
         "tcs-stance-overlap",
-        "musclerun/gait.py",
+        "musclerun/gait/tripod.py",
         "t2 = max(0.0, min(ends) - max(starts))",
         "t2 = max(0.0, max(ends) - max(starts))",
         "TCS: t2 measures the wrong interval (not the time all three swing together)",
     ),
     M(
         "tetrapod-template-wrong",
-        "musclerun/gait.py",
+        "musclerun/gait/legs.py",
         '"tetrapod": (0.0, 1 / 3, 2 / 3, 2 / 3, 0.0, 1 / 3),',
         '"tetrapod": (0.0, 2 / 3, 1 / 3, 1 / 3, 0.0, 2 / 3),',
         "the tetrapod template runs backwards",
     ),
     M(
         "duty-factor-per-sample-off",
-        "musclerun/gait.py",
+        "musclerun/gait/strides.py",
         "duty = (cum[td[1:]] - cum[td[:-1]]) / np.diff(td)",
         "duty = (cum[td[1:]] - cum[td[:-1]]) / (np.diff(td) + 1)",
         "the duty factor divides by one sample too many",
     ),
     M(
         "cost-of-transport-no-g",
-        "musclerun/gait.py",
+        "musclerun/gait/motion.py",
         "return work_J / (mass_kg * gravity_m_per_s2 * abs(distance_m))",
         "return work_J / (mass_kg * abs(distance_m))",
         "cost of transport without g",
@@ -475,31 +475,46 @@ MUTATIONS: tuple[Mutation, ...] = (
     # ------------------------------------------------------------ swings and coordination
     M(
         "swing-lift-rule-halved",
-        "musclerun/gait.py",
+        "musclerun/gait/stance.py",
         "swing |= rise >= lift_fraction * l_range",
         "swing |= rise >= 0.5 * lift_fraction * l_range",
         "a foot that rises a quarter of its lift range (chatter) counts as a swing",
     ),
     M(
         "swing-advance-backwards",
-        "musclerun/gait.py",
+        "musclerun/gait/stance.py",
         "d = -math.copysign(1.0, net) * p  # grows while the leg swings",
         "d = math.copysign(1.0, net) * p  # grows while the leg swings",
         "a swing is measured in the stance direction: the leg's retraction counts as a swing",
     ),
     M(
         "coordination-no-locking",
-        "musclerun/gait.py",
+        "musclerun/gait/classify.py",
         "and not locking[i] >= min_phase_locking",
         "and locking[i] < 0.0",
         "a leg that drifts through the others' phases still gets a template label",
     ),
     M(
         "coordination-frequency-tenfold",
-        "musclerun/gait.py",
+        "musclerun/gait/classify.py",
         "abs(ratio[i] - 1.0) > max_frequency_deviation",
         "abs(ratio[i] - 1.0) > 10 * max_frequency_deviation",
         "legs that step at a quarter of the others' rate still count as coordinated",
+    ),
+    # ------------------------------------------------------------ the stages of analyse_gait
+    M(
+        "stance-threshold-six-legs",
+        "musclerun/gait/analyse.py",
+        "else cfg.contact_threshold_fraction * mass_kg * cfg.gravity_m_per_s2 / n_legs",
+        "else cfg.contact_threshold_fraction * mass_kg * cfg.gravity_m_per_s2 / 6",
+        "the default contact threshold shares the body weight among six legs whatever the robot",
+    ),
+    M(
+        "stride-rhythm-no-fallback",
+        "musclerun/gait/analyse.py",
+        "if not math.isfinite(f_rhythm) and moving:",
+        "if False and moving:",
+        "legs that move in a window too short to time them give no stride period",
     ),
 )
 

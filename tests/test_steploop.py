@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from musclerun import steploop
+from musclerun import extensions, steploop
 from musclerun.config import load_experiment
 from musclerun.errors import MusclerunError, SimulationFailed, SimulationUnstable
 from musclerun.events import Schedule
@@ -50,6 +50,10 @@ CASES = {
 
 
 def _needs_compiled() -> None:
+    """Skips where the compiled loop cannot run; fails where it is built from another
+    version of its source (a comparison with an old build would test nothing)."""
+    if extensions.load("_steploop").stale:
+        pytest.fail(steploop.compiled_status())
     why = steploop.compiled_status()
     if why:
         pytest.skip(f"the compiled step loop is not available here: {why}")

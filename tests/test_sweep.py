@@ -23,7 +23,7 @@ import yaml
 
 from musclerun import sweep as sw
 from musclerun.config import load_experiment
-from musclerun.errors import ConfigError, PathError
+from musclerun.errors import ConfigError, MusclerunError, PathError
 from musclerun.runid import MAX_RUN_ID_CHARS
 from musclerun.sweep import run as sweep_run
 
@@ -542,6 +542,33 @@ def test_a_folder_that_is_not_a_sweeps_is_refused(tmp_path) -> None:
 
 
 # ------------------------------------------------------------------------------ Ctrl-C
+
+
+def test_a_batch_stops_at_the_first_signal_and_at_once_at_the_second(tmp_path) -> None:
+    """The batch runner of sweeps and searches: SIGINT sets its stop flag, a second one
+    ends the block at once (no KeyboardInterrupt escapes), and the handlers are restored."""
+    from musclerun.sweep.executors import Batch
+
+    handler = signal.getsignal(signal.SIGINT)
+    with Batch(1) as batch:
+        os.kill(os.getpid(), signal.SIGINT)
+        deadline = time.monotonic() + 5
+        while not batch.stop.is_set() and time.monotonic() < deadline:
+            time.sleep(0.01)
+        assert batch.stop.is_set()
+        study = sw.expand_study(write_study(tmp_path, {"grid": {"neuron.w_s": [1.0]}}))
+        task = sweep_run._task(study, study.runs[0], tmp_path / "out", True)
+        assert list(batch.run([task])) == []  # stopped: nothing more starts
+        os.kill(os.getpid(), signal.SIGINT)
+        time.sleep(5)  # the second signal raises KeyboardInterrupt before this ends
+        raise AssertionError("the second signal did not stop the block")
+    assert batch.interrupted and batch.executor_name == "serial"
+    assert signal.getsignal(signal.SIGINT) is handler
+    with Batch(2) as batch:  # a pool no larger than the batch
+        assert batch.open(1).name == "serial"
+    assert not batch.interrupted
+    with pytest.raises(MusclerunError, match="workers must be >= 1, got 0"):
+        Batch(0)
 
 
 def _sweep_cli(*args: str, **kwargs: Any) -> subprocess.Popen[str]:

@@ -192,7 +192,7 @@ def analyze_log(
         "experiment": _experiment_name(log),
         "run_status": log.metadata.get("musclerun.run", {}).get("status"),
         "duration_s": float(t[-1] - t[0]),
-        "sample_rate_hz": float(1.0 / gait.np_median(np.diff(t))),
+        "sample_rate_hz": float(1.0 / np.median(np.diff(t))),
         "window_s": [float(tw[0]), float(tw[-1])],
     }
     for part in run.parts:

@@ -137,7 +137,7 @@ def torso(run: _Run, world: Mapping[str, Any]) -> Torso:
     kind = None if failure is None else ("flip" if up[failure] <= 0.0 else "collapse")
     period = run.walk.analysis.metrics.get("stride_period_s")
     period = float(period) if period is not None else math.nan
-    dt = float(gait.np_median(np.diff(t)))
+    dt = float(np.median(np.diff(t)))
     half = int(round(period / 2.0 / dt)) if math.isfinite(period) else 0
     return Torso(
         t,

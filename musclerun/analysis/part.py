@@ -84,20 +84,6 @@ def leg_order(names: Sequence[str]) -> tuple[str, ...]:
     return tuple(names)
 
 
-def _sorted_unique(x: FloatArray) -> FloatArray:
-    """``np.unique`` of a 1-D float array (sorted, each value once, NaNs as one NaN), without
-    the import of ``numpy.ma`` that ``np.unique`` makes (10 ms of ``musclerun analyze``)."""
-    s = np.sort(np.asarray(x).ravel())
-    if s.size < 2:
-        return s
-    keep = np.empty(s.size, dtype=bool)
-    keep[0] = True
-    np.not_equal(s[1:], s[:-1], out=keep[1:])
-    if np.isnan(s[-1]):  # NaNs sort last: keep the first of them only
-        keep[int(np.argmax(np.isnan(s))) + 1 :] = False
-    return s[keep]
-
-
 def _aligned(log: Log, topics: Sequence[str]) -> tuple[FloatArray, dict[str, Stream]]:
     """The streams of ``topics`` restricted to their common sample times.
 
@@ -112,7 +98,7 @@ def _aligned(log: Log, topics: Sequence[str]) -> tuple[FloatArray, dict[str, Str
         common = streams[0].time_s
         for s in streams[1:]:
             common = np.intersect1d(common, s.time_s)
-    common = _sorted_unique(common)  # sorted, strictly increasing
+    common = np.unique(common)  # sorted, strictly increasing
     if common.size < 2:
         raise LogFormatError(
             f"{log.path}: topics {list(topics)} share {common.size} sample time(s); "

@@ -249,7 +249,7 @@ def _push_response(
         return out
     ok = (np.abs(speed - v_ref) <= band) & (np.abs(coord - c_ref) <= COORDINATION_BAND)
     ok[min(tor.end, tor.index(until_s)) :] = False
-    hold = int(round(tor.strides(RECOVERY_HOLD_STRIDES) / float(gait.np_median(np.diff(t)))))
+    hold = int(round(tor.strides(RECOVERY_HOLD_STRIDES) / float(np.median(np.diff(t)))))
     start = tor.index(time_s + duration_s)
     ok = ok[start:]
     out["recovered"] = False
@@ -338,7 +338,7 @@ def _segment(run: _Run, start_s: float, end_s: float) -> dict[str, Any] | None:
         "heading_drift_deg_per_s": m["heading_drift_deg_per_s"],
         "lateral_drift_m": m["lateral_drift_m"],
         "stepping_legs": stepping,
-        "stride_frequency_hz": float(gait.np_median(freqs)) if freqs else None,
+        "stride_frequency_hz": float(np.median(freqs)) if freqs else None,
         "duty_factor": float(np.mean(duties)) if duties else None,
         "plv_mean": float(np.mean(pairs)) if pairs.size else None,
         "r_tri": m.get("r_tri"),
@@ -610,7 +610,7 @@ def _time_series_figure(run: _Run, m: Mapping[str, Any], to: _Target) -> list[Pa
     quat = body.fields["orientation"]
     period = walk.analysis.metrics.get("stride_period_s")
     span_s = float(period) if period is not None else gait.GaitSettings.r_tri_window_s
-    samples = max(1, int(round(span_s / float(gait.np_median(np.diff(t))))))
+    samples = max(1, int(round(span_s / float(np.median(np.diff(t))))))
     order, name = order_series(run)
     return plots.time_series(
         t,

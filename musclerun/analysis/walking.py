@@ -134,7 +134,7 @@ def order_series(run: _Run) -> tuple[FloatArray, str]:
         name = "order of the phase pattern"
     period = walk.analysis.metrics.get("stride_period_s")
     span_s = float(period) if period is not None else gait.GaitSettings.r_tri_window_s
-    samples = max(1, int(round(span_s / float(gait.np_median(np.diff(t))))))
+    samples = max(1, int(round(span_s / float(np.median(np.diff(t))))))
     order = series.trailing_mean(series.active_order(phase, offsets, active), samples)
     return order, name
 

@@ -7,8 +7,8 @@ bounds) are varied by CMA-ES, each candidate is simulated on every one of ``seed
 maximize or minimize, with constraints on others, the mean or the worst over the seeds)
 ranks it. The package: :mod:`.search` reads and checks the file, :mod:`.score` scores a
 candidate, :mod:`.method` is CMA-ES (pycma, ask/tell), :mod:`.run` runs the generations on
-the sweep executors (:mod:`musclerun.sweep.executors`: this process, a process pool, Dask)
-and writes the folder.
+the sweep executors (:class:`musclerun.sweep.executors.Batch`: this process, a process
+pool, Dask) and writes the folder (its run folders as :mod:`musclerun.runfolder` writes them).
 
 A candidate fails, without stopping the search, when an evaluation's experiment does not
 validate or resolve (coupling weights that are no longer a convex combination), when a

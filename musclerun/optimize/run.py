@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import csv
 import io
-import json
 import os
 import shlex
 import textwrap
@@ -17,8 +16,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from musclerun.errors import ConfigError, MusclerunError, PathError, one_line
-from musclerun.interrupt import stop_on_signals
+from musclerun.errors import ConfigError, PathError, one_line
 from musclerun.optimize.method import CMAES, replay
 from musclerun.optimize.score import (
     Evaluation,
@@ -28,9 +26,16 @@ from musclerun.optimize.score import (
     used_metrics,
 )
 from musclerun.optimize.search import Search
-from musclerun.sweep.executors import open_executor
-from musclerun.sweep.run import finished_record
-from musclerun.sweep.task import _config_sha256, _write_text_atomic, config_yaml
+from musclerun.runfolder import (
+    append_json_line,
+    config_sha256,
+    finished_record,
+    read_folder,
+    read_json_lines,
+    write_text_atomic,
+)
+from musclerun.sweep.executors import Batch
+from musclerun.sweep.task import config_yaml
 
 SEARCH_FILE = "search.yaml"
 GENERATIONS_FILE = "generations.jsonl"
@@ -97,16 +102,16 @@ def _search_yaml(search: Search) -> str:
 
 def check_search_folder(out: Path, search: Search, resume: bool) -> None:
     """PathError unless ``out`` is new, empty, or (with ``resume``) holds this search."""
-    if out.exists() and not out.is_dir():
+    folder = read_folder(out, SEARCH_FILE)
+    if folder.is_file:
         raise PathError(f"{out}: is a file; give a folder for the search (-o)")
-    if not out.is_dir() or not any(out.iterdir()):
+    if folder.empty:
         return
-    saved = out / SEARCH_FILE
-    if not saved.is_file():
+    if not folder.has_settings:
         raise PathError(
             f"{out}: the folder holds other files and no {SEARCH_FILE}; give a new or empty folder"
         )
-    if saved.read_text() != _search_yaml(search):
+    if folder.settings != _search_yaml(search):  # the text: the parameters' order counts
         raise PathError(
             f"{out}: holds another search ({SEARCH_FILE} differs from {search.path} after "
             "--set); give another folder, or delete this one"
@@ -116,24 +121,6 @@ def check_search_folder(out: Path, search: Search, resume: bool) -> None:
             f"{out}: already holds generations of this search; continue it with --resume, or "
             "give another folder"
         )
-
-
-def _read_generations(out: Path) -> list[dict[str, Any]]:
-    path = out / GENERATIONS_FILE
-    if not path.is_file():
-        return []
-    rows = []
-    for n, line in enumerate(path.read_text().splitlines(), 1):
-        if not line.strip():
-            continue
-        try:
-            rows.append(json.loads(line))
-        except json.JSONDecodeError:
-            raise PathError(
-                f"{path}:{n}: damaged line; delete the line (and those after it) "
-                "to resume from the generation before"
-            ) from None
-    return rows
 
 
 def _candidate_record(c: Candidate) -> dict[str, Any]:
@@ -227,7 +214,7 @@ def _tasks(
                 done[rid] = {"run_id": rid, "status": "failed", "error": str(err), "metrics": {}}
                 continue
             exp_json = exp.model_dump(mode="json", exclude={"sweep", "optimize"})
-            sha = _config_sha256(exp_json, True, extra)
+            sha = config_sha256(exp_json, True, extra)
             record = finished_record(run_dir, sha)
             if record is not None:
                 done[rid] = record
@@ -398,11 +385,11 @@ def _write_files(search: Search, out: Path, result: SearchResult) -> list[Path]:
     gens = result.generations
     written = []
     path = out / HISTORY_FILE
-    _write_text_atomic(path, history_csv(search, gens))
+    write_text_atomic(path, history_csv(search, gens))
     written.append(path)
     if result.best is not None:
         path = out / BEST_FILE
-        _write_text_atomic(path, best_yaml(search, result.best, result.evaluations, out))
+        write_text_atomic(path, best_yaml(search, result.best, result.evaluations, out))
         written.append(path)
     if gens:
         from musclerun import plots
@@ -487,17 +474,66 @@ def run_search(
     """
     t0 = time.perf_counter()
     out = Path(out_dir)
-    n_workers = (os.cpu_count() or 1) if workers is None else int(workers)
-    if n_workers < 1:
-        raise MusclerunError(f"workers must be >= 1, got {workers}")
+    batch = Batch(workers, dask)
     check_search_folder(out, search, resume)
     out.mkdir(parents=True, exist_ok=True)
-    _write_text_atomic(out / SEARCH_FILE, _search_yaml(search))
+    write_text_atomic(out / SEARCH_FILE, _search_yaml(search))
     cfg = search.config
     method = CMAES(search.x0, cfg.method.sigma0, search.population, cfg.method.seed)
     result = SearchResult(out)
-    recorded = _read_generations(out) if resume else []
-    recorded = recorded[: search.generations]
+    result.generations = _replay(search, out, method) if resume else []
+    result.resumed = len(result.generations)
+    result.best = best_of(result.generations)
+    evaluations_before = result.evaluations
+    with batch:
+        if result.resumed < search.generations:
+            batch.open(search.evaluations_per_generation)
+            for g in range(result.resumed, search.generations):
+                if batch.stop.is_set():
+                    break
+                u = method.ask()
+                values = [search.values(x) for x in u]
+                tasks, records = _tasks(search, g, values, out, keep_logs)
+                for record in batch.run(tasks):
+                    records[record["run_id"]] = record
+                if batch.stop.is_set() or len(records) < len(values) * len(_slots(search)):
+                    break
+                try:
+                    generation = _score(search, g, u, values, records)
+                except MetricMissing as err:
+                    raise ConfigError(f"{search.path}: optimize.objective: {err}") from None
+                method.tell(u, [c.score.loss for c in generation])
+                result.generations.append(generation)
+                result.best = best_of(result.generations)
+                _record_generation(search, out, g, method.sigma, result)
+                if progress is not None:
+                    minutes = (time.perf_counter() - t0) / 60.0
+                    done = result.evaluations
+                    progress(
+                        Progress(
+                            g + 1,
+                            search.generations,
+                            done,
+                            result.best,
+                            (done - evaluations_before) / max(minutes, 1e-9),
+                            result.resumed,
+                        )
+                    )
+    result.executor = batch.executor_name
+    result.interrupted = batch.interrupted
+    result.files = _write_files(search, out, result)
+    result.wall_time_s = time.perf_counter() - t0
+    return result
+
+
+def _replay(search: Search, out: Path, method: CMAES) -> list[list[Candidate]]:
+    """The generations recorded in ``out`` (at most the search's), replayed through
+    ``method`` so that it asks next what it would have asked had it run them.
+
+    Raises:
+        PathError: a damaged line, or a recorded generation the method does not ask.
+    """
+    recorded = read_json_lines(out / GENERATIONS_FILE, "generation")[: search.generations]
     steps = [
         (np.array([c["u"] for c in g["candidates"]]), [c["loss"] for c in g["candidates"]])
         for g in recorded
@@ -508,65 +544,18 @@ def run_search(
             f"{out}: generation {matched} of {GENERATIONS_FILE} is not what this search asks "
             "(another version of the method?); give another folder"
         )
-    result.generations = [
-        [_candidate_of(g["generation"], c) for c in g["candidates"]] for g in recorded
-    ]
-    result.resumed = len(recorded)
-    result.best = best_of(result.generations)
-    evaluations_before = result.evaluations
-    workers_used = (
-        n_workers if dask is not None else min(n_workers, search.evaluations_per_generation)
-    )
-    try:
-        with stop_on_signals(second_raises=True) as stop:
-            if len(recorded) < search.generations:
-                with open_executor(workers_used, dask) as executor:
-                    result.executor = executor.name
-                    for g in range(len(recorded), search.generations):
-                        if stop.is_set():
-                            break
-                        u = method.ask()
-                        values = [search.values(x) for x in u]
-                        tasks, records = _tasks(search, g, values, out, keep_logs)
-                        for record in executor.run(tasks, stop):
-                            records[record["run_id"]] = record
-                            if record["status"] == "interrupted":
-                                stop.set()
-                        if stop.is_set() or len(records) < len(values) * len(_slots(search)):
-                            break
-                        try:
-                            generation = _score(search, g, u, values, records)
-                        except MetricMissing as err:
-                            raise ConfigError(f"{search.path}: optimize.objective: {err}") from None
-                        method.tell(u, [c.score.loss for c in generation])
-                        result.generations.append(generation)
-                        result.best = best_of(result.generations)
-                        line = {
-                            "generation": g,
-                            "sigma": method.sigma,
-                            "candidates": [_candidate_record(c) for c in generation],
-                        }
-                        with (out / GENERATIONS_FILE).open("a") as f:
-                            f.write(json.dumps(line, allow_nan=False) + "\n")
-                        _write_text_atomic(
-                            out / HISTORY_FILE, history_csv(search, result.generations)
-                        )
-                        if progress is not None:
-                            minutes = (time.perf_counter() - t0) / 60.0
-                            done = result.evaluations
-                            progress(
-                                Progress(
-                                    g + 1,
-                                    search.generations,
-                                    done,
-                                    result.best,
-                                    (done - evaluations_before) / max(minutes, 1e-9),
-                                    result.resumed,
-                                )
-                            )
-            result.interrupted = stop.is_set()
-    except KeyboardInterrupt:  # a second signal
-        result.interrupted = True
-    result.files = _write_files(search, out, result)
-    result.wall_time_s = time.perf_counter() - t0
-    return result
+    return [[_candidate_of(g["generation"], c) for c in g["candidates"]] for g in recorded]
+
+
+def _record_generation(
+    search: Search, out: Path, generation: int, sigma: float, result: SearchResult
+) -> None:
+    """A finished generation (the last of ``result``) as a line of generations.jsonl, and
+    history.csv rewritten."""
+    line = {
+        "generation": generation,
+        "sigma": sigma,
+        "candidates": [_candidate_record(c) for c in result.generations[-1]],
+    }
+    append_json_line(out / GENERATIONS_FILE, line)
+    write_text_atomic(out / HISTORY_FILE, history_csv(search, result.generations))

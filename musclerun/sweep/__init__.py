@@ -1,9 +1,12 @@
 """Sweeps: one experiment file -> many runs, run in parallel, summarised in one table.
 
 The package: :mod:`.study` expands a file into its runs, :mod:`.task` is one run (the
-worker function), :mod:`.executors` run tasks serially, on a process pool or on Dask,
+worker function), :mod:`.executors` run tasks serially, on a process pool or on Dask
+(:class:`~musclerun.sweep.executors.Batch`: batches until Ctrl-C, shared with searches),
 :mod:`.run` joins them into a sweep (resume, summary.csv, folder checks, interruption),
 :mod:`.regime` draws regime maps from a finished folder, :mod:`.layout` names its files.
+What a run's folder holds and how it is written (atomic files, the config hash, run.json)
+is :mod:`musclerun.runfolder`, shared with searches.
 
 Expansion is eager (as Hydra's basic sweeper does): :func:`expand_study` reads the file,
 applies ``--set`` overrides, and expands its ``sweep:`` section into the Cartesian product

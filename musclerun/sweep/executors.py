@@ -1,4 +1,5 @@
-"""Executors: run the tasks in this process, on a process pool or on Dask."""
+"""Executors: run the tasks in this process, on a process pool or on Dask; :class:`Batch`
+runs batches of them until Ctrl-C, for a sweep and a search alike."""
 
 from __future__ import annotations
 
@@ -11,11 +12,15 @@ import threading
 from collections.abc import Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
+from contextlib import ExitStack
 from pathlib import Path
+from types import TracebackType
 from typing import Any
 
 from musclerun.errors import MusclerunError, one_line
-from musclerun.sweep.task import _failed_record, run_task
+from musclerun.interrupt import stop_on_signals
+from musclerun.runfolder import failed_record
+from musclerun.sweep.task import run_task
 from musclerun.threads import limit_blas_threads
 
 # What a worker needs, imported once in the fork server (not per worker or per run):
@@ -150,7 +155,7 @@ class PoolExecutor(Executor):
                 futures[executor.submit(run_task, task)] = task
             except BrokenProcessPool as err:  # a worker died: the pool takes no more runs
                 for rest in tasks[k:]:
-                    yield _failed_record(rest, err)
+                    yield failed_record(rest, err)
                 self.close()
                 break
         pending = set(futures)
@@ -171,7 +176,7 @@ class PoolExecutor(Executor):
                     try:
                         yield fut.result()
                     except Exception as err:  # noqa: BLE001 - a dead worker fails its run only
-                        yield _failed_record(futures[fut], err)
+                        yield failed_record(futures[fut], err)
                         if isinstance(err, BrokenProcessPool):
                             self._executor = None  # the next batch gets a fresh pool
         finally:
@@ -238,7 +243,7 @@ class DaskExecutor(Executor):
                     try:
                         yield fut.result()
                     except Exception as err:  # noqa: BLE001 - a killed worker fails its run
-                        yield _failed_record(futures[fut], err)
+                        yield failed_record(futures[fut], err)
         finally:
             self.client.cancel(list(futures))
 
@@ -246,3 +251,97 @@ class DaskExecutor(Executor):
         self.client.close()
         if self.cluster is not None:
             self.cluster.close()
+
+
+def worker_count(workers: int | None) -> int:
+    """``workers``, or the number of cores when None.
+
+    Raises:
+        MusclerunError: ``workers`` < 1.
+    """
+    n = (os.cpu_count() or 1) if workers is None else int(workers)
+    if n < 1:
+        raise MusclerunError(f"workers must be >= 1, got {workers}")
+    return n
+
+
+class Batch:
+    """Runs batches of tasks on one executor until SIGINT/SIGTERM (Ctrl-C) stops them.
+
+    The block of ``with Batch(...) as batch`` is what a sweep or a search does while it
+    runs: in it SIGINT and SIGTERM set :attr:`stop`, and a second signal raises
+    KeyboardInterrupt, which the end of the block swallows (stop at once). Either way
+    :attr:`interrupted` is True afterwards. The executor opens at :meth:`open` or the first
+    :meth:`run`, stays open for the next batches (a search runs one per generation), and is
+    closed at the end of the block.
+
+    Args:
+        workers: parallel processes (None: the number of cores); with ``dask="local"`` the
+            number of Dask workers.
+        dask: None for this process or a local pool, else as :func:`open_executor`.
+
+    Raises:
+        MusclerunError: ``workers`` < 1 (at construction, before anything runs).
+    """
+
+    def __init__(self, workers: int | None, dask: str | None = None) -> None:
+        self.workers = worker_count(workers)
+        self.dask = dask
+        self.stop = threading.Event()
+        self.interrupted = False
+        self.executor_name = ""  # the executor's name once opened
+        self._executor: Executor | None = None
+        self._signals = ExitStack()
+
+    def __enter__(self) -> Batch:
+        self.stop = self._signals.enter_context(stop_on_signals(second_raises=True))
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> bool:
+        second = exc_type is not None and issubclass(exc_type, KeyboardInterrupt)
+        try:
+            if self._executor is not None:
+                self._executor.close()
+        except KeyboardInterrupt:  # a second signal while the workers were released
+            second = True
+        finally:
+            self._executor = None
+            self._signals.close()
+        self.interrupted = second or self.stop.is_set()
+        return second
+
+    def open(self, size: int) -> Executor:
+        """The executor, opened unless it is open: a local pool of at most ``size`` workers
+        (the most tasks a batch will have), Dask with :attr:`workers`.
+
+        Raises:
+            MusclerunError: the Dask cluster cannot be started or reached.
+        """
+        if self._executor is None:
+            n = self.workers if self.dask is not None else min(self.workers, size)
+            self._executor = open_executor(n, self.dask)
+            self.executor_name = self._executor.name
+        return self._executor
+
+    def run(self, tasks: Sequence[dict[str, Any]]) -> Iterator[dict[str, Any]]:
+        """Run ``tasks`` (opening the executor for ``len(tasks)`` if it is not open) and
+        yield their records in completion order.
+
+        Once :attr:`stop` is set, no more runs start and the running ones stop (they come
+        back ``interrupted``); a run that comes back ``interrupted`` sets :attr:`stop`.
+        """
+        stream = self.open(len(tasks)).run(tasks, self.stop)
+        try:
+            for record in stream:
+                yield record
+                if record["status"] == "interrupted":
+                    self.stop.set()  # a run stopped by a signal stops the batch
+        finally:
+            close = getattr(stream, "close", None)
+            if close is not None:
+                close()

@@ -6,9 +6,7 @@ import copy
 import csv
 import io
 import json
-import os
 import shlex
-import threading
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
@@ -17,30 +15,24 @@ from typing import Any
 
 import yaml
 
-from musclerun.config import (
-    load_yaml_text,
-)
-from musclerun.errors import (
-    MusclerunError,
-    PathError,
-    one_line,
-)
+from musclerun.errors import PathError, one_line
 from musclerun.flatten import flatten_metrics
-from musclerun.interrupt import stop_on_signals
-from musclerun.runid import (
-    format_value,
+from musclerun.runfolder import (
+    config_sha256,
+    finished_record,
+    read_folder,
+    settings_differences,
+    write_text_atomic,
 )
-from musclerun.sweep.executors import open_executor
+from musclerun.runid import format_value
+from musclerun.sweep.executors import Batch
 from musclerun.sweep.layout import (
-    LOG_FILE,
-    RUN_FILE,
     STATUSES,
     SUMMARY_FILE,
     SUMMARY_SKIP,
     SWEEP_FILE,
 )
 from musclerun.sweep.study import RunSpec, Study, run_label
-from musclerun.sweep.task import _config_sha256, _write_text_atomic
 
 ProgressFn = Callable[["RunOutcome", int, int], None]
 
@@ -114,29 +106,8 @@ def _task(study: Study, spec: RunSpec, out_dir: Path, analyze: bool) -> dict[str
         "study": str(study.path),
         "run_dir": str((out_dir / spec.run_id).resolve()),  # absolute: a Dask worker runs elsewhere
         "analyze": analyze,
-        "config_sha256": _config_sha256(exp_json, analyze),
+        "config_sha256": config_sha256(exp_json, analyze),
     }
-
-
-def finished_record(run_dir: Path, sha256: str) -> dict[str, Any] | None:
-    """The run.json record of a completed run of this configuration with a readable log."""
-    from musclerun.record import log_summary
-
-    try:
-        record = json.loads((run_dir / RUN_FILE).read_text())
-    except (OSError, ValueError):
-        return None
-    if not isinstance(record, dict) or record.get("status") != "completed":
-        return None
-    if record.get("config_sha256") != sha256:
-        return None
-    if record.get("log", LOG_FILE) is None:  # removed once analysed (keep_log False)
-        return record
-    try:
-        complete = bool(log_summary(run_dir / LOG_FILE)["complete"])
-    except (MusclerunError, OSError, ValueError):
-        return None
-    return record if complete else None
 
 
 def _cell(value: Any) -> str:
@@ -185,7 +156,7 @@ def write_summary(study: Study, outcomes: Mapping[str, RunOutcome], path: Path) 
     writer = csv.DictWriter(buf, fieldnames=columns, lineterminator="\n")
     writer.writeheader()
     writer.writerows(rows)
-    _write_text_atomic(path, buf.getvalue())
+    write_text_atomic(path, buf.getvalue())
     return path
 
 
@@ -193,17 +164,6 @@ def _sweep_yaml(study: Study) -> str:
     sets = " ".join(f"--set {s}" for s in study.sets)
     header = f"# study {study.name}: {study.path}{' ' + sets if sets else ''}; {len(study)} runs\n"
     return header + yaml.safe_dump(study.definition, sort_keys=False)
-
-
-def _differences(old: Any, new: Any, prefix: str = "") -> list[str]:
-    """Dotted keys whose values differ between two nested mappings."""
-    if isinstance(old, dict) and isinstance(new, dict):
-        out: list[str] = []
-        for key in list(dict.fromkeys([*old, *new])):
-            if old.get(key) != new.get(key):
-                out += _differences(old.get(key), new.get(key), f"{prefix}{key}.")
-        return out
-    return [prefix.rstrip(".") or "the whole file"]
 
 
 def check_sweep_folder(out_dir: Path | str, study: Study, *, force: bool = False) -> None:
@@ -214,27 +174,20 @@ def check_sweep_folder(out_dir: Path | str, study: Study, *, force: bool = False
     overwritten), and a non-empty folder without ``sweep.yaml`` (not a sweep's folder). A
     path that exists as a file is always refused.
     """
-    out = Path(out_dir)
-    if out.exists() and not out.is_dir():
+    folder = read_folder(Path(out_dir), SWEEP_FILE)
+    out = folder.path
+    if folder.is_file:
         raise PathError(f"{out}: is a file; valid: a folder for the sweep's runs")
-    if force or not out.is_dir():
+    if force or folder.empty:
         return
     advice = "use a new folder (-o) or --force to run this sweep there"
-    marker = out / SWEEP_FILE
-    if not marker.is_file():
-        if any(out.iterdir()):
-            raise PathError(
-                f"{out}: the folder is not empty and holds no {SWEEP_FILE} (it is not a "
-                f"sweep's folder); {advice}"
-            )
-        return
-    try:
-        earlier = load_yaml_text(marker.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, yaml.YAMLError):
-        earlier = None
-    now = load_yaml_text(yaml.safe_dump(study.definition, sort_keys=False))
-    if earlier != now:
-        keys = _differences(earlier, now)
+    if not folder.has_settings:
+        raise PathError(
+            f"{out}: the folder is not empty and holds no {SWEEP_FILE} (it is not a "
+            f"sweep's folder); {advice}"
+        )
+    keys = settings_differences(folder.settings, yaml.safe_dump(study.definition, sort_keys=False))
+    if keys:
         shown = ", ".join(keys[:4]) + (f" and {len(keys) - 4} more" if len(keys) > 4 else "")
         raise PathError(
             f"{out}: holds a sweep made with other settings (they differ in {shown}); "
@@ -321,39 +274,24 @@ def run_sweep(
     """
     t0 = time.perf_counter()
     out = Path(out_dir)
-    n_workers = (os.cpu_count() or 1) if workers is None else int(workers)
-    if n_workers < 1:
-        raise MusclerunError(f"workers must be >= 1, got {workers}")
+    batch = Batch(workers, dask)
     check_sweep_folder(out, study, force=force)
     out.mkdir(parents=True, exist_ok=True)
-    _write_text_atomic(out / SWEEP_FILE, _sweep_yaml(study))
+    write_text_atomic(out / SWEEP_FILE, _sweep_yaml(study))
     total = len(study)
     outcomes: dict[str, RunOutcome] = {}
-    tasks: list[dict[str, Any]] = []
     summary = out / SUMMARY_FILE
-    executor = "none (all skipped)"
-    with stop_on_signals(second_raises=True) as stop:
+    with batch:
         try:
-            for spec in study.runs:
-                if stop.is_set():
-                    break
-                task = _task(study, spec, out, analyze)
-                run_dir = Path(task["run_dir"])
-                record = finished_record(run_dir, task["config_sha256"]) if resume else None
-                if record is None:
-                    tasks.append(task)
-                    continue
-                outcome = RunOutcome.from_record(record, run_dir, skipped=True)
-                outcomes[spec.run_id] = outcome
-                if progress is not None:
-                    progress(outcome, len(outcomes), total)
-            if tasks and not stop.is_set():
-                executor = _run_tasks(tasks, dask, n_workers, stop, out, outcomes, progress, total)
-        except KeyboardInterrupt:  # a second signal: stop now
-            stop.set()
+            tasks = _tasks_to_run(study, out, analyze, resume, batch, outcomes, progress)
+            if tasks and not batch.stop.is_set():
+                for record in batch.run(tasks):
+                    outcome = RunOutcome.from_record(record, out / record["run_id"], skipped=False)
+                    outcomes[outcome.run_id] = outcome
+                    if progress is not None:
+                        progress(outcome, len(outcomes), total)
         finally:
             write_summary(study, outcomes, summary)
-        interrupted = stop.is_set()
     runs = [
         outcomes.get(s.run_id)
         or RunOutcome(s.run_id, dict(s.overrides), "pending", "", 0.0, {}, out / s.run_id)
@@ -366,36 +304,36 @@ def run_sweep(
         runs=runs,
         skipped=sum(r.skipped for r in runs),
         wall_time_s=time.perf_counter() - t0,
-        executor=executor,
+        executor=batch.executor_name or "none (all skipped)",
         counts={k: v for k, v in counts.items() if v},
-        interrupted=interrupted or counts["interrupted"] > 0,
+        interrupted=batch.interrupted or counts["interrupted"] > 0,
     )
 
 
-def _run_tasks(
-    tasks: list[dict[str, Any]],
-    dask: str | None,
-    n_workers: int,
-    stop: threading.Event,
+def _tasks_to_run(
+    study: Study,
     out: Path,
+    analyze: bool,
+    resume: bool,
+    batch: Batch,
     outcomes: dict[str, RunOutcome],
     progress: ProgressFn | None,
-    total: int,
-) -> str:
-    """Run the tasks on the chosen executor, adding to ``outcomes``; returns its name."""
-    workers = n_workers if dask is not None else min(n_workers, len(tasks))
-    with open_executor(workers, dask) as executor:
-        stream = executor.run(tasks, stop)
-        try:
-            for record in stream:
-                outcome = RunOutcome.from_record(record, out / record["run_id"], skipped=False)
-                outcomes[outcome.run_id] = outcome
-                if progress is not None:
-                    progress(outcome, len(outcomes), total)
-                if outcome.status == "interrupted":
-                    stop.set()  # a run stopped by a signal stops the sweep
-        finally:
-            close = getattr(stream, "close", None)
-            if close is not None:
-                close()
-        return executor.name
+) -> list[dict[str, Any]]:
+    """The tasks of the runs that have not completed before (all of them without
+    ``resume``); the others' outcomes are added to ``outcomes`` (and reported), skipped.
+    Stops early, with the tasks found so far, once ``batch.stop`` is set."""
+    tasks: list[dict[str, Any]] = []
+    for spec in study.runs:
+        if batch.stop.is_set():
+            break
+        task = _task(study, spec, out, analyze)
+        run_dir = Path(task["run_dir"])
+        record = finished_record(run_dir, task["config_sha256"]) if resume else None
+        if record is None:
+            tasks.append(task)
+            continue
+        outcome = RunOutcome.from_record(record, run_dir, skipped=True)
+        outcomes[spec.run_id] = outcome
+        if progress is not None:
+            progress(outcome, len(outcomes), len(study))
+    return tasks

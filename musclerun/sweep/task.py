@@ -2,9 +2,6 @@
 
 from __future__ import annotations
 
-import hashlib
-import json
-import math
 import os
 import threading
 import time
@@ -25,32 +22,19 @@ from musclerun.errors import (
     SimulationUnstable,
     one_line,
 )
-from musclerun.sweep.layout import CONFIG_FILE, LOG_FILE, RUN_FILE
+from musclerun.runfolder import (
+    CONFIG_FILE,
+    LOG_FILE,
+    RUN_FILE,
+    jsonable,
+    new_record,
+    write_record,
+    write_text_atomic,
+)
 
 # --------------------------------------------------------------------------------------------
 # one run (the worker function)
 # --------------------------------------------------------------------------------------------
-
-
-def _config_sha256(experiment_json: Mapping[str, Any], analyze: bool, extra: str = "") -> str:
-    """Hash of what determines a run's outputs: the experiment, the model file, analysis
-    (and ``extra``: other task options that change the outputs)."""
-    h = hashlib.sha256()
-    h.update(extra.encode())
-    h.update(json.dumps(experiment_json, sort_keys=True).encode())
-    model = Path(str(experiment_json["model"]))
-    try:
-        h.update(model.read_bytes())
-    except OSError:
-        h.update(b"<missing model>")
-    h.update(b"analyze" if analyze else b"no-analysis")
-    return h.hexdigest()
-
-
-def _write_text_atomic(path: Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
 
 
 def config_yaml(exp: Experiment, header: str = "") -> str:
@@ -93,23 +77,13 @@ def run_task(task: Mapping[str, Any]) -> dict[str, Any]:
     run_dir.mkdir(parents=True, exist_ok=True)
     (run_dir / RUN_FILE).unlink(missing_ok=True)
     log_path = run_dir / LOG_FILE
-    record: dict[str, Any] = {
-        "run_id": task["run_id"],
-        "overrides": task["overrides"],
-        "status": "failed",
-        "error": "",
-        "wall_time_s": 0.0,
-        "simulation": None,
-        "metrics": {},
-        "config_sha256": task["config_sha256"],
-        "log": LOG_FILE,
-    }
+    record = new_record(task)
     t0 = time.perf_counter()
     syncing: _Sync | None = None
     try:
         exp = Experiment.model_validate(task["experiment"])
         header = f"# run {task['run_id']} of the study {task['study']}\n"
-        _write_text_atomic(run_dir / CONFIG_FILE, config_yaml(exp, header))
+        write_text_atomic(run_dir / CONFIG_FILE, config_yaml(exp, header))
         run = resolve(exp, task["source"])
         if task.get("attractoring"):
             _require_attractoring(run)
@@ -155,8 +129,8 @@ def run_task(task: Mapping[str, Any]) -> dict[str, Any]:
         if sync_error is not None:
             record["status"], record["error"] = "failed", f"cannot sync {log_path}: {sync_error}"
     record["wall_time_s"] = time.perf_counter() - t0
-    record = _jsonable(record)
-    _write_text_atomic(run_dir / RUN_FILE, json.dumps(record, indent=2, allow_nan=False) + "\n")
+    record = jsonable(record)
+    write_record(run_dir, record)
     return record
 
 
@@ -207,35 +181,3 @@ def _require_attractoring(run: Any) -> None:
             f"{float(p.w_y[i]):.6g} is on or above its Hopf line 4/a + tau_x/tau_b = "
             f"{line:.6g} ({bad.size} of {margin.size} neurons)"
         )
-
-
-def _jsonable(value: Any) -> Any:
-    """Plain JSON: non-finite floats -> None, tuples -> lists, numpy scalars -> Python."""
-    if isinstance(value, Mapping):
-        return {str(k): _jsonable(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_jsonable(v) for v in value]
-    if isinstance(value, np.generic):
-        value = value.item()
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
-
-
-def _failed_record(task: Mapping[str, Any], err: BaseException) -> dict[str, Any]:
-    """Record of a run whose worker died; written to run.json by the parent."""
-    record = {
-        "run_id": task["run_id"],
-        "overrides": task["overrides"],
-        "status": "failed",
-        "error": f"worker failed: {type(err).__name__}: {one_line(err)}",
-        "wall_time_s": 0.0,
-        "simulation": None,
-        "metrics": {},
-        "config_sha256": task["config_sha256"],
-        "log": LOG_FILE,
-    }
-    run_dir = Path(task["run_dir"])
-    run_dir.mkdir(parents=True, exist_ok=True)
-    _write_text_atomic(run_dir / RUN_FILE, json.dumps(record, indent=2) + "\n")
-    return record

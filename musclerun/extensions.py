@@ -1,0 +1,75 @@
+"""The optional compiled extensions, and whether a build is that of its C source.
+
+``setup.py`` compiles each extension (``musclerun/_steploop.c``: the step loop's control
+periods; ``musclerun/_tfencode.c``: the /tf messages) with the SHA-256 of its C source,
+which the module exports as ``SOURCE_SHA256``. Where the source lies beside the package (a
+source checkout, an editable install), :func:`load` refuses a module whose hash is not the
+file's: it was built from another version of the source, and running it would test or
+use code that is no longer there. The caller then runs its Python code instead and says
+why (:func:`musclerun.steploop.compiled_status`, :func:`musclerun.scene.tf_encoder_status`).
+An installed wheel carries no C source; its build is trusted.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib
+import sys
+from pathlib import Path
+from types import ModuleType
+from typing import NamedTuple
+
+HASH_ATTRIBUTE = "SOURCE_SHA256"  # setup.py's MUSCLERUN_SOURCE_SHA256, exported by the module
+
+
+class Loaded(NamedTuple):
+    """An extension as :func:`load` found it: the module, or None and why not (``why``);
+    ``stale`` when it is built but from another version of its C source."""
+
+    module: ModuleType | None
+    why: str
+    stale: bool = False
+
+
+def source_sha256(source: Path) -> str:
+    """The SHA-256 of a file's bytes, in hex (what setup.py compiles into the extension)."""
+    return hashlib.sha256(source.read_bytes()).hexdigest()
+
+
+def rebuild_command(package: Path) -> str:
+    """How to rebuild the extensions of the source tree that holds ``package``."""
+    return f"cd {package.parent} && {sys.executable} setup.py build_ext --inplace (or make venv)"
+
+
+def mismatch(module: ModuleType, source: Path) -> str:
+    """'' when ``module`` was built from ``source`` as it is now (or ``source`` is absent:
+    an installed wheel), else one line naming the file and the command that rebuilds it."""
+    if not source.is_file():
+        return ""
+    built = getattr(module, HASH_ATTRIBUTE, "")
+    if built == source_sha256(source):
+        return ""
+    if built:
+        what = f"{source} changed since {module.__name__} was built"
+    else:
+        what = f"{module.__name__} was built without the hash of {source} (not by setup.py)"
+    return f"{what}; rebuild it: {rebuild_command(source.parent)}"
+
+
+def source_of(module: ModuleType) -> Path:
+    """The C source that lies beside a compiled module where it was built in place:
+    ``musclerun/_steploop.c`` for ``musclerun/_steploop.cpython-311-x86_64-linux-gnu.so``."""
+    return Path(module.__file__ or "").resolve().parent / f"{module.__name__.rsplit('.')[-1]}.c"
+
+
+def load(name: str) -> Loaded:
+    """The extension ``musclerun.<name>`` (e.g. ``_steploop``) where it is built from its
+    source as it is now; else no module and why not."""
+    try:
+        module = importlib.import_module(f"musclerun.{name}")
+    except ImportError:
+        return Loaded(None, f"the extension musclerun.{name} is not built (no C compiler?)")
+    why = mismatch(module, source_of(module))
+    if why:
+        return Loaded(None, why, stale=True)
+    return Loaded(module, "")
