@@ -9,7 +9,8 @@ and encoder, which give the same results. Each is compiled with the SHA-256 of i
 (``MUSCLERUN_SOURCE_SHA256``, exported as the module's ``SOURCE_SHA256``): where the
 source lies beside the package, musclerun refuses a build of another version of it
 (musclerun.extensions). After an edit to a C source, rebuild in place with
-``python setup.py build_ext --inplace`` (``make venv`` does it too).
+``python setup.py build_ext --inplace --force`` (``make venv`` does it too; ``--force``:
+the build is not skipped when the module file is as new as its edited source).
 
 The build also copies the repository's example models and experiments into the package, as
 musclerun/_bundled/models and musclerun/_bundled/experiments (read by musclerun.examples:

@@ -38,7 +38,8 @@ def source_sha256(source: Path) -> str:
 
 def rebuild_command(package: Path) -> str:
     """How to rebuild the extensions of the source tree that holds ``package``."""
-    return f"cd {package.parent} && {sys.executable} setup.py build_ext --inplace (or make venv)"
+    build = f"{sys.executable} setup.py build_ext --inplace --force"
+    return f"cd {package.parent} && {build} (or make venv)"
 
 
 def mismatch(module: ModuleType, source: Path) -> str:

@@ -38,6 +38,10 @@ def _package_copy(tmp_path: Path, edit: bool) -> Path:
     target = tmp_path / "tree" / "musclerun"
     shutil.copytree(PACKAGE, target, ignore=shutil.ignore_patterns("__pycache__"))
     shutil.copy(ROOT / "setup.py", target.parent)
+    for name in EXTENSIONS:  # the builds imported here (a copy of the tree may have none)
+        built = Path(_built(name).__file__ or "")
+        if not (target / built.name).exists():
+            shutil.copy(built, target / built.name)
     if edit:
         for name in EXTENSIONS:
             with (target / f"{name}.c").open("a") as f:
@@ -86,12 +90,13 @@ def test_a_build_older_than_its_source_is_refused(tmp_path: Path) -> None:
     assert proc.returncode == 0, proc.stderr
     where, loop, encoder = proc.stdout.splitlines()
     assert where == str(package / "steploop.py")
-    rebuild = f"rebuild it: cd {package.parent} && {sys.executable} setup.py build_ext --inplace"
+    build = f"{sys.executable} setup.py build_ext --inplace --force"
+    rebuild = f"rebuild it: cd {package.parent} && {build}"
     for name, why in (("_steploop", loop), ("_tfencode", encoder)):
         assert why.startswith(f"{package / name}.c changed since musclerun.{name} was built")
         assert rebuild in why
     # the command the message names rebuilds both, and the compiled code runs again
-    built = _run(package.parent, ["setup.py", "-q", "build_ext", "--inplace"])
+    built = _run(package.parent, ["setup.py", "-q", "build_ext", "--inplace", "--force"])
     assert built.returncode == 0, built.stderr
     proc = _run(package.parent, ["-c", STATUS])
     assert proc.stdout.splitlines() == [where, "", ""], proc.stderr
@@ -121,7 +126,7 @@ def test_an_older_build_runs_the_python_loop_and_fails_when_compiled_is_asked(
     assert re.fullmatch(
         r"error: MUSCLERUN_STEP_LOOP=compiled: the compiled step loop cannot run this: "
         rf"{re.escape(str(package / '_steploop.c'))} changed since musclerun\._steploop was "
-        r"built; rebuild it: .* setup\.py build_ext --inplace \(or make venv\)",
+        r"built; rebuild it: .* setup\.py build_ext --inplace --force \(or make venv\)",
         line,
     ), line
 

@@ -923,3 +923,16 @@ def test_coordination_thresholds() -> None:
     assert c.reasons == ["leg B does not step"]
     assert gait.coordination(legs, np.ones((3, 3)), [math.nan] * 3).reasons == ["no leg steps"]
     assert gait.coordination(legs, np.ones((3, 3)), [1.0, 1.0, 1.0]).coordinated
+
+
+def test_the_tetrapod_template_is_the_literature_one() -> None:
+    """Without mirror images, the tetrapod of the metrics' definition (L1 L2 L3 R1 R2 R3 at
+    0, 1/3, 2/3, 2/3, 0, 1/3 cycles: the pairs (L1, R2), (L2, R3), (L3, R1) swing together)
+    is labelled tetrapod, and its mirror image, the pairs (L2, R1), (L3, R2), (L1, R3), is
+    not: the template's direction matters once mirroring is off."""
+    literature = (0.0, 1 / 3, 2 / 3, 2 / 3, 0.0, 1 / 3)
+    no_mirror = gait.GaitSettings(mirror_templates=False)
+    m = synthetic_gait(literature, 2 / 3, leg_jitter_s=0.0, seed=2).metrics(settings=no_mirror)
+    assert m["gait_label"] == "tetrapod"
+    mirrored = synthetic_gait(gait.mirror_offsets(literature), 2 / 3, leg_jitter_s=0.0, seed=2)
+    assert mirrored.metrics(settings=no_mirror)["gait_label"] != "tetrapod"
