@@ -587,7 +587,7 @@ def test_the_remaining_legs_get_a_gait_analysis_of_their_own(metrics, logs) -> N
         body.fields["orientation"], muscles.fields["force"], muscles.fields["velocity"],
         m["mass_kg"], m["body_length_m"], start_s=h0, end_s=h1,
         contact_threshold_N=m["contact_threshold_N"], legs=five,
-        settings=__import__("musclerun.analysis.part", fromlist=["_"])._gait_settings(),
+        settings=__import__("musclerun.analysis.part", fromlist=["_"]).gait_settings(),
     ).metrics  # fmt: skip
     own = gait.round_floats(own, METRIC_DIGITS)  # as metrics.json writes them
     for key in ("relative_phase_deg", "duty_factor", "stride_frequency_hz", "plv"):

@@ -19,15 +19,15 @@ from musclerun.analysis.part import (
     FIGURE_FORMATS,
     AnalysisError,
     AnalysisResult,
+    FigureTarget,
     LogDescription,
     Part,
-    _aligned,
-    _experiment_name,
-    _f,
-    _Run,
-    _Target,
-    _window,
+    Run,
+    aligned_streams,
+    analysis_window,
     default_out_dir,
+    experiment_name,
+    fmt,
 )
 from musclerun.analysis.robustness import ROBUSTNESS
 from musclerun.analysis.walking import GAIT, TRIPOD
@@ -180,16 +180,16 @@ def analyze_log(
     log = read_log(path)
     kind = detect_kind(log)
     _require(log, kind)
-    t, streams = _aligned(log, _topics(kind, log))
-    start, end, window = _window(path, t, start_s, end_s)
-    run = _Run(log, KIND_PARTS[kind], streams, t, window, start, end)
+    t, streams = aligned_streams(log, _topics(kind, log))
+    start, end, window = analysis_window(path, t, start_s, end_s)
+    run = Run(log, KIND_PARTS[kind], streams, t, window, start, end)
     tw = t[window]
 
     metrics: dict[str, Any] = {
         "kind": kind,
         "log": str(path),
         "complete": bool(log.complete),
-        "experiment": _experiment_name(log),
+        "experiment": experiment_name(log),
         "run_status": log.metadata.get("musclerun.run", {}).get("status"),
         "duration_s": float(t[-1] - t[0]),
         "sample_rate_hz": float(1.0 / np.median(np.diff(t))),
@@ -213,7 +213,7 @@ def analyze_log(
 
 
 def _figures(
-    run: _Run, metrics: Mapping[str, Any], out: Path, formats: tuple[str, ...]
+    run: Run, metrics: Mapping[str, Any], out: Path, formats: tuple[str, ...]
 ) -> list[Path]:
     """The figures of the run's parts, in ``FIGURE_ORDER``, as ``out/fig_<name>.<format>``."""
     title = metrics.get("experiment") or Path(str(metrics["log"])).stem
@@ -223,7 +223,7 @@ def _figures(
     )
     written: list[Path] = []
     for fig in figures:
-        written += fig.draw(run, metrics, _Target(out / f"fig_{fig.name}", title, formats))
+        written += fig.draw(run, metrics, FigureTarget(out / f"fig_{fig.name}", title, formats))
     return written
 
 
@@ -237,8 +237,8 @@ def _header(m: Mapping[str, Any], kind: str) -> list[str]:
     state = "complete" if m.get("complete") else "UNFINISHED (recovered)"
     return [
         f"{kind} analysis of {m.get('experiment') or '-'}: {m.get('log')} ({state})",
-        f"window {_f(w[0], '.2f')} .. {_f(w[1], '.2f')} s of {_f(m.get('duration_s'), '.2f')} s"
-        f" at {_f(m.get('sample_rate_hz'), '.0f')} Hz",
+        f"window {fmt(w[0], '.2f')} .. {fmt(w[1], '.2f')} s of {fmt(m.get('duration_s'), '.2f')} s"
+        f" at {fmt(m.get('sample_rate_hz'), '.0f')} Hz",
     ]
 
 

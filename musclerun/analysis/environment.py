@@ -16,7 +16,7 @@ import numpy as np
 import numpy.typing as npt
 
 from musclerun import gait
-from musclerun.analysis.part import _Run
+from musclerun.analysis.part import Run
 from musclerun.errors import LogFormatError
 from musclerun.record import Log
 
@@ -125,7 +125,7 @@ class Torso:
         return k * self.stride_period_s
 
 
-def torso(run: _Run, world: Mapping[str, Any]) -> Torso:
+def torso(run: Run, world: Mapping[str, Any]) -> Torso:
     body = run.streams["/body"]
     t, pos, quat = run.time_s, body.fields["position"], body.fields["orientation"]
     up = torso_up_z(quat)

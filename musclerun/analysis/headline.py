@@ -43,7 +43,7 @@ from musclerun.analysis.environment import (
     json_record,
     torso,
 )
-from musclerun.analysis.part import _analyse_walk, _gait_settings, _Run
+from musclerun.analysis.part import Run, analyse_walk, gait_settings
 from musclerun.errors import LogFormatError
 
 EVENT_LEAD_STRIDES = 1.0  # the headline ends this many strides before an event starts
@@ -101,7 +101,7 @@ class LogEvent:
         }
 
 
-def log_events(run: _Run) -> list[LogEvent]:
+def log_events(run: Run) -> list[LogEvent]:
     """The events of a log in time order (see the module docstring)."""
     records = json_record(run.log, EVENTS_RECORD, [])
     if not isinstance(records, list):
@@ -247,7 +247,7 @@ def _free_stretches(
     return [(a, b) for a, b in out if b > a]
 
 
-def _strides_in(run: _Run, leg: str, start_s: float, end_s: float) -> int:
+def _strides_in(run: Run, leg: str, start_s: float, end_s: float) -> int:
     """Complete strides of ``leg`` with both touchdowns in [start_s, end_s]."""
     walk = run.walk
     td = walk.analysis.touchdown_idx[walk.legs.index(leg)]
@@ -257,7 +257,7 @@ def _strides_in(run: _Run, leg: str, start_s: float, end_s: float) -> int:
 
 
 def _lost_legs(
-    run: _Run, events: Sequence[LogEvent], start_s: float, end_s: float
+    run: Run, events: Sequence[LogEvent], start_s: float, end_s: float
 ) -> dict[str, LogEvent]:
     """The legs lost before ``end_s`` (see the module docstring), in the analysed order."""
     lost: dict[str, LogEvent] = {}
@@ -277,10 +277,10 @@ def _pass_on(caught: Sequence[warnings.WarningMessage], reliability: bool) -> No
             warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
 
 
-_HEADLINES: weakref.WeakKeyDictionary[_Run, Headline] = weakref.WeakKeyDictionary()
+_HEADLINES: weakref.WeakKeyDictionary[Run, Headline] = weakref.WeakKeyDictionary()
 
 
-def headline(run: _Run) -> Headline:
+def headline(run: Run) -> Headline:
     """The headline window of a run, its events, lost legs and gait analysis (made on first
     use, then kept with the run)."""
     if run not in _HEADLINES:
@@ -288,7 +288,7 @@ def headline(run: _Run) -> Headline:
     return _HEADLINES[run]
 
 
-def _headline(run: _Run) -> Headline:
+def _headline(run: Run) -> Headline:
     """The headline of a run, made (:func:`headline`)."""
     walk = run.walk
     t = walk.time_s
@@ -303,7 +303,7 @@ def _headline(run: _Run) -> Headline:
         spans = [(e.time_s, e.end_s) for e in events]
     inside = [e for e, (a, b) in zip(events, spans, strict=True) if a <= w1 and b >= w0]
     start, end, flagged = run.start_s, run.end_s, False
-    min_strides = _gait_settings().min_window_strides
+    min_strides = gait_settings().min_window_strides
     if not inside:
         reason = NO_EVENT
     elif not math.isfinite(period_s):
@@ -327,7 +327,7 @@ def _headline(run: _Run) -> Headline:
     legs = tuple(leg for leg in walk.legs if leg not in lost)
     whole = not lost and (start, end) == (run.start_s, run.end_s)
     _pass_on(walk.caught, reliability=whole)
-    analysis = walk.analysis if whole else _analyse_walk(run, start, end, legs)
+    analysis = walk.analysis if whole else analyse_walk(run, start, end, legs)
     warning = None
     if inside:
         names = ", ".join(e.text for e in inside)

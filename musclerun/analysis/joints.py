@@ -10,7 +10,15 @@ import numpy as np
 import numpy.typing as npt
 
 from musclerun.analysis.columns import columns
-from musclerun.analysis.part import Part, _f, _Figure, _oscillation_metrics, _Run, _Section, _Target
+from musclerun.analysis.part import (
+    FigureTarget,
+    Part,
+    PartFigure,
+    Run,
+    TableSection,
+    fmt,
+    oscillation_metrics,
+)
 
 FloatArray = npt.NDArray[np.float64]
 BoolArray = npt.NDArray[np.bool_]
@@ -24,14 +32,14 @@ JOINT_KEYS: tuple[str, ...] = (
 )
 
 
-def _joint_metrics(run: _Run) -> dict[str, Any]:
+def _joint_metrics(run: Run) -> dict[str, Any]:
     """Amplitude, frequency, amplitude ratio and sustained oscillation per joint."""
     joints, window = run.streams["/joints"], run.window
     q = joints.fields["position"]
     tw = run.time_s[window]
     amp, freq, ratio, sustained = {}, {}, {}, {}
     for j, name in enumerate(joints.names):
-        amp[name], freq[name], ratio[name], sustained[name] = _oscillation_metrics(q[window, j], tw)
+        amp[name], freq[name], ratio[name], sustained[name] = oscillation_metrics(q[window, j], tw)
     return {
         "joints": list(joints.names),
         "joint_amplitude_deg": amp,
@@ -41,13 +49,13 @@ def _joint_metrics(run: _Run) -> dict[str, Any]:
     }
 
 
-def _joint_angles(run: _Run) -> dict[str, FloatArray]:
+def _joint_angles(run: Run) -> dict[str, FloatArray]:
     """Joint angle [rad] by joint name."""
     joints = run.streams["/joints"]
     return {n: joints.fields["position"][:, j] for j, n in enumerate(joints.names)}
 
 
-def _joint_angle_figure(run: _Run, m: Mapping[str, Any], to: _Target) -> list[Path]:
+def _joint_angle_figure(run: Run, m: Mapping[str, Any], to: FigureTarget) -> list[Path]:
     from musclerun import plots
 
     return plots.joint_angles(
@@ -59,9 +67,9 @@ def _joint_lines(m: Mapping[str, Any]) -> list[str]:
     rows = [
         [
             f"  {j}",
-            _f(m["joint_amplitude_deg"].get(j), ".2f"),
-            _f(m["joint_frequency_hz"].get(j), ".3f"),
-            _f(m["joint_sustained"].get(j)),
+            fmt(m["joint_amplitude_deg"].get(j), ".2f"),
+            fmt(m["joint_frequency_hz"].get(j), ".3f"),
+            fmt(m["joint_sustained"].get(j)),
         ]
         for j in m.get("joints") or []
     ]
@@ -74,8 +82,8 @@ JOINTS = Part(
     applies=lambda d: "/legs" not in d.topics,
     keys=JOINT_KEYS,
     metrics=_joint_metrics,
-    figures=(_Figure("joint_angle", _joint_angle_figure),),
-    table=(_Section("joints", _joint_lines),),
+    figures=(PartFigure("joint_angle", _joint_angle_figure),),
+    table=(TableSection("joints", _joint_lines),),
     angles=_joint_angles,
 )
 

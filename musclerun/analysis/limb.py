@@ -13,7 +13,15 @@ import numpy.typing as npt
 
 from musclerun import gait
 from musclerun.analysis.columns import columns
-from musclerun.analysis.part import Part, _f, _Figure, _oscillation_metrics, _Run, _Section, _Target
+from musclerun.analysis.part import (
+    FigureTarget,
+    Part,
+    PartFigure,
+    Run,
+    TableSection,
+    fmt,
+    oscillation_metrics,
+)
 
 FloatArray = npt.NDArray[np.float64]
 BoolArray = npt.NDArray[np.bool_]
@@ -43,7 +51,7 @@ def loop_direction(lift_swing_lag_deg: float) -> str | None:
     return LOOP_FORWARD if 0.0 < lift_swing_lag_deg < 180.0 else LOOP_BACKWARD
 
 
-def _limb_metrics(run: _Run) -> dict[str, Any]:
+def _limb_metrics(run: Run) -> dict[str, Any]:
     """Lift and swing oscillations per leg, their lag and PLV, the foot-loop direction."""
     legs, window = run.streams["/legs"], run.window
     tw = run.time_s[window]
@@ -57,7 +65,7 @@ def _limb_metrics(run: _Run) -> dict[str, Any]:
         lift = legs.fields["lift"][window, j]
         swing = legs.fields["protraction"][window, j]
         for sig, x in (("lift", lift), ("swing", swing)):
-            a, f, _, s = _oscillation_metrics(x, tw)
+            a, f, _, s = oscillation_metrics(x, tw)
             per[f"{sig}_amplitude_deg"][leg] = a
             per[f"{sig}_frequency_hz"][leg] = f
             per[f"{sig}_sustained"][leg] = s
@@ -70,7 +78,7 @@ def _limb_metrics(run: _Run) -> dict[str, Any]:
     return out
 
 
-def _limb_angles(run: _Run) -> dict[str, FloatArray]:
+def _limb_angles(run: Run) -> dict[str, FloatArray]:
     """Lift and swing angle [rad] of each leg, labelled ``<leg> lift``, ``<leg> swing``."""
     legs = run.streams["/legs"]
     angles: dict[str, FloatArray] = {}
@@ -80,7 +88,7 @@ def _limb_angles(run: _Run) -> dict[str, FloatArray]:
     return angles
 
 
-def _foot_loop_figure(run: _Run, m: Mapping[str, Any], to: _Target) -> list[Path]:
+def _foot_loop_figure(run: Run, m: Mapping[str, Any], to: FigureTarget) -> list[Path]:
     from musclerun import plots
 
     legs = run.streams["/legs"]
@@ -100,12 +108,12 @@ def _limb_lines(m: Mapping[str, Any]) -> list[str]:
     rows = [
         [
             f"  {leg}",
-            _f(m["lift_amplitude_deg"].get(leg), ".2f"),
-            _f(m["swing_amplitude_deg"].get(leg), ".2f"),
-            _f(m["lift_frequency_hz"].get(leg), ".3f"),
-            _f(m["swing_frequency_hz"].get(leg), ".3f"),
-            _f(m["lift_swing_lag_deg"].get(leg), ".1f"),
-            _f(m["lift_swing_plv"].get(leg), ".2f"),
+            fmt(m["lift_amplitude_deg"].get(leg), ".2f"),
+            fmt(m["swing_amplitude_deg"].get(leg), ".2f"),
+            fmt(m["lift_frequency_hz"].get(leg), ".3f"),
+            fmt(m["swing_frequency_hz"].get(leg), ".3f"),
+            fmt(m["lift_swing_lag_deg"].get(leg), ".1f"),
+            fmt(m["lift_swing_plv"].get(leg), ".2f"),
             str(m["loop_direction"].get(leg)),
         ]
         for leg in m.get("legs") or []
@@ -123,8 +131,8 @@ LIMB = Part(
     applies=lambda d: "/legs" in d.topics and "/body" not in d.topics,
     keys=LIMB_KEYS,
     metrics=_limb_metrics,
-    figures=(_Figure("foot_loop", _foot_loop_figure),),
-    table=(_Section("limb", _limb_lines),),
+    figures=(PartFigure("foot_loop", _foot_loop_figure),),
+    table=(TableSection("limb", _limb_lines),),
     angles=_limb_angles,
 )
 

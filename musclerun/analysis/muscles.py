@@ -12,7 +12,7 @@ import numpy.typing as npt
 
 from musclerun import gait
 from musclerun.analysis.columns import columns
-from musclerun.analysis.part import Part, _f, _Figure, _Run, _Section, _Target
+from musclerun.analysis.part import FigureTarget, Part, PartFigure, Run, TableSection, fmt
 
 FloatArray = npt.NDArray[np.float64]
 BoolArray = npt.NDArray[np.bool_]
@@ -60,7 +60,7 @@ def antagonist_pairs(names: Sequence[str]) -> list[tuple[str, str]]:
     return pairs
 
 
-def _muscle_metrics(run: _Run) -> dict[str, Any]:
+def _muscle_metrics(run: Run) -> dict[str, Any]:
     """Antagonist anti-phase (neuron activities y) and the pull-only force check."""
     neurons, muscles, window = run.streams["/neurons"], run.streams["/muscles"], run.window
     names = list(neurons.names)
@@ -89,7 +89,7 @@ def _muscle_metrics(run: _Run) -> dict[str, Any]:
     }
 
 
-def _neuron_portrait_figure(run: _Run, m: Mapping[str, Any], to: _Target) -> list[Path]:
+def _neuron_portrait_figure(run: Run, m: Mapping[str, Any], to: FigureTarget) -> list[Path]:
     from musclerun import plots
 
     neurons = run.streams["/neurons"]
@@ -104,7 +104,7 @@ def _neuron_portrait_figure(run: _Run, m: Mapping[str, Any], to: _Target) -> lis
     )
 
 
-def _activities_figure(run: _Run, m: Mapping[str, Any], to: _Target) -> list[Path]:
+def _activities_figure(run: Run, m: Mapping[str, Any], to: FigureTarget) -> list[Path]:
     """Neuron activities and muscle forces, with the angles of the run's other parts."""
     from musclerun import plots
 
@@ -130,9 +130,9 @@ def _antagonist_lines(m: Mapping[str, Any]) -> list[str]:
     rows = [
         [
             f"  {key}",
-            _f(lag, ".1f"),
-            _f(m["antagonist_plv"].get(key), ".2f"),
-            _f(m["antagonist_anti_phase_error_deg"].get(key), ".1f"),
+            fmt(lag, ".1f"),
+            fmt(m["antagonist_plv"].get(key), ".2f"),
+            fmt(m["antagonist_anti_phase_error_deg"].get(key), ".1f"),
         ]
         for key, lag in lags.items()
     ]
@@ -141,8 +141,8 @@ def _antagonist_lines(m: Mapping[str, Any]) -> list[str]:
     if not lags:
         lines.append("  (no antagonist pairs found in the muscle names)")
     lines.append(
-        f"muscle force: max {_f(m.get('muscle_force_max_N'), '.3g')} N (pull-only: <= 0), "
-        f"strongest pull {_f(m.get('muscle_force_min_N'), '.3g')} N"
+        f"muscle force: max {fmt(m.get('muscle_force_max_N'), '.3g')} N (pull-only: <= 0), "
+        f"strongest pull {fmt(m.get('muscle_force_min_N'), '.3g')} N"
     )
     return lines
 
@@ -154,10 +154,10 @@ MUSCLES = Part(
     keys=MUSCLE_KEYS,
     metrics=_muscle_metrics,
     figures=(
-        _Figure("neuron_portrait", _neuron_portrait_figure),
-        _Figure("activities", _activities_figure),
+        PartFigure("neuron_portrait", _neuron_portrait_figure),
+        PartFigure("activities", _activities_figure),
     ),
-    table=(_Section("antagonists", _antagonist_lines),),
+    table=(TableSection("antagonists", _antagonist_lines),),
 )
 
 

@@ -1,4 +1,4 @@
-"""The analysis's framework: a part (:class:`Part`), the run it reads (:class:`_Run`: the
+"""The analysis's framework: a part (:class:`Part`), the run it reads (:class:`Run`: the
 log's aligned streams and window, and the gait analysis that the gait, tripod and
 robustness parts share), and the helpers and keys common to the parts."""
 
@@ -84,7 +84,7 @@ def leg_order(names: Sequence[str]) -> tuple[str, ...]:
     return tuple(names)
 
 
-def _aligned(log: Log, topics: Sequence[str]) -> tuple[FloatArray, dict[str, Stream]]:
+def aligned_streams(log: Log, topics: Sequence[str]) -> tuple[FloatArray, dict[str, Stream]]:
     """The streams of ``topics`` restricted to their common sample times.
 
     The simulator logs every topic at every sample; an unfinished log can end with a sample
@@ -120,7 +120,7 @@ def _aligned(log: Log, topics: Sequence[str]) -> tuple[FloatArray, dict[str, Str
     return common, out
 
 
-def _window(
+def analysis_window(
     path: Path, t: FloatArray, start_s: float | None, end_s: float | None
 ) -> tuple[float, float, npt.NDArray[np.bool_]]:
     """(start, end, mask) of the analysed window; default the last two thirds of the run."""
@@ -153,7 +153,7 @@ def _metadata_float(log: Log, record: str, key: str) -> float:
     return value
 
 
-def _experiment_name(log: Log) -> str | None:
+def experiment_name(log: Log) -> str | None:
     text = log.metadata.get("musclerun.experiment", {}).get("json")
     if text is None:
         return None
@@ -203,7 +203,7 @@ class LogDescription:
 
 
 @dataclass(eq=False)  # one run, one object: it keys the headline cache
-class _Run:
+class Run:
     """One log under analysis: its streams cut to their common sample times and the window.
 
     Attributes:
@@ -231,7 +231,7 @@ class _Run:
 
 
 @dataclass(frozen=True)
-class _Target:
+class FigureTarget:
     """Where and how one figure is drawn: ``path`` without suffix, one file per format."""
 
     path: Path
@@ -240,22 +240,22 @@ class _Target:
 
 
 @dataclass(frozen=True)
-class _Figure:
+class PartFigure:
     """One figure of a part, drawn to ``fig_<name>.<format>``."""
 
     name: str
-    draw: Callable[[_Run, Mapping[str, Any], _Target], list[Path]]
+    draw: Callable[[Run, Mapping[str, Any], FigureTarget], list[Path]]
 
 
 @dataclass(frozen=True)
-class _Section:
+class TableSection:
     """One section of the summary table: its lines from the metrics."""
 
     name: str
     lines: Callable[[Mapping[str, Any]], list[str]]
 
 
-def _no_angles(run: _Run) -> dict[str, FloatArray]:
+def _no_angles(run: Run) -> dict[str, FloatArray]:
     """No angle traces (the default of :attr:`Part.angles`)."""
     return {}
 
@@ -281,12 +281,12 @@ class Part:
     required: tuple[str, ...]
     applies: Callable[[LogDescription], bool]
     keys: tuple[str, ...]
-    metrics: Callable[[_Run], dict[str, Any]]
+    metrics: Callable[[Run], dict[str, Any]]
     optional: tuple[str, ...] = ()
     builds_on: tuple[str, ...] = ()
-    figures: tuple[_Figure, ...] = ()
-    table: tuple[_Section, ...] = ()
-    angles: Callable[[_Run], dict[str, FloatArray]] = _no_angles
+    figures: tuple[PartFigure, ...] = ()
+    table: tuple[TableSection, ...] = ()
+    angles: Callable[[Run], dict[str, FloatArray]] = _no_angles
 
 
 # --------------------------------------------------------------------------------------------
@@ -294,7 +294,7 @@ class Part:
 # --------------------------------------------------------------------------------------------
 
 
-def _f(value: Any, spec: str = ".3f") -> str:
+def fmt(value: Any, spec: str = ".3f") -> str:
     """A number formatted with ``spec``; '-' for None/NaN; booleans as yes/no."""
     if value is None:
         return "-"
@@ -305,7 +305,7 @@ def _f(value: Any, spec: str = ".3f") -> str:
     return str(value)
 
 
-def _oscillation_metrics(signal_rad: FloatArray, t: FloatArray) -> tuple[float, float, float, bool]:
+def oscillation_metrics(signal_rad: FloatArray, t: FloatArray) -> tuple[float, float, float, bool]:
     """(amplitude [deg], frequency [Hz], amplitude ratio, sustained) of an angle signal."""
     osc = gait.oscillation(signal_rad, t, min_amplitude=math.radians(MIN_SUSTAINED_AMPLITUDE_DEG))
     return math.degrees(osc.amplitude), osc.frequency_hz, osc.amplitude_ratio, osc.sustained
@@ -334,7 +334,7 @@ class _Walk:
     caught: list[warnings.WarningMessage] = field(default_factory=list)
 
 
-def _gait_settings() -> gait.GaitSettings:
+def gait_settings() -> gait.GaitSettings:
     """The settings of every gait analysis of a log (the window's, and the robustness
     part's before and after damage)."""
     return gait.GaitSettings(
@@ -342,7 +342,7 @@ def _gait_settings() -> gait.GaitSettings:
     )
 
 
-def _walk(run: _Run) -> _Walk:
+def _walk(run: Run) -> _Walk:
     """:func:`musclerun.gait.analyse_gait` of the run, legs in :func:`leg_order`."""
     log, streams, t = run.log, run.streams, run.time_s
     legs, contacts = streams["/legs"], streams["/contacts"]
@@ -364,7 +364,7 @@ def _walk(run: _Run) -> _Walk:
 
 
 def _analyse_window(
-    run: _Run,
+    run: Run,
     t: FloatArray,
     prot: FloatArray,
     lift: FloatArray,
@@ -395,15 +395,15 @@ def _analyse_window(
             start_s=run.start_s if start_s is None else start_s,
             end_s=run.end_s if end_s is None else end_s,
             contact_threshold_N=contact_threshold_N,
-            settings=_gait_settings(),
+            settings=gait_settings(),
             legs=order,
         )
     except ValueError as e:
         raise AnalysisError(f"{run.log.path}: {e}") from None
 
 
-def _analyse_walk(
-    run: _Run, start_s: float, end_s: float, legs: Sequence[str] | None = None
+def analyse_walk(
+    run: Run, start_s: float, end_s: float, legs: Sequence[str] | None = None
 ) -> gait.GaitAnalysis:
     """The gait analysis of the run's legs ``legs`` (default all of them) over
     [start_s, end_s], with the contact threshold of the window's analysis (the same stance)."""

@@ -24,13 +24,13 @@ from musclerun.analysis.environment import (
 )
 from musclerun.analysis.part import (
     AnalysisError,
+    FigureTarget,
     Part,
-    _analyse_walk,
-    _f,
-    _Figure,
-    _Run,
-    _Section,
-    _Target,
+    PartFigure,
+    Run,
+    TableSection,
+    analyse_walk,
+    fmt,
 )
 from musclerun.analysis.walking import GAIT, TRIPOD, event_marks, order_series
 from musclerun.errors import LogFormatError
@@ -312,7 +312,7 @@ SEGMENT_KEYS: tuple[str, ...] = (
 )
 
 
-def _segment(run: _Run, start_s: float, end_s: float) -> dict[str, Any] | None:
+def _segment(run: Run, start_s: float, end_s: float) -> dict[str, Any] | None:
     """Gait and motion over [start_s, end_s] (:func:`musclerun.gait.analyse_gait` there);
     None when the span is shorter than ``MIN_SEGMENT_STRIDES`` strides."""
     walk = run.walk
@@ -322,7 +322,7 @@ def _segment(run: _Run, start_s: float, end_s: float) -> dict[str, Any] | None:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", gait.GaitReliabilityWarning)
         try:
-            ga = _analyse_walk(run, start_s, end_s)
+            ga = analyse_walk(run, start_s, end_s)
         except AnalysisError:
             return None
     m = ga.metrics
@@ -354,7 +354,7 @@ def _difference(after: Mapping[str, Any] | None, before: Mapping[str, Any] | Non
 
 
 def _damage(
-    run: _Run,
+    run: Run,
     tor: Torso,
     event: Mapping[str, Any],
     bounds: Sequence[tuple[float, float]],
@@ -460,7 +460,7 @@ def _obstacle(
     return out
 
 
-def _obstacles(run: _Run, tor: Torso, world: Mapping[str, Any]) -> list[dict[str, Any]]:
+def _obstacles(run: Run, tor: Torso, world: Mapping[str, Any]) -> list[dict[str, Any]]:
     """Each obstacle of ``/obstacles``, with its world record where the log has one."""
     stream = run.streams.get("/obstacles")
     if stream is None:
@@ -481,7 +481,7 @@ def _obstacles(run: _Run, tor: Torso, world: Mapping[str, Any]) -> list[dict[str
     ]
 
 
-def _robustness_metrics(run: _Run) -> dict[str, Any]:
+def _robustness_metrics(run: Run) -> dict[str, Any]:
     """Survival over the whole run; each push, damage and obstacle of the log."""
     record = json_record(run.log, ENVIRONMENT_RECORD, {})
     world = (record.get("world") or {}) if isinstance(record, Mapping) else {}
@@ -520,55 +520,54 @@ def _survival_line(m: Mapping[str, Any]) -> str:
     state = (
         "survived"
         if m.get("survived")
-        else f"FAILED ({m.get('failure_kind')}) at {_f(m.get('failure_time_s'), '.2f')} s"
+        else f"FAILED ({m.get('failure_kind')}) at {fmt(m.get('failure_time_s'), '.2f')} s"
     )
     return (
-        f"robustness: {state}; {_f(m.get('distance_before_failure_m'), '.3f')} m at "
-        f"{_f(m.get('speed_before_failure_m_per_s'), '.4f')} m/s from the start; lowest torso "
-        f"{_f(low, '.3f')} m = {_f(ratio, '.2f')} of {_f(nominal, '.3f')} m, min up-z "
-        f"{_f(m.get('min_up_z'), '.2f')}"
+        f"robustness: {state}; {fmt(m.get('distance_before_failure_m'), '.3f')} m at "
+        f"{fmt(m.get('speed_before_failure_m_per_s'), '.4f')} m/s from the start; lowest torso "
+        f"{fmt(low, '.3f')} m = {fmt(ratio, '.2f')} of {fmt(nominal, '.3f')} m, min up-z "
+        f"{fmt(m.get('min_up_z'), '.2f')}"
     )
 
 
 def _push_line(p: Mapping[str, Any]) -> str:
     impulse = p.get("impulse_N_s") or []
-    head = (
-        f"  push at {_f(p.get('time_s'), '.2f')} s, [{', '.join(_f(v, 'g') for v in impulse)}] N s"
-    )
+    vector = ", ".join(fmt(v, "g") for v in impulse)
+    head = f"  push at {fmt(p.get('time_s'), '.2f')} s, [{vector}] N s"
     if not p.get("applied"):
         return head + ": not applied (the run ended first)"
     if p.get("reference_s") is None:
         return head + ": no reference before it (too close to the window start or an event)"
     recovery = (
-        f"recovered after {_f(p.get('recovery_time_s'), '.2f')} s"
+        f"recovered after {fmt(p.get('recovery_time_s'), '.2f')} s"
         if p.get("recovered")
         else "not recovered"
     )
     return (
-        f"{head}: lateral {_f(p.get('peak_lateral_deviation_m'), '+.3f')} m, heading "
-        f"{_f(p.get('peak_heading_change_deg'), '+.1f')} deg, tilt "
-        f"{_f(p.get('peak_tilt_deg'), '.1f')} deg, coordination "
-        f"{_f(p.get('coordination_before'), '.2f')} -> min "
-        f"{_f(p.get('min_coordination'), '.2f')}; {recovery}"
+        f"{head}: lateral {fmt(p.get('peak_lateral_deviation_m'), '+.3f')} m, heading "
+        f"{fmt(p.get('peak_heading_change_deg'), '+.1f')} deg, tilt "
+        f"{fmt(p.get('peak_tilt_deg'), '.1f')} deg, coordination "
+        f"{fmt(p.get('coordination_before'), '.2f')} -> min "
+        f"{fmt(p.get('min_coordination'), '.2f')}; {recovery}"
     )
 
 
 def _damage_line(d: Mapping[str, Any]) -> str:
-    head = f"  {d.get('kind')} {d.get('leg')} at {_f(d.get('time_s'), '.2f')} s"
+    head = f"  {d.get('kind')} {d.get('leg')} at {fmt(d.get('time_s'), '.2f')} s"
     if not d.get("applied"):
         return head + ": not applied (the run ended first)"
     b, a = d.get("before") or {}, d.get("after") or {}
     return (
-        f"{head}: speed {_f(b.get('forward_speed_m_per_s'), '.4f')} -> "
-        f"{_f(a.get('forward_speed_m_per_s'), '.4f')} m/s, heading drift "
-        f"{_f(b.get('heading_drift_deg_per_s'), '+.2f')} -> "
-        f"{_f(a.get('heading_drift_deg_per_s'), '+.2f')} deg/s, gait {b.get('gait_label', '-')} "
+        f"{head}: speed {fmt(b.get('forward_speed_m_per_s'), '.4f')} -> "
+        f"{fmt(a.get('forward_speed_m_per_s'), '.4f')} m/s, heading drift "
+        f"{fmt(b.get('heading_drift_deg_per_s'), '+.2f')} -> "
+        f"{fmt(a.get('heading_drift_deg_per_s'), '+.2f')} deg/s, gait {b.get('gait_label', '-')} "
         f"-> {a.get('gait_label', '-')}"
     )
 
 
 def _obstacle_line(o: Mapping[str, Any]) -> str:
-    head = f"  {o.get('kind')} {o.get('name')} at x {_f(o.get('near_face_x_m'), '.2f')} m"
+    head = f"  {o.get('kind')} {o.get('name')} at x {fmt(o.get('near_face_x_m'), '.2f')} m"
     if o.get("first_contact_s") is None:
         return head + ": never touched"
     outcome = (
@@ -581,12 +580,14 @@ def _obstacle_line(o: Mapping[str, Any]) -> str:
         else "-"
     )
     moved = o.get("displacement_m") or []
-    box = f", moved [{', '.join(_f(v, '+.3f') for v in moved)}] m" if o.get("kind") == "box" else ""
+    box = (
+        f", moved [{', '.join(fmt(v, '+.3f') for v in moved)}] m" if o.get("kind") == "box" else ""
+    )
     return (
-        f"{head}: first contact {_f(o.get('first_contact_s'), '.2f')} s, then {outcome} "
-        f"({_f(o.get('approach_speed_m_per_s'), '.3f')} -> "
-        f"{_f(o.get('speed_after_m_per_s'), '.3f')} m/s), heading "
-        f"{_f(o.get('heading_change_deg'), '+.1f')} deg{box}"
+        f"{head}: first contact {fmt(o.get('first_contact_s'), '.2f')} s, then {outcome} "
+        f"({fmt(o.get('approach_speed_m_per_s'), '.3f')} -> "
+        f"{fmt(o.get('speed_after_m_per_s'), '.3f')} m/s), heading "
+        f"{fmt(o.get('heading_change_deg'), '+.1f')} deg{box}"
     )
 
 
@@ -599,7 +600,7 @@ def _robustness_lines(m: Mapping[str, Any]) -> list[str]:
     return lines
 
 
-def _time_series_figure(run: _Run, m: Mapping[str, Any], to: _Target) -> list[Path]:
+def _time_series_figure(run: Run, m: Mapping[str, Any], to: FigureTarget) -> list[Path]:
     """Speed, heading, tilt and the gait order over the whole run, causal (each a mean over
     the stride that ends at its time: :mod:`musclerun.analysis.series`), events marked."""
     from musclerun import plots
@@ -655,8 +656,8 @@ ROBUSTNESS = Part(
     keys=ROBUSTNESS_KEYS,
     metrics=_robustness_metrics,
     builds_on=("gait",),
-    figures=(_Figure("time_series", _time_series_figure),),
-    table=(_Section("robustness", _robustness_lines),),
+    figures=(PartFigure("time_series", _time_series_figure),),
+    table=(TableSection("robustness", _robustness_lines),),
 )
 
 

@@ -14,7 +14,7 @@ from musclerun import gait
 from musclerun.analysis import series
 from musclerun.analysis.columns import columns
 from musclerun.analysis.headline import DAMAGE_KINDS, headline
-from musclerun.analysis.part import Part, _f, _Figure, _Run, _Section, _Target
+from musclerun.analysis.part import FigureTarget, Part, PartFigure, Run, TableSection, fmt
 
 if TYPE_CHECKING:
     from musclerun import plots
@@ -74,7 +74,7 @@ GAIT_KEYS: tuple[str, ...] = (
 BODY_KEYS: tuple[str, ...] = ("mass_kg", "body_length_m")
 
 
-def _gait_metrics(run: _Run) -> dict[str, Any]:
+def _gait_metrics(run: Run) -> dict[str, Any]:
     """The headline window's keys, then the metrics of :func:`musclerun.gait.analyse_gait`
     over it in its order (with the tripod part's for the six legs L1..R3; null for a lost
     leg), window_s aside, then the body's mass and length."""
@@ -85,14 +85,14 @@ def _gait_metrics(run: _Run) -> dict[str, Any]:
     return metrics
 
 
-def event_marks(run: _Run) -> list[plots.EventMark]:
+def event_marks(run: Run) -> list[plots.EventMark]:
     """The marks of the run's events for the figures over time."""
     from musclerun import plots
 
     return [plots.EventMark(e.time_s, e.end_s, e.label) for e in headline(run).all_events]
 
 
-def order_series(run: _Run) -> tuple[FloatArray, str]:
+def order_series(run: Run) -> tuple[FloatArray, str]:
     """The gait order parameter over the whole run, causal, and its name.
 
     The instantaneous order of the legs' :func:`~musclerun.analysis.series.causal_phase`
@@ -139,7 +139,7 @@ def order_series(run: _Run) -> tuple[FloatArray, str]:
     return order, name
 
 
-def _leg_angles_figure(run: _Run, m: Mapping[str, Any], to: _Target) -> list[Path]:
+def _leg_angles_figure(run: Run, m: Mapping[str, Any], to: FigureTarget) -> list[Path]:
     from musclerun import plots
 
     walk = run.walk
@@ -155,7 +155,7 @@ def _leg_angles_figure(run: _Run, m: Mapping[str, Any], to: _Target) -> list[Pat
     )
 
 
-def _footfall_figure(run: _Run, m: Mapping[str, Any], to: _Target) -> list[Path]:
+def _footfall_figure(run: Run, m: Mapping[str, Any], to: FigureTarget) -> list[Path]:
     from musclerun import plots
 
     return plots.footfall(
@@ -163,14 +163,14 @@ def _footfall_figure(run: _Run, m: Mapping[str, Any], to: _Target) -> list[Path]
     )
 
 
-def _relative_phase_figure(run: _Run, m: Mapping[str, Any], to: _Target) -> list[Path]:
+def _relative_phase_figure(run: Run, m: Mapping[str, Any], to: FigureTarget) -> list[Path]:
     """The phases of the headline analysis: over the headline window, the legs not lost."""
     from musclerun import plots
 
     return plots.relative_phase(headline(run).analysis, to.path, title=to.title, formats=to.formats)
 
 
-def _limit_cycles_figure(run: _Run, m: Mapping[str, Any], to: _Target) -> list[Path]:
+def _limit_cycles_figure(run: Run, m: Mapping[str, Any], to: FigureTarget) -> list[Path]:
     """The loops of the legs not lost, over the headline window."""
     from musclerun import plots
 
@@ -190,11 +190,11 @@ def _limit_cycles_figure(run: _Run, m: Mapping[str, Any], to: _Target) -> list[P
 def _gait_line(m: Mapping[str, Any]) -> str:
     label = m.get("gait_label")
     reason = m.get("gait_label_reason")
-    detail = reason or f"template distance {_f(m.get('template_distance_rad'), '.2f')} rad"
+    detail = reason or f"template distance {fmt(m.get('template_distance_rad'), '.2f')} rad"
     unreliable = " [UNRELIABLE]" if m.get("stride_metrics_reliable") is False else ""
     return (
         f"gait: {label}{unreliable} ({detail}), forward distance "
-        f"{_f(m.get('forward_distance_m'), '.3f')} m"
+        f"{fmt(m.get('forward_distance_m'), '.3f')} m"
     )
 
 
@@ -202,7 +202,7 @@ def _event_text(e: Mapping[str, Any]) -> str:
     """An entry of ``window_events`` as ``amputate R2 at 12.00 s``."""
     who = e.get("leg") or e.get("obstacle")
     what = f"{e.get('kind')} {who}" if who else str(e.get("kind"))
-    return f"{what} at {_f(e.get('time_s'), '.2f')} s"
+    return f"{what} at {fmt(e.get('time_s'), '.2f')} s"
 
 
 def _headline_lines(m: Mapping[str, Any]) -> list[str]:
@@ -213,8 +213,8 @@ def _headline_lines(m: Mapping[str, Any]) -> list[str]:
         names = ", ".join(_event_text(e) for e in events)
         h = m.get("headline_window_s") or [None, None]
         lines.append(
-            f"events in the window: {names}; headline metrics over {_f(h[0], '.2f')} .. "
-            f"{_f(h[1], '.2f')} s ({m.get('headline_window_reason')})"
+            f"events in the window: {names}; headline metrics over {fmt(h[0], '.2f')} .. "
+            f"{fmt(h[1], '.2f')} s ({m.get('headline_window_reason')})"
         )
     if m.get("lost_legs_reason"):
         lines.append(f"lost: {m.get('lost_legs_reason')}")
@@ -235,10 +235,10 @@ def _stride_lines(m: Mapping[str, Any]) -> list[str]:
     rows = [
         [
             leg,
-            _f(m["stride_frequency_hz"].get(leg), ".3f"),
-            _f(m["duty_factor"].get(leg), ".2f"),
-            _f(m["relative_phase_deg"].get(leg), ".1f"),
-            _f(m["plv"].get(leg), ".2f"),
+            fmt(m["stride_frequency_hz"].get(leg), ".3f"),
+            fmt(m["duty_factor"].get(leg), ".2f"),
+            fmt(m["relative_phase_deg"].get(leg), ".1f"),
+            fmt(m["plv"].get(leg), ".2f"),
         ]
         for leg in legs
     ]
@@ -247,23 +247,23 @@ def _stride_lines(m: Mapping[str, Any]) -> list[str]:
     header = ["leg", "stride[Hz]", "duty", f"phase vs {ref}[deg]", "PLV"]
     lines = columns(header, rows)
     lines += [
-        f"speed {_f(m.get('forward_speed_m_per_s'), '.4f')} m/s = "
-        f"{_f(m.get('forward_speed_body_lengths_per_s'), '.3f')} BL/s",
-        f"heading drift {_f(m.get('heading_drift_deg_per_s'), '+.2f')} deg/s, "
-        f"lateral drift {_f(m.get('lateral_drift_m'), '+.4f')} m",
-        f"muscle work {_f(m.get('muscle_work_J'), '.2f')} J, "
-        f"cost of transport {_f(m.get('cost_of_transport'), '.2f')}"
+        f"speed {fmt(m.get('forward_speed_m_per_s'), '.4f')} m/s = "
+        f"{fmt(m.get('forward_speed_body_lengths_per_s'), '.3f')} BL/s",
+        f"heading drift {fmt(m.get('heading_drift_deg_per_s'), '+.2f')} deg/s, "
+        f"lateral drift {fmt(m.get('lateral_drift_m'), '+.4f')} m",
+        f"muscle work {fmt(m.get('muscle_work_J'), '.2f')} J, "
+        f"cost of transport {fmt(m.get('cost_of_transport'), '.2f')}"
         + (
-            f" (travel below {_f(m.get('min_travel_m'), '.3f')} m)"
+            f" (travel below {fmt(m.get('min_travel_m'), '.3f')} m)"
             if m.get("cost_of_transport") is None
             else ""
         ),
         f"stance from {m.get('stance_source')}, threshold "
-        f"{_f(m.get('contact_threshold_N'), '.3f')} N, a contact gap is a swing when the leg "
-        f"swings {_f(m.get('swing_advance_fraction'), '.2f')} or lifts "
-        f"{_f(m.get('swing_lift_fraction'), '.2f')} of its range; stride period "
-        f"{_f(m.get('stride_period_s'), '.3f')} s, window {_f(m.get('window_strides'), '.1f')} "
-        f"strides, {_f(m.get('samples_per_stride'), '.0f')} samples per stride",
+        f"{fmt(m.get('contact_threshold_N'), '.3f')} N, a contact gap is a swing when the leg "
+        f"swings {fmt(m.get('swing_advance_fraction'), '.2f')} or lifts "
+        f"{fmt(m.get('swing_lift_fraction'), '.2f')} of its range; stride period "
+        f"{fmt(m.get('stride_period_s'), '.3f')} s, window {fmt(m.get('window_strides'), '.1f')} "
+        f"strides, {fmt(m.get('samples_per_stride'), '.0f')} samples per stride",
     ]
     return lines
 
@@ -276,12 +276,12 @@ GAIT = Part(
     keys=HEADLINE_KEYS + GAIT_KEYS + BODY_KEYS,
     metrics=_gait_metrics,
     figures=(
-        _Figure("leg_angles", _leg_angles_figure),
-        _Figure("footfall", _footfall_figure),
-        _Figure("relative_phase", _relative_phase_figure),
-        _Figure("limit_cycles", _limit_cycles_figure),
+        PartFigure("leg_angles", _leg_angles_figure),
+        PartFigure("footfall", _footfall_figure),
+        PartFigure("relative_phase", _relative_phase_figure),
+        PartFigure("limit_cycles", _limit_cycles_figure),
     ),
-    table=(_Section("gait", _gait_headline), _Section("strides", _stride_lines)),
+    table=(TableSection("gait", _gait_headline), TableSection("strides", _stride_lines)),
 )
 
 
@@ -290,14 +290,14 @@ GAIT = Part(
 # --------------------------------------------------------------------------------------------
 
 
-def _tripod_metrics(run: _Run) -> dict[str, Any]:
+def _tripod_metrics(run: Run) -> dict[str, Any]:
     """The tripod metrics of the headline analysis (``gait.TRIPOD_METRIC_KEYS``), all null
     when a leg is lost (``lost_legs_reason`` says why)."""
     metrics = headline(run).analysis.metrics
     return {k: None if headline(run).lost else metrics[k] for k in gait.TRIPOD_METRIC_KEYS}
 
 
-def _r_tri_figure(run: _Run, m: Mapping[str, Any], to: _Target) -> list[Path]:
+def _r_tri_figure(run: Run, m: Mapping[str, Any], to: FigureTarget) -> list[Path]:
     from musclerun import plots
 
     order, _ = order_series(run)
@@ -329,16 +329,16 @@ def _tripod_lines(m: Mapping[str, Any]) -> list[str]:
     if "r_tri" in m:
         unreliable = m.get("stride_metrics_reliable") is False
         lines += [
-            f"R_tri {_f(m.get('r_tri'))}   R_A {_f(m.get('r_a'))}   R_B {_f(m.get('r_b'))}"
-            f"   tripod phase {_f(m.get('tripod_phase_deg'), '.1f')} deg (ideal 180)"
+            f"R_tri {fmt(m.get('r_tri'))}   R_A {fmt(m.get('r_a'))}   R_B {fmt(m.get('r_b'))}"
+            f"   tripod phase {fmt(m.get('tripod_phase_deg'), '.1f')} deg (ideal 180)"
             + (" [UNRELIABLE]" if unreliable else ""),
-            f"TCS mean {_f(m.get('tcs_mean'))} over {_f(m.get('tcs_steps'), 'd')} steps, "
-            f"{_f(m.get('tcs_qualifying_steps'), 'd')} qualifying (t2 > 0)",
+            f"TCS mean {fmt(m.get('tcs_mean'))} over {fmt(m.get('tcs_steps'), 'd')} steps, "
+            f"{fmt(m.get('tcs_qualifying_steps'), 'd')} qualifying (t2 > 0)",
         ]
     if "gait_class_fraction" in m:
         classes = m.get("gait_class_fraction") or {}
         lines.append(
-            "gait classes: " + "  ".join(f"{k} {_f(v, '.2f')}" for k, v in classes.items())
+            "gait classes: " + "  ".join(f"{k} {fmt(v, '.2f')}" for k, v in classes.items())
         )
     return lines
 
@@ -350,8 +350,8 @@ TRIPOD = Part(
     keys=gait.TRIPOD_METRIC_KEYS,
     metrics=_tripod_metrics,
     builds_on=("gait",),
-    figures=(_Figure("r_tri", _r_tri_figure),),
-    table=(_Section("tripod", _tripod_lines),),
+    figures=(PartFigure("r_tri", _r_tri_figure),),
+    table=(TableSection("tripod", _tripod_lines),),
 )
 
 
