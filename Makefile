@@ -8,7 +8,7 @@ STAMP := $(VENV)/.installed-stamp
 .PHONY: venv test test-fast lint wheel-smoke format reproduce-figure figure-arm figure-quadruped figures results searches robustness mutation bench study-single-joint study-hexapod clean
 
 # the C extensions are rebuilt after an edit to their source (an older build is refused)
-$(STAMP): pyproject.toml setup.py musclerun/_steploop.c musclerun/_tfencode.c
+$(STAMP): pyproject.toml setup.py musclerun/_steploop.c musclerun/_tfencode.c musclerun/neuron_parameters.py musclerun/extensions.py
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet -e ".[dev]"

@@ -7,8 +7,10 @@ this working tree. Every measurement is a fresh process (benchmarks/measure.py) 
 ``PYTHONPATH`` set to the tree, and the two trees alternate (before, after, before, after,
 ...) on the same machine, so that drifts in load hit both alike. Each cell is the median
 of the repetitions with min..max; ratios are taken per repetition, then the median.
-Whatever a tree cannot do is "n/a". Prints Markdown tables and writes the raw numbers as
-JSON (``--json``, ``make bench``: out/bench.json).
+Whatever a tree cannot do is "n/a". The whole ``musclerun sweep`` commands (report.py's
+COMMAND_SWEEPS, against the physics alone of their runs) run on the after tree. Prints
+Markdown tables and writes the raw numbers as JSON (``--json``, ``make bench``:
+out/bench.json).
 """
 
 from __future__ import annotations
@@ -27,7 +29,7 @@ from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from report import SWEEPS, Report, speed_block  # noqa: E402
+from report import COMMAND_SWEEPS, SWEEPS, Report, speed_block  # noqa: E402
 from trees import (  # noqa: E402
     BASE_COMMIT,
     Tree,
@@ -130,6 +132,13 @@ def main() -> None:
                     for name, workers, dask in SWEEPS:
                         extra = ["--workers", str(workers)] + (["--dask", dask] if dask else [])
                         add(t, f"sweep:{name}", measure(t, "sweep", *dur, *extra))
+                for name, runs, duration_s, workers, _ in COMMAND_SWEEPS:
+                    step(f"{name}: the whole musclerun sweep command, then its physics alone")
+                    study = ["--runs", str(runs), "--duration", f"{duration_s:g}"]
+                    result = measure(
+                        after, "command", *study, "--workers", str(workers), timeout=1200
+                    )
+                    add(after, f"command:{name}", result)
             step("where a sweep run's CPU goes (after tree)")
             add(after, "budget", measure(after, "budget", *dur))
         step("float32 precision (the after tree's 60 s log); numpy's tanh against libm's")

@@ -20,10 +20,18 @@ Kinds:
 - ``precision``: what float32 would do to each logged field and to the analysis metrics.
 - ``sweep``: wall time of ``run_sweep`` of 16 hexapod runs (log and analysis included) on
   a process pool or Dask local, twice in one process: the first starts the workers (the
-  fork server, or the Dask cluster); the second finds them running (Dask: a cluster
+  pool, or the Dask cluster); the second finds them running (Dask: a cluster
   started before and warmed up by one sweep, given by its address). With one worker, also
   the physics alone of the same 16 runs: each run's logged targets replayed through
   ``mj_step`` in this process (best of two), summed.
+- ``command``: the whole ``musclerun sweep`` command, as a user runs it (a fresh process:
+  start-up, expansion and check of every run, the pool, the runs, summary.csv), of a study
+  of ``--runs`` hexapod runs of ``--duration`` s (experiments/study_hexapod_coupling.yaml,
+  its grid of coupling weights resized) on ``--workers`` workers; then the physics alone
+  of the same runs: their logged targets replayed through ``mj_step`` in two processes
+  started at once (``replay-runs``, each half of the runs), on the same machine.
+- ``replay-runs``: the replay of every other run of a sweep's folder (``--part`` 0 or 1),
+  started at a given wall-clock time.
 - ``log``: write the 60 s hexapod log that ``musclerun analyze`` is timed on.
 - ``tanh``: how often numpy's tanh and the C library's differ (why the compiled step loop
   calls numpy's).
@@ -460,7 +468,7 @@ def sweep(workers: int, dask: str | None, duration_s: float, runs: int) -> dict[
                     physics.append(min(replay(run, log)[1] for _ in range(2)))
             return result.wall_time_s
 
-    if dask != "local":  # the first starts the fork server; the second finds it running
+    if dask != "local":  # the first in a fresh process; the second in one that ran a sweep
         # (one worker: then the physics alone of the same runs, on this core)
         walls = [wall(dask), wall(dask, replay_runs=workers == 1)]
     else:  # the first starts its own cluster, as `musclerun sweep --dask local` does; the
@@ -485,6 +493,91 @@ def sweep(workers: int, dask: str | None, duration_s: float, runs: int) -> dict[
     }
 
 
+def study_file(folder: Path, runs: int, duration_s: float) -> Path:
+    """A study of ``runs`` hexapod runs of ``duration_s`` [s] in ``folder``: the tree's
+    experiments/study_hexapod_coupling.yaml with the duration set and its grid (ipsilateral
+    x contralateral beta) resized to ``runs`` points (an n x m grid of values in its range)."""
+    import yaml
+
+    source = tree() / "experiments" / "study_hexapod_coupling.yaml"
+    data = yaml.safe_load(source.read_text())
+    data["model"] = str((source.parent / data["model"]).resolve())
+    data["duration_s"] = float(duration_s)
+    n = max(d for d in range(1, int(runs**0.5) + 1) if runs % d == 0)
+    grid = data["sweep"]["grid"]
+    for key, count in zip(list(grid), (n, runs // n), strict=True):
+        low, high = min(grid[key]), max(grid[key])
+        grid[key] = [round(low + (high - low) * k / max(1, count - 1), 6) for k in range(count)]
+    path = folder / f"study_{runs}x{duration_s:g}s.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    return path
+
+
+def command(runs: int, duration_s: float, workers: int) -> dict[str, Any]:
+    """Wall time of the whole ``musclerun sweep`` command (a fresh process of this tree's
+    console script) of :func:`study_file`'s study, and the physics alone of its runs in two
+    processes at once (each replays every other run's logged targets, ``replay-runs``)."""
+    import subprocess
+
+    code = "import sys; sys.argv[0] = 'musclerun'; from musclerun.cli import app; sys.exit(app())"
+    with tempfile.TemporaryDirectory() as tmp:
+        study = study_file(Path(tmp), runs, duration_s)
+        out = Path(tmp) / "sweep"
+        args = ["sweep", str(study), "-o", str(out), "--workers", str(workers), "-q"]
+        t0 = time.perf_counter()
+        proc = subprocess.run(
+            [sys.executable, "-c", code, *args], capture_output=True, text=True, cwd=tmp
+        )
+        wall = time.perf_counter() - t0
+        if proc.returncode != 0:
+            raise SystemExit(f"musclerun sweep failed: {proc.stderr.strip()[-300:]}")
+        sweep_s = float(proc.stdout.split(" in ")[1].split(" s ")[0])  # run_sweep's own wall
+        start_at = f"{time.time() + 1.0:.3f}"  # after both have resolved their runs
+        replays = [
+            subprocess.Popen(
+                [sys.executable, __file__, "replay-runs", "--study", str(study), "--log", str(out)]
+                + ["--part", str(k), "--start-at", start_at],
+                stdout=subprocess.PIPE,
+                text=True,
+                cwd=tmp,
+            )
+            for k in (0, 1)
+        ]
+        parts = []
+        for replay in replays:
+            stdout, _ = replay.communicate()
+            if replay.returncode != 0:
+                raise SystemExit("replay-runs failed")
+            line = next(x for x in stdout.splitlines() if x.startswith("BENCH-JSON "))
+            parts.append(json.loads(line.removeprefix("BENCH-JSON "))["result"])
+    physics = sum(p["replay_s"] for p in parts) / 2  # two processes at once, evenly split
+    return {
+        "runs": runs,
+        "duration_s": duration_s,
+        "workers": workers,
+        "command_s": wall,
+        "sweep_s": sweep_s,
+        "physics_2_processes_s": physics,
+        "replay_parts": parts,
+    }
+
+
+def replay_runs(study_path: Path, folder: Path, part: int, start_at: float) -> dict[str, Any]:
+    """Replay time [s] of runs ``part``, ``part + 2``, ... of the study ``study_path`` run
+    into ``folder`` (each run's logged targets through ``mj_step``), started at wall-clock
+    ``start_at``."""
+    from musclerun.sweep import expand_study
+
+    mine = expand_study(study_path, []).runs[part::2]
+    runs = [resolve(spec.experiment, spec.run_id) for spec in mine]
+    time.sleep(max(0.0, start_at - time.time()))
+    steps, seconds = 0, 0.0
+    for spec, run in zip(mine, runs, strict=True):
+        n, dt = replay(run, folder / spec.run_id / "log.mcap")
+        steps, seconds = steps + n, seconds + dt
+    return {"runs": len(mine), "steps": steps, "replay_s": seconds}
+
+
 def budget(duration_s: float, runs: int) -> dict[str, Any]:
     """Where a sweep run's CPU goes: process CPU (all threads) [s] of each of the sweep's
     runs (the ``sweep`` case's 16), best of 3 per call and run, in this process.
@@ -499,9 +592,7 @@ def budget(duration_s: float, runs: int) -> dict[str, Any]:
 
     from musclerun.config import Experiment
     from musclerun.simulate import simulate
-    from musclerun.sweep import expand_study
-    from musclerun.sweep.run import _task
-    from musclerun.sweep.task import _analyze, run_task
+    from musclerun.sweep import analyze_run, expand_study, run_task, sweep_task
 
     def cpu(fn: Any) -> float:
         r0 = resource.getrusage(resource.RUSAGE_SELF)
@@ -517,7 +608,7 @@ def budget(duration_s: float, runs: int) -> dict[str, Any]:
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp)
         for spec in study.runs[:runs]:
-            task = _task(study, spec, out / "sweep", True)
+            task = sweep_task(study, spec, out / "sweep", True)
             exp = Experiment.model_validate(task["experiment"])
             no_scene = exp.model_copy(
                 update={"log": exp.log.model_copy(update={"scene_rate_hz": 0})}
@@ -530,7 +621,7 @@ def budget(duration_s: float, runs: int) -> dict[str, Any]:
                 "no_scene": functools.partial(simulate, run_ns, out / "ns.mcap", sync_log=False),
                 "off": functools.partial(simulate, run, None, log_enabled=False),
                 "physics": functools.partial(replay, run, log),
-                "analysis": functools.partial(_analyze, log, out / "analysis"),
+                "analysis": functools.partial(analyze_run, log, out / "analysis"),
             }
             written = {"total": Path(task["run_dir"]), "simulate": log, "no_scene": out / "ns.mcap"}
             seen: dict[str, list[float]] = {k: [] for k in calls}
@@ -590,6 +681,8 @@ def main() -> None:
             "precision",
             "sweep",
             "budget",
+            "command",
+            "replay-runs",
             "log",
             "where",
             "replay",
@@ -602,7 +695,9 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=1)
     parser.add_argument("--dask", default=None)
     parser.add_argument("--runs", type=int, default=16)
-    parser.add_argument("--log", type=Path, default=None)
+    parser.add_argument("--log", type=Path, default=None, help="a log (or replay-runs: a sweep)")
+    parser.add_argument("--study", type=Path, default=None, help="replay-runs: the study file")
+    parser.add_argument("--part", type=int, default=0, help="replay-runs: runs part, part + 2, ...")
     args = parser.parse_args()
     result: Any
     if args.kind == "where":
@@ -619,6 +714,10 @@ def main() -> None:
         result = sweep(args.workers, args.dask, args.duration, args.runs)
     elif args.kind == "budget":
         result = budget(args.duration, args.runs)
+    elif args.kind == "command":
+        result = command(args.runs, args.duration, args.workers)
+    elif args.kind == "replay-runs":
+        result = replay_runs(args.study, args.log, args.part, args.start_at)
     elif args.kind == "replay":
         result = replay_at(args.duration, args.start_at)
     elif args.kind == "tanh":

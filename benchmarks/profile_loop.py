@@ -57,7 +57,7 @@ def piece(key: Key) -> str | None:
         if name in ("capture", "write"):  # the sampler of 7e477d0 (simulate._Sampler)
             return "sampler"
         return None
-    if module == "body.py":
+    if module in ("body.py", "readouts.py"):
         return "checks" if name in ("warning_count", "warnings") else "readouts"
     if module == "neuron.py":
         return "controller"

@@ -233,7 +233,7 @@ class Report:
         self.lines += [
             "",
             "pieces: physics = mj_step1/mj_step2/mj_step; controller = neuron.py; readouts =",
-            "body.py (lengths, targets, foot forces, poses); sampler = building a logged sample;",
+            "readouts.py (lengths, targets, foot forces, poses); sampler = building a sample;",
             "encoding = LogWriter.write/write_raw (records into buffers); writing = chunks,",
             "compression, file writes, close; scene = /tf and /scene; checks = NaN/warning",
             "checks; events = pushes and damage; loop = simulate()'s own lines; setup = opening",
@@ -262,7 +262,7 @@ class Report:
             f"## Many runs: run_sweep of {runs} hexapod runs x {self.duration_s:g} s "
             "(experiments/study_hexapod_coupling.yaml; simulate, 100 Hz log, analysis) [runs/min]",
             "",
-            "'fresh': the first sweep in a new process (starting the fork server or the Dask",
+            "'fresh': the first sweep in a new process (starting the pool or the Dask",
             "cluster included, as a fresh `musclerun sweep` pays it); 'again': the second sweep of",
             "that process (Dask: on a cluster already running, warmed up by one sweep, given by",
             "its address). Physics-only rate of one core: the sweep's own runs, each run's",
@@ -364,6 +364,37 @@ class Report:
                     )
                 label_row.append(">= 0.80")
                 rows.append(label_row)
+        self.lines += _table(["case", "before", "after", "target"], rows)
+
+    def commands(self) -> None:
+        """The whole ``musclerun sweep`` command against the physics alone of its runs in two
+        processes at once (after tree; measure.py ``command``)."""
+        rows = []
+        for name, _, _, workers, target in COMMAND_SWEEPS:
+            items = [c for c in self.data["after"].get(f"command:{name}", []) if c]
+            if not items:
+                continue
+            key = command_key(name, workers)
+            rows.append(self._row(f"{name}, whole command [s]", f"command:{name}", _wall, 2))
+            rows.append(
+                self._row(f"{name}, of it run_sweep [s]", f"command:{name}", _sweep_wall, 1)
+            )
+            rows.append(self._row(f"**{key}**", f"command:{name}", _command_ratio, 2, target))
+        if not rows:
+            return
+        self.lines += [
+            "",
+            "## Studies as a user runs them: the whole `musclerun sweep` command (after tree)",
+            "",
+            "A fresh `musclerun sweep` process (start-up, expansion and check of every run, the",
+            "pool, the runs with their logs and analysis, summary.csv) of hexapod runs of",
+            "experiments/study_hexapod_coupling.yaml (its coupling grid resized), against the",
+            "physics alone of the same runs right after it: their logged targets replayed",
+            "through mj_step in two processes started at once, half of the runs each (the",
+            "mean of the two processes' replay time). run_sweep's own wall is the command's",
+            "own report (0.1 s resolution); the rest is start-up, expansion and exit.",
+            "",
+        ]
         self.lines += _table(["case", "before", "after", "target"], rows)
 
     def budget(self) -> None:
@@ -565,6 +596,7 @@ class Report:
         self.one_run()
         self.profile()
         self.sweeps()
+        self.commands()
         self.budget()
         self.start()
         self.compression()
@@ -579,6 +611,31 @@ SWEEPS = (
     ("2 workers", 2, None),
     ("Dask local, 2 workers", 2, "local"),
 )
+
+
+# the whole `musclerun sweep` commands bench.py times (Report.commands):
+# (name, runs, simulated s per run, workers, target of the ratio to the physics alone)
+COMMAND_SWEEPS = (
+    ("study sweep, 48 x 30 s", 48, 30.0, 2, ">= 0.90"),
+    ("small sweep, 16 x 10 s", 16, 10.0, 2, ">= 0.70"),
+)
+
+
+def command_key(name: str, workers: int) -> str:
+    """The summary key of a command sweep's ratio to the physics alone."""
+    return f"musclerun sweep, {name}, {workers} workers / (physics alone, 2 processes at once)"
+
+
+def _wall(c: dict[str, Any]) -> float:
+    return float(c["command_s"])
+
+
+def _sweep_wall(c: dict[str, Any]) -> float:
+    return float(c["sweep_s"])
+
+
+def _command_ratio(c: dict[str, Any]) -> float:
+    return float(c["physics_2_processes_s"]) / float(c["command_s"])
 
 
 # the pieces of a sweep run's CPU (Report.budget): (key, label)
@@ -662,6 +719,16 @@ README_ROWS = (
         "physics only (the replay) in 2 processes at once / (2 x physics-only rate of a core)",
         2,
         "",
+    ),
+    *(
+        (
+            command_key(name, workers),
+            f"`musclerun sweep` of {runs} x {duration_s:g} s hexapod runs, {workers} workers, "
+            "the whole command / (the same runs' physics alone, 2 processes at once)",
+            2,
+            target,
+        )
+        for name, runs, duration_s, workers, target in COMMAND_SWEEPS
     ),
     ("musclerun --help", "`musclerun --help`, whole process [s]", 3, "< 0.10"),
     (

@@ -1,19 +1,19 @@
 # The fastest tripod 'make searches' found (studies/searches.py writes this file
 # from out/searches/search_fast_tripod/best.yaml; see the README).
 # Found by 'musclerun optimize search_fast_tripod.yaml' (CMA-ES, pycma 4.6.0):
-# generation 9, candidate 5: the best of 540 evaluations (12 candidates x 3 seeds per
+# generation 11, candidate 6: the best of 540 evaluations (12 candidates x 3 seeds per
 #   generation, 20 s each).
 # Objective: maximize forward_speed_body_lengths_per_s (mean over seeds [0, 1, 2]) =
-#   0.857603261727; constraints r_tri >= 0.95: every constraint met on every seed.
-# seed 0: forward_speed_body_lengths_per_s = 0.863861988711, r_tri = 0.995344419514
-# seed 1: forward_speed_body_lengths_per_s = 0.852810974536, r_tri = 0.997892415717
-# seed 2: forward_speed_body_lengths_per_s = 0.856136821935, r_tri = 0.985780365705
-# coupling.alpha = 0.397925834289 (bounds [0, 0.4])
-# coupling.groups.ipsilateral.beta = 0.180377426947 (bounds [0, 0.45])
-# coupling.groups.contralateral.beta = 0.445132551343 (bounds [0, 0.45])
-# neuron.w_s = 1.19276035734 (bounds [0.4, 1.2])
-# neuron.tau_b_s = 0.419233897157 (bounds [0.4, 1.5])
-# muscle.K_s_N = 209.897193078 (bounds [80, 250])
+#   0.865256827267; constraints r_tri >= 0.95: every constraint met on every seed.
+# seed 0: forward_speed_body_lengths_per_s = 0.862974569, r_tri = 0.9980172144
+# seed 1: forward_speed_body_lengths_per_s = 0.8649765158, r_tri = 0.9981746445
+# seed 2: forward_speed_body_lengths_per_s = 0.867819397, r_tri = 0.9977896807
+# coupling.alpha = 0.399094972695 (bounds [0, 0.4])
+# coupling.groups.ipsilateral.beta = 0.250190625579 (bounds [0, 0.45])
+# coupling.groups.contralateral.beta = 0.395320403877 (bounds [0, 0.45])
+# neuron.w_s = 1.10444191468 (bounds [0.4, 1.2])
+# neuron.tau_b_s = 0.426788632293 (bounds [0.4, 1.5])
+# muscle.K_s_N = 247.747369862 (bounds [80, 250])
 name: hexapod_fast_tripod
 description: CMA-ES for the fastest tripod (R_tri >= 0.95 on every seed).
 model: ../models/hexapod.xml
@@ -28,19 +28,19 @@ body:
   body_length_m: null
 neuron:
   tau_x_s: 0.05
-  tau_b_s: 0.419233897157
+  tau_b_s: 0.426788632293
   a: 10.0
-  w_s: 1.19276035734
+  w_s: 1.10444191468
   w_y: 0.03
   y_b: 0.5
   overrides: {}
 muscle:
-  K_s_N: 209.897193078
+  K_s_N: 247.747369862
   gamma_N_s_per_m: critical
   F_max_N: 50.0
   overrides: {}
 coupling:
-  alpha: 0.397925834289
+  alpha: 0.399094972695
   circles: []
   legs:
   - L1
@@ -56,7 +56,7 @@ coupling:
   - fwd
   groups:
   - name: ipsilateral
-    beta: 0.180377426947
+    beta: 0.250190625579
     target: fwd
     source: back
     pairs:
@@ -70,7 +70,7 @@ coupling:
       - R3
     both_ways: true
   - name: contralateral
-    beta: 0.445132551343
+    beta: 0.395320403877
     target: up
     source: down
     pairs:

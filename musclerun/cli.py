@@ -389,6 +389,35 @@ def info(
         typer.echo("attachments: " + ", ".join(summary["attachments"]))
 
 
+@app.command(cls=PlainCommand)
+def scene(
+    log: Annotated[Path, typer.Argument(help="MCAP log without a 3D scene")],
+    output: Annotated[
+        Path | None,
+        typer.Option("-o", "--output", help="new MCAP log (default: LOG itself, replaced)"),
+    ] = None,
+    rate: Annotated[
+        float | None,
+        typer.Option(
+            "--rate", metavar="HZ", help="/tf rate (Hz), dividing the log rate (default: a run's)"
+        ),
+    ] = None,
+) -> None:
+    """Add the Foxglove 3D scene (/scene, /tf) to a log from its model and logged poses."""
+    with user_errors():
+        from musclerun.paths import check_input_file, check_output_file
+        from musclerun.scene_after import add_scene
+
+        check_input_file(log)
+        if output is not None:
+            check_output_file(output, "-o", suffixes=(".mcap",), what="log")
+        added = add_scene(log, output, rate)
+        typer.echo(
+            f"scene: /scene and {added.tf_messages} /tf messages at {added.rate_hz:g} Hz "
+            f"-> {added.path} ({_fmt_bytes(added.log_bytes)})"
+        )
+
+
 def _check_log_input(log: Path, from_s: float | None, to_s: float | None) -> None:
     """The log is a readable musclerun log and --from/--to lie within its time span."""
     import warnings

@@ -29,6 +29,7 @@ from pydantic import (
 )
 
 from musclerun.errors import ConfigError, one_line
+from musclerun.neuron_parameters import PARAMETERS
 
 
 def _no_bool(value: Any) -> Any:
@@ -54,26 +55,34 @@ class Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", validate_assignment=True)
 
 
-class NeuronOverride(Strict):
+def _neuron_fields(default: bool) -> dict[str, Any]:
+    """One schema field per neuron parameter of the declaration
+    (:data:`musclerun.neuron_parameters.PARAMETERS`): its default, bounds and description;
+    with ``default=False`` optional (None: the section's value)."""
+    fields: dict[str, Any] = {}
+    for p in PARAMETERS:
+        value = p.default if default else None
+        field = Field(value, description=p.description, gt=p.gt, lt=p.lt)
+        fields[p.key] = (Number if default else Number | None, field)
+    return fields
+
+
+# the parameters' fields, from the declaration (musclerun.neuron_parameters)
+_NeuronOverrideFields = pydantic.create_model(
+    "NeuronOverride", __base__=Strict, __module__=__name__, **_neuron_fields(default=False)
+)
+_NeuronFields = pydantic.create_model(
+    "NeuronConfig", __base__=Strict, __module__=__name__, **_neuron_fields(default=True)
+)
+
+
+class NeuronOverride(_NeuronOverrideFields):
     """Per-muscle overrides of the neuron parameters (any subset)."""
 
-    tau_x_s: Number | None = Field(None, gt=0, description="tau_x: membrane time constant [s]")
-    tau_b_s: Number | None = Field(None, gt=0, description="tau_b: threshold time constant [s]")
-    a: Number | None = Field(None, gt=0, description="a: sigmoid gain [1]")
-    w_s: Number | None = Field(None, description="w_s: sensory weight of s_rel [1]")
-    w_y: Number | None = Field(None, description="w_y: excitatory self-coupling [1]")
-    y_b: Number | None = Field(None, gt=0, lt=1, description="y_b: target mean activity [1]")
 
-
-class NeuronConfig(Strict):
+class NeuronConfig(_NeuronFields):
     """Neuron parameters (paper eqs. 1-2), the defaults of every muscle's neuron."""
 
-    tau_x_s: Number = Field(0.05, gt=0, description="tau_x: membrane time constant [s]")
-    tau_b_s: Number = Field(0.5, gt=0, description="tau_b: threshold time constant [s]")
-    a: Number = Field(10.0, gt=0, description="a: sigmoid gain [1]")
-    w_s: Number = Field(1.0, description="w_s: sensory weight of s_rel [1]")
-    w_y: Number = Field(0.05, description="w_y: excitatory self-coupling [1]")
-    y_b: Number = Field(0.5, gt=0, lt=1, description="y_b: target mean activity [1]")
     overrides: dict[str, NeuronOverride] = Field(
         default_factory=dict, description="muscle name -> parameters that differ for it"
     )
@@ -216,7 +225,11 @@ class LogConfig(Strict):
         1.0, gt=0, description="flush to disk every this much simulated time [s]"
     )
     scene_rate_hz: Number = Field(
-        50.0, ge=0, description="Foxglove 3D scene (/tf transforms) rate [Hz]; 0 turns it off"
+        50.0,
+        ge=0,
+        description="Foxglove 3D scene (/tf transforms) rate [Hz]; 0 turns it off. The runs "
+        "of sweeps and searches use 0 unless the file or --set sets it; 'musclerun scene "
+        "LOG' adds the scene to a log afterwards",
     )
 
 

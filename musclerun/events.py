@@ -26,9 +26,9 @@ import json
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
-import mujoco
 import numpy as np
 
+from musclerun import readouts
 from musclerun.config import EnvironmentConfig
 from musclerun.errors import ConfigError
 
@@ -127,7 +127,7 @@ class Schedule:
                 and k >= e.start_k + e.detail["periods"]
             ):
                 e.ended, e.end_k = True, k
-                self.body.data.xfrc_applied[self.body.torso_id, :3] = 0.0
+                self.body.readouts.push_torso((0.0, 0.0, 0.0))
 
     def next_change(self, k: int) -> int | None:
         """The first control period after ``k`` at which :meth:`apply` starts or ends an
@@ -172,7 +172,7 @@ class Schedule:
             getattr(m, name)[...] = values
         self._saved = {}
         if self.body.torso_id is not None:
-            self.body.data.xfrc_applied[self.body.torso_id, :] = 0.0
+            self.body.readouts.push_torso(None)
         for e in self.events:
             e.started = e.ended = False
 
@@ -180,7 +180,7 @@ class Schedule:
         body, m = self.body, self.body.model
         self._save()
         if e.kind == "push":
-            body.data.xfrc_applied[body.torso_id, :3] = e.detail["force_N"]
+            body.readouts.push_torso(e.detail["force_N"])
             text = (
                 f"push {e.detail['impulse_N_s']} N s on the torso for {e.detail['duration_s']:g} s"
             )
@@ -224,31 +224,6 @@ class Schedule:
 
 def leg_parts(body: Body, leg: str) -> dict[str, Any]:
     """What losing ``leg`` touches: its muscles (names, actuator ids), and the bodies and
-    geoms of its lower leg (the lift joint's body and its descendants)."""
-    m = body.model
-    i = body.legs.index(leg)
-    lift_qpos = int(body.lift_qpos[i])
-    swing_qpos = int(body.swing_qpos[i])
-    lift_joint = next(j for j in range(m.njnt) if int(m.jnt_qposadr[j]) == lift_qpos)
-    swing_joint = next(j for j in range(m.njnt) if int(m.jnt_qposadr[j]) == swing_qpos)
-    dofs = [int(m.jnt_dofadr[lift_joint]), int(m.jnt_dofadr[swing_joint])]
-    arms = body.moment_arms()
-    muscles = [k for k in range(len(body.muscle_names)) if np.any(np.abs(arms[k, dofs]) > 1e-9)]
-    top = int(m.jnt_bodyid[lift_joint])
-    bodies = [b for b in range(m.nbody) if _descends(m, b, top)]
-    geoms = [g for g in range(m.ngeom) if int(m.geom_bodyid[g]) in bodies]
-    return {
-        "muscles": [body.muscle_names[k] for k in muscles],
-        "actuators": [int(body.actuator_ids[k]) for k in muscles],
-        "bodies": bodies,
-        "geoms": geoms,
-        "lower_leg": [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, b) or str(b) for b in bodies],
-    }
-
-
-def _descends(m: mujoco.MjModel, b: int, top: int) -> bool:
-    while b > 0:
-        if b == top:
-            return True
-        b = int(m.body_parentid[b])
-    return top == 0
+    geoms of its lower leg (the lift joint's body and its descendants;
+    :func:`musclerun.readouts.leg_parts`)."""
+    return readouts.leg_parts(body, leg, body.moment_arms())

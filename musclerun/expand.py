@@ -16,14 +16,17 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from musclerun.body import Body, ModelSource, MuscleSetup, load_model, with_muscle_actuators
+from musclerun.body import Body
 from musclerun.config import Experiment, RangeOrValue
 from musclerun.errors import ConfigError, ModelError, one_line
+from musclerun.model_file import ModelSource
+from musclerun.muscles import MuscleSetup
 from musclerun.neuron import NeuronParams
+from musclerun.neuron_parameters import KEYS
 from musclerun.world import WorldInfo
 
 FloatArray = NDArray[np.float64]
-NEURON_KEYS = ("tau_x_s", "tau_b_s", "a", "w_s", "w_y", "y_b")
+NEURON_KEYS = KEYS  # the neuron parameters (musclerun.neuron_parameters)
 WEIGHT_TOL = 1e-9
 
 
@@ -125,7 +128,7 @@ def mixing_matrix(
     Off-diagonal weights: alpha from each muscle to the next one in its circle, beta from
     each group's (target leg, target muscle) to (source leg, source neuron), and the extra
     couplings. The self weight W_ii = 1 - sum of the others must be >= 0. ``leg_muscle(leg,
-    role)`` names a leg's muscle by its role (:meth:`musclerun.body.Body.leg_muscle`).
+    role)`` names a leg's muscle by its role (:meth:`musclerun.bodymap.BodyMap.leg_muscle`).
     """
     c = exp.coupling
     n = len(names)
@@ -178,18 +181,17 @@ def resolve(
     ``model`` is the model to compile instead of the file ``exp.model`` (a rerun passes the
     ``model.xml`` and assets its log carries); ``run.model`` is what the run compiled.
     """
+    from musclerun.assemble import run_model
     from musclerun.events import Schedule
-    from musclerun.world import build_world, needs_building, world_info
+    from musclerun.world import world_info
 
     source = str(source)
     try:
         try:
-            if model is None and needs_building(exp.environment):
-                built, _ = with_muscle_actuators(
-                    *load_model(exp.model), exp.body.muscles, exp.model
-                )
-                model = build_world(built, exp.environment, exp.seed, source, exp.body.torso)
-            body = Body(exp.model, model, exp.body)
+            compiled = None
+            if model is None:  # the file, its muscle actuators and its world, compiled once
+                model, compiled = run_model(exp, source)
+            body = Body(exp.model, model, exp.body, compiled=compiled)
         except ModelError as err:
             raise ConfigError(f"{source}: model: {err}") from None
         world = world_info(body.model, exp.environment, exp.seed)

@@ -30,7 +30,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from musclerun.body import Body, ModelSource
+from musclerun.body import Body
 from musclerun.config import (
     BodyConfig,
     Experiment,
@@ -41,6 +41,7 @@ from musclerun.config import (
 )
 from musclerun.errors import ConfigError, LogFormatError
 from musclerun.expand import ResolvedRun, resolve
+from musclerun.model_file import ModelSource
 from musclerun.runid import format_run_id
 
 EXPERIMENT_RECORD = "musclerun.experiment"

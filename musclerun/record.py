@@ -562,6 +562,10 @@ class LogWriter:
             file is the same byte for byte; when :meth:`end_chunk` returns, the chunks
             before the last two are in the file, and those follow within milliseconds.
             Errors of the thread are raised by the next call that writes.
+        keep: hold the streams' message records, the metadata and the attachments as
+            written, so that :meth:`kept_log` gives the finished log as :func:`read_log`
+            would read it back, without reading the file (memory: the log's uncompressed
+            chunks; with ``background`` they are the chunks' own bytes, not a copy).
 
     Use as a context manager (``with LogWriter(...) as log:``); the file is finished (summary
     and indexes written) on exit, also when an exception escapes.
@@ -591,6 +595,7 @@ class LogWriter:
         chunk_size: int = 1 << 20,
         compression: Compression | None = None,
         background: bool = False,
+        keep: bool = False,
     ) -> None:
         self.path = Path(path)
         topics = [s.topic for s in streams]
@@ -667,6 +672,11 @@ class LogWriter:
         self._schedule(*self._chunk_fill())
 
         self._worker = _ChunkWorker() if background else None
+        # keep: the streams' records by channel id, the metadata and attachments as written
+        self._kept: dict[int, list[memoryview]] | None = {} if keep else None
+        self._kept_metadata: dict[str, dict[str, str]] = {}
+        self._kept_attachments: dict[str, bytes] = {}
+        self._finished = False  # close() wrote the summary and footer
 
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._file: IO[bytes] | None = open(self.path, "wb")  # noqa: SIM115 (closed in close())
@@ -739,6 +749,8 @@ class LogWriter:
         )
         self._emit(record)
         f.flush()
+        if self._kept is not None:
+            self._kept_metadata[name] = dict(data)
 
     def add_attachment(self, name: str, data: bytes, media_type: str) -> None:
         """Adds a file attachment (e.g. the model XML, ``media_type="application/xml"``)."""
@@ -761,6 +773,8 @@ class LogWriter:
         )
         self._emit(record)
         f.flush()
+        if self._kept is not None:
+            self._kept_attachments[name] = data
 
     def write(self, topic: str, time_ns: int, values: Sequence[npt.ArrayLike]) -> None:
         """Logs one message of ``topic`` at simulation time ``time_ns`` (integer nanoseconds).
@@ -987,10 +1001,12 @@ class LogWriter:
         parts: list[bytes | memoryview] = list(self._defs)
         pos = sum(len(p) for p in parts)  # offset in the uncompressed chunk
         indexes: list[tuple[int, bytes, int]] = []  # channel id, index entries, messages
+        spans: list[tuple[int, int, int]] = []  # channel id, start and end of its records
         t_min, t_max = 1 << 64, -1
         for stream in self._stream_list:
             if len(stream.times) or stream.segments:
                 blobs, entries, n, t0, t1 = stream.take(pos)
+                spans.append((stream.channel_id, pos, pos + n * stream.record_size))
                 parts += blobs
                 pos += n * stream.record_size
                 indexes.append((stream.channel_id, entries, n))
@@ -1011,11 +1027,18 @@ class LogWriter:
         self._start_ns = t_min if self._start_ns is None else min(self._start_ns, t_min)
         self._end_ns = t_max if self._end_ns is None else max(self._end_ns, t_max)
         self._schedule()
-        if self._worker is None:
+        if self._worker is None and self._kept is None:
             self._write_chunk(parts, pos, indexes, t_min, t_max)
             return
         data = b"".join(parts)  # a copy: the stream buffers may be reused now
         del parts
+        if self._kept is not None:
+            view = memoryview(data)
+            for channel_id, start, end in spans:
+                self._kept.setdefault(channel_id, []).append(view[start:end])
+        if self._worker is None:
+            self._write_chunk([data], pos, indexes, t_min, t_max)
+            return
         self._worker.submit(
             functools.partial(self._write_chunk, [data], pos, indexes, t_min, t_max)
         )
@@ -1164,11 +1187,45 @@ class LogWriter:
             if sync:
                 os.fsync(f.fileno())
             self._size_at_close = self._pos
+            self._finished = True
         finally:
             if self._worker is not None:
                 self._worker.stop()  # every chunk is written (or the worker failed)
             self._file = None
             f.close()
+
+    def kept_log(self) -> Log:
+        """The finished log as :func:`read_log` reads it back (every musclerun stream, the
+        metadata and the attachments), decoded from the records this writer kept
+        (``keep=True``): the same bytes as the file's chunks hold, decoded by the reader's
+        own code, so every array is the logged values bit for bit.
+
+        Raises:
+            ValueError: the writer was made without ``keep``, or :meth:`close` has not
+                finished the file.
+        """
+        if self._kept is None:
+            raise ValueError(f"{self.path}: the writer keeps no records (keep=False)")
+        if not self._finished:
+            raise ValueError(f"{self.path}: the log is not finished (close() it first)")
+        streams = {
+            s.topic: _decode_stream(
+                self.path,
+                self._channels[s.channel_id - 1],
+                list(s.field_names),
+                [b"".join(self._kept.get(s.channel_id, []))],
+                None,
+                None,
+            )
+            for s in self._stream_list
+        }
+        return Log(
+            path=self.path,
+            streams=streams,
+            metadata={k: dict(v) for k, v in self._kept_metadata.items()},
+            attachments=dict(self._kept_attachments),
+            complete=True,
+        )
 
     @property
     def closed(self) -> bool:

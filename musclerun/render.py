@@ -540,14 +540,16 @@ def _camera(model: Any, data: Any, name: str | None, log_path: Path, framing: _F
     """
     import mujoco
 
+    from musclerun import readouts
+
     if name is not None:
-        names = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_CAMERA, i) for i in range(model.ncam)]
+        names = readouts.names(model, "camera")
         if name not in names:
             valid = ", ".join(n for n in names if n) or "none"
             raise RenderError(f"{log_path}: the model has no camera {name!r}; cameras: {valid}")
         return names.index(name)
     azimuth, elevation = CAMERA_AZIMUTH_DEG, CAMERA_ELEVATION_DEG
-    model_cam = _model_view(model, framing.torso)
+    model_cam = readouts.tracking_camera(model, framing.torso)
     if model_cam is not None:
         forward = -np.asarray(data.cam_xmat[model_cam]).reshape(3, 3)[:, 2]  # looks along -z
         if math.hypot(forward[0], forward[1]) > 1e-6:
@@ -572,20 +574,6 @@ def _camera(model: Any, data: Any, name: str | None, log_path: Path, framing: _F
         cam.type = mujoco.mjtCamera.mjCAMERA_FREE
         cam.lookat[:] = framing.centre_m
     return cam
-
-
-def _model_view(model: Any, torso: int | None) -> int | None:
-    """The model camera whose direction the framed camera takes: the first that tracks the
-    torso, else the first camera; None without cameras."""
-    import mujoco
-
-    modes = mujoco.mjtCamLight
-    tracking = {int(modes.mjCAMLIGHT_TRACKCOM), int(modes.mjCAMLIGHT_TRACK)}
-    for i in range(model.ncam):
-        if torso is not None and int(model.cam_mode[i]) in tracking:
-            if int(model.cam_bodyid[i]) == torso:
-                return i
-    return 0 if model.ncam else None
 
 
 @dataclass(frozen=True)
@@ -613,16 +601,6 @@ class _Framing:
     moving_side: FloatArray | None = None
 
 
-def _robot_geoms(model: Any, root: int | None) -> npt.NDArray[np.intp]:
-    """The geoms that belong to the robot: of the free body's tree (not a free obstacle's)
-    when ``root`` is set, else every geom not of the world body."""
-    bodies = np.asarray(model.geom_bodyid)
-    mine = bodies != 0
-    if root is not None:
-        mine &= np.asarray(model.body_rootid)[bodies] == int(model.body_rootid[root])
-    return np.flatnonzero(mine)
-
-
 def _floors(model: Any, data: Any) -> tuple[tuple[FloatArray, FloatArray], ...]:
     """The ground planes of the world (see :class:`_Framing`); ``data``: kinematics done."""
     import mujoco
@@ -642,9 +620,11 @@ def _framing(poser: _Poser, samples: npt.NDArray[np.intp]) -> _Framing:
     """Measure the robot's extent: every geom of the robot (not the floor, the terrain, scene
     decorations or obstacles), bounding spheres included, posed at the sample indices
     ``samples``."""
+    from musclerun import readouts
+
     model, data = poser.model, poser.data
     torso = poser.body.root_id
-    robot = _robot_geoms(model, torso)
+    robot = readouts.robot_geoms(model, torso)
     if robot.size == 0:  # nothing moves: frame every geom
         robot = np.arange(model.ngeom)
     rbound = np.asarray(model.geom_rbound)[robot]
@@ -793,7 +773,7 @@ class _Poser:
     """
 
     def __init__(self, body: Any, replay: _Replay, log_path: Path) -> None:
-        import mujoco
+        from musclerun import readouts
 
         self.body, self.model, self.data, self.replay = body, body.model, body.data, replay
         model = body.model
@@ -809,25 +789,19 @@ class _Poser:
             model.tendon_matid[self.tendon_ids] = -1  # colour by rgba, not by a material
         self.slack = np.array(SLACK_RGBA)
         self.pull = np.array(PULL_RGBA)
-        self.obstacles = _free_obstacles(model, replay.obstacle_names)
+        self.obstacles = readouts.free_obstacles(model, replay.obstacle_names)
         self.lost = [_lost_parts(model, bodies, log_path) for _, bodies in replay.amputations]
         self.lost_at = np.array([t for t, _ in replay.amputations], dtype=float)
         self.geom_alpha = np.array(model.geom_rgba[:, 3])
         self.tendon_group = np.array(model.tendon_group)
         # directional lights of the world follow the torso (see the module docstring)
-        directional = int(mujoco.mjtLightType.mjLIGHT_DIRECTIONAL)
-        self.sun_ids = np.array(
-            [
-                i
-                for i in range(model.nlight)
-                if int(model.light_type[i]) == directional and int(model.light_bodyid[i]) == 0
-            ],
-            dtype=int,
-        )
+        self.suns = readouts.world_suns(model)
 
     def pose(self, i: int) -> None:
         """Set sample ``i`` (positions, orientation, muscle colours); then mj_fwdPosition."""
         import mujoco
+
+        from musclerun import readouts
 
         r, data = self.replay, self.data
         self.body.set_pose(
@@ -840,13 +814,13 @@ class _Poser:
             self.model.tendon_rgba[self.tendon_ids] = (1.0 - a) * self.slack + a * self.pull
         if r.obstacle_pos is not None:
             for k, adr, offset in self.obstacles:
-                data.qpos[adr : adr + 3] = r.obstacle_pos[i, 3 * k : 3 * k + 3] - offset
+                readouts.place_free_body(data, adr, r.obstacle_pos[i, 3 * k : 3 * k + 3] - offset)
         if len(self.lost):
             self._hide_lost(float(r.time_s[i]))
         mujoco.mj_fwdPosition(self.model, data)
         root = self.body.root_id
-        if root is not None and len(self.sun_ids):
-            data.light_xpos[self.sun_ids, :2] = data.xpos[root, :2]
+        if root is not None and len(self.suns):
+            readouts.follow_root(data, self.suns, root)
 
     def _hide_lost(self, time_s: float) -> None:
         """Geoms and tendons of the legs lost by ``time_s`` invisible, the others as built:
@@ -862,53 +836,19 @@ class _Poser:
                 m.tendon_group[tendons] = HIDDEN_GROUP
 
 
-def _free_obstacles(model: Any, names: Sequence[str]) -> list[tuple[int, int, FloatArray]]:
-    """The obstacles of ``/obstacles`` (geom names) that move: (index in the stream, qpos
-    address of their body's free joint, geom centre - body origin at ``qpos0`` [m] (3,))."""
-    import mujoco
-
-    free = int(mujoco.mjtJoint.mjJNT_FREE)
-    out = []
-    for k, name in enumerate(names):
-        g = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, name)
-        b = int(model.geom_bodyid[g]) if g >= 0 else 0
-        j = int(model.body_jntadr[b]) if b > 0 else -1
-        if j < 0 or int(model.jnt_type[j]) != free:
-            continue  # a wall: part of the world
-        adr = int(model.jnt_qposadr[j])
-        offset = np.empty(3)
-        mujoco.mju_rotVecQuat(offset, np.asarray(model.geom_pos[g]), model.qpos0[adr + 3 : adr + 7])
-        out.append((k, adr, offset))
-    return out
-
-
 def _lost_parts(
     model: Any, bodies: Sequence[str], log_path: Path
 ) -> tuple[npt.NDArray[np.intp], npt.NDArray[np.intp]]:
-    """Geoms of the named bodies and the tendons with a site on one of them."""
-    import mujoco
+    """Geoms of the named bodies and the tendons with a site on one of them
+    (:func:`musclerun.readouts.lost_parts`); LogFormatError for a body the model lacks."""
+    from musclerun import readouts
 
-    ids = []
-    for name in bodies:
-        b = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name)
-        if b < 0:
-            raise LogFormatError(
-                f"{log_path}: musclerun.events names the body {name!r}, which model.xml lacks"
-            )
-        ids.append(b)
-    geoms = np.flatnonzero(np.isin(np.asarray(model.geom_bodyid), ids))
-    site = int(mujoco.mjtWrap.mjWRAP_SITE)
-    tendons = [
-        t
-        for t in range(model.ntendon)
-        if any(
-            int(model.wrap_type[w]) == site and int(model.site_bodyid[model.wrap_objid[w]]) in ids
-            for w in range(
-                int(model.tendon_adr[t]), int(model.tendon_adr[t]) + int(model.tendon_num[t])
-            )
+    parts = readouts.lost_parts(model, bodies)
+    if isinstance(parts, str):
+        raise LogFormatError(
+            f"{log_path}: musclerun.events names the body {parts!r}, which model.xml lacks"
         )
-    ]
-    return geoms.astype(np.intp), np.array(tendons, dtype=np.intp)
+    return parts
 
 
 def _render(
@@ -924,10 +864,8 @@ def _render(
     backend: str,
     progress: Progress | None,
 ) -> RenderResult:
-    """Render in this process (``mujoco`` uses ``backend``)."""
-    import imageio_ffmpeg
-    import mujoco
-
+    """Render in this process (``mujoco`` uses ``backend``): replay the log, frame the
+    robot, then pose, draw and encode each frame (and keep the GIF's)."""
     t_wall = time.perf_counter()
     log = read_log(log_path)
     replay = _replay(log)
@@ -941,20 +879,72 @@ def _render(
     cam = _camera(model, data, camera, log.path, framing)
     width, height = int(size[0]), int(size[1])
     _size_to_robot(model, framing, poser.tendon_ids, cam, width / height)
+    _fit_offscreen(model, width, height)
+    overlay = _Overlay(height, replay.key)
+    option = _scene_option()
+    out = Path(out_path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    clip = _GifClip.for_video(out, fps, float(times[0])) if gif else None
+    report_every = max(1, len(idx) // 100)
+    renderer = _open_renderer(model, width, height, backend)
+    writer = _open_video(out, width, height, fps)
+    try:
+        writer.send(None)  # start ffmpeg
+        for k, i in enumerate(idx):
+            poser.pose(int(i))
+            renderer.update_scene(data, camera=cam, scene_option=option)
+            frame = overlay.draw(renderer.render(), float(replay.time_s[int(i)]))
+            writer.send(frame)
+            if clip is not None:
+                clip.offer(k, float(times[k]), frame)
+            if progress is not None and k % report_every == 0:
+                progress(k / len(idx))
+    finally:
+        renderer.close()  # an unclosed Renderer raises at interpreter exit under OSMesa
+        writer.close()
+    if clip is not None:
+        _write_gif(clip.path, clip.frames, fps / clip.step)
+    if progress is not None:
+        progress(1.0)
+    return RenderResult(
+        path=out,
+        frames=len(idx),
+        seconds=len(idx) / fps,
+        fps=fps,
+        size=(width, height),
+        gif_path=None if clip is None else clip.path,
+        backend=backend,
+        wall_time_s=time.perf_counter() - t_wall,
+    )
+
+
+def _fit_offscreen(model: Any, width: int, height: int) -> None:
+    """Grow the model's offscreen buffer to a ``width`` x ``height`` [px] frame and cap its
+    shadow map at ``SHADOW_SIZE`` [px]."""
     model.vis.global_.offwidth = max(int(model.vis.global_.offwidth), width)
     model.vis.global_.offheight = max(int(model.vis.global_.offheight), height)
     model.vis.quality.shadowsize = min(int(model.vis.quality.shadowsize), SHADOW_SIZE)
-    overlay = _Overlay(height, replay.key)
+
+
+def _scene_option() -> Any:
+    """What a frame shows: no sites, no tendons of the hidden group (a lost leg's)."""
+    import mujoco
+
     option = mujoco.MjvOption()
     option.sitegroup[:] = 0  # muscle origin/insertion sites would look like muscle colour
     option.tendongroup[HIDDEN_GROUP] = 0  # the muscles of a lost leg (see _Poser)
-    out = Path(out_path)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    gif_path = out.with_suffix(".gif") if gif else None
-    gif_step = max(1, int(round(fps / GIF_FPS)))
-    gif_last = times[0] + GIF_MAX_S
-    gif_frames: list[npt.NDArray[np.uint8]] = []
-    report_every = max(1, len(idx) // 100)
+    return option
+
+
+def _open_renderer(model: Any, width: int, height: int, backend: str) -> Any:
+    """A ``mujoco.Renderer`` of ``width`` x ``height`` [px] frames, without reflections.
+
+    Raises:
+        GLBackendError: no offscreen OpenGL context with ``backend`` (libraries missing or
+            broken).
+    """
+    import mujoco
+
     try:
         renderer = mujoco.Renderer(model, height, width)
     except Exception as err:  # the GL context: backend libraries missing or broken
@@ -964,7 +954,15 @@ def _render(
             f"unset MUJOCO_GL to choose one automatically, or {_INSTALL_HINT}"
         ) from None
     renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0  # 2x the cost, barely seen
-    writer = imageio_ffmpeg.write_frames(
+    return renderer
+
+
+def _open_video(out: Path, width: int, height: int, fps: float) -> Any:
+    """An ffmpeg H.264 writer of RGB frames, shape (height, width, 3), to ``out`` (not
+    started: send it None first)."""
+    import imageio_ffmpeg
+
+    return imageio_ffmpeg.write_frames(
         str(out),
         (width, height),
         fps=fps,
@@ -976,34 +974,28 @@ def _render(
         ffmpeg_log_level="error",
         output_params=["-crf", "20", "-preset", "veryfast", "-movflags", "+faststart"],
     )
-    try:
-        writer.send(None)  # start ffmpeg
-        for k, i in enumerate(idx):
-            poser.pose(int(i))
-            renderer.update_scene(data, camera=cam, scene_option=option)
-            frame = overlay.draw(renderer.render(), float(replay.time_s[int(i)]))
-            writer.send(frame)
-            if gif_path is not None and k % gif_step == 0 and times[k] <= gif_last + 1e-9:
-                gif_frames.append(_downscale(frame, GIF_SCALE))
-            if progress is not None and k % report_every == 0:
-                progress(k / len(idx))
-    finally:
-        renderer.close()  # an unclosed Renderer raises at interpreter exit under OSMesa
-        writer.close()
-    if gif_path is not None:
-        _write_gif(gif_path, gif_frames, fps / gif_step)
-    if progress is not None:
-        progress(1.0)
-    return RenderResult(
-        path=out,
-        frames=len(idx),
-        seconds=len(idx) / fps,
-        fps=fps,
-        size=(width, height),
-        gif_path=gif_path,
-        backend=backend,
-        wall_time_s=time.perf_counter() - t_wall,
-    )
+
+
+@dataclass
+class _GifClip:
+    """The short GIF beside a video: every ``step``-th frame up to ``last_s`` [s] (the first
+    ``GIF_MAX_S`` of the span), downscaled ``GIF_SCALE`` times; ``frames`` (h, w, 3) each."""
+
+    path: Path
+    step: int
+    last_s: float
+    frames: list[npt.NDArray[np.uint8]] = field(default_factory=list)
+
+    @classmethod
+    def for_video(cls, video: Path, fps: float, first_s: float) -> _GifClip:
+        """The clip of a video at ``fps`` [frames/s] whose first frame is at ``first_s`` [s]."""
+        step = max(1, int(round(fps / GIF_FPS)))
+        return cls(video.with_suffix(".gif"), step, first_s + GIF_MAX_S)
+
+    def offer(self, k: int, time_s: float, frame: npt.NDArray[np.uint8]) -> None:
+        """Keep video frame ``k`` (at ``time_s`` [s]) when it is one of the clip's."""
+        if k % self.step == 0 and time_s <= self.last_s + 1e-9:
+            self.frames.append(_downscale(frame, GIF_SCALE))
 
 
 def _downscale(frame: npt.NDArray[np.uint8], k: int) -> npt.NDArray[np.uint8]:

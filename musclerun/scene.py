@@ -55,7 +55,7 @@ from foxglove_schemas_protobuf.Vector3_pb2 import Vector3
 from google.protobuf.descriptor import FileDescriptor
 from google.protobuf.descriptor_pb2 import FileDescriptorSet
 
-from musclerun import extensions
+from musclerun import extensions, readouts
 from musclerun.record import LogWriter
 
 # the /tf messages in C (setup.py builds it where a C compiler is found), where it is built
@@ -69,6 +69,7 @@ __all__ = [
     "hfield_stride",
     "hfield_triangles",
     "open_scene",
+    "scene_every",
     "scene_update",
     "tf_encoder_status",
 ]
@@ -106,13 +107,6 @@ def file_descriptor_set(message_class: Any) -> bytes:
 
     add(message_class.DESCRIPTOR.file)
     return fds.SerializeToString()
-
-
-def _name(model: mujoco.MjModel, body: int) -> str:
-    """Body name, ``world`` for body 0, ``body<i>`` for unnamed bodies."""
-    if body == 0:
-        return "world"
-    return mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, body) or f"body{body}"
 
 
 # --------------------------------------------------------------------------------------
@@ -190,11 +184,7 @@ def _add_geom(entity: SceneEntity, model: mujoco.MjModel, g: int) -> None:
             )
         )
     elif kind == int(gt.mjGEOM_MESH):
-        mesh = int(model.geom_dataid[g])
-        vadr, vnum = int(model.mesh_vertadr[mesh]), int(model.mesh_vertnum[mesh])
-        fadr, fnum = int(model.mesh_faceadr[mesh]), int(model.mesh_facenum[mesh])
-        verts = model.mesh_vert[vadr : vadr + vnum]
-        faces = model.mesh_face[fadr : fadr + fnum]
+        verts, faces = readouts.mesh_triangles(model, int(model.geom_dataid[g]))
         entity.triangles.append(
             TriangleListPrimitive(
                 pose=_pose(pos, quat),
@@ -238,10 +228,9 @@ def hfield_triangles(
     Two triangles per cell, counter-clockwise seen from above, and four side walls down to
     ``-size[3]``. Returns ``points`` (n, 3) [m] and ``indices`` (3 t,).
     """
-    nrow, ncol = int(model.hfield_nrow[hfield]), int(model.hfield_ncol[hfield])
+    data = readouts.hfield_heights(model, hfield)
+    nrow, ncol = data.shape
     sx, sy, sz, base = (float(v) for v in model.hfield_size[hfield])
-    adr = int(model.hfield_adr[hfield])
-    data = np.asarray(model.hfield_data[adr : adr + nrow * ncol], dtype=float).reshape(nrow, ncol)
     k = hfield_stride(nrow, ncol, max_points)
     rows = np.unique(np.r_[np.arange(0, nrow, k), nrow - 1])
     cols = np.unique(np.r_[np.arange(0, ncol, k), ncol - 1])
@@ -276,15 +265,14 @@ def scene_update(model: mujoco.MjModel) -> SceneUpdate:
     """One entity per body with visible geoms, its primitives in the body frame."""
     update = SceneUpdate()
     for body in range(model.nbody):
-        first = int(model.body_geomadr[body])
         geoms = [
             g
-            for g in range(first, first + int(model.body_geomnum[body]))
+            for g in readouts.body_geoms(model, body)
             if model.geom_group[g] < VISIBLE_GROUPS and model.geom_rgba[g, 3] > 0
         ]
         if not geoms:
             continue
-        name = _name(model, body)
+        name = readouts.body_name(model, body)
         entity = SceneEntity(frame_id=name, id=name, frame_locked=True)
         for g in geoms:
             _add_geom(entity, model, g)
@@ -522,7 +510,8 @@ class SceneRecorder:
         nb = model.nbody
         self._parents = np.asarray(model.body_parentid[1:], dtype=np.intp)
         self.encoder = FrameTransformsEncoder(
-            [_name(model, int(p)) for p in self._parents], [_name(model, b) for b in range(1, nb)]
+            [readouts.body_name(model, int(p)) for p in self._parents],
+            [readouts.body_name(model, b) for b in range(1, nb)],
         )
         self._xpos = np.empty((batch, nb, 3))
         self._xquat = np.empty((batch, nb, 4))
@@ -578,6 +567,11 @@ class SceneRecorder:
         self.count = 0
 
 
+def scene_every(rate_hz: float, control_dt_s: float) -> int:
+    """Control periods between two ``/tf`` samples at ``rate_hz`` [Hz] (at least 1)."""
+    return max(1, int(round(1.0 / (rate_hz * control_dt_s))))
+
+
 def open_scene(
     model: mujoco.MjModel,
     writer: LogWriter | None,
@@ -587,13 +581,13 @@ def open_scene(
 ) -> SceneRecorder | None:
     """A :class:`SceneRecorder` on ``writer``, or None (no log, or ``rate_hz == 0``).
 
-    ``/tf`` is sampled every ``round(1 / (rate_hz * control_dt_s))`` control periods (at
-    least every period). Meant for robots with a free body. ``flush_every``: the control
-    periods between the caller's flushes; a batch then holds the samples between two
-    (at most 256; default 25).
+    ``/tf`` is sampled every :func:`scene_every` control periods. Meant for robots with a
+    free body (:func:`musclerun.scene_after.add_scene` writes the same channels into a
+    finished log). ``flush_every``: the control periods between the caller's flushes; a
+    batch then holds the samples between two (at most 256; default 25).
     """
     if writer is None or rate_hz <= 0:
         return None
-    every = max(1, int(round(1.0 / (rate_hz * control_dt_s))))
+    every = scene_every(rate_hz, control_dt_s)
     batch = min(256, -(-flush_every // every)) if flush_every > 0 else 25
     return SceneRecorder(model, writer, every, batch)

@@ -33,7 +33,7 @@ from musclerun.expand import ResolvedRun
 from musclerun.interrupt import stop_on_signals
 from musclerun.neuron import NeuronController
 from musclerun.provenance import EXPERIMENT_RECORD, attachments, experiment_record
-from musclerun.record import Compression, LogWriter
+from musclerun.record import Compression, Log, LogWriter
 from musclerun.scene import SceneRecorder, open_scene
 from musclerun.steploop import Loop, MujocoStop, instability, periods
 from musclerun.streams import Sampler, stream_specs
@@ -54,6 +54,7 @@ class RunResult:
     log_path: Path | None
     log_bytes: int
     message: str = ""
+    log: Log | None = None  # the finished log as read back (simulate's keep_log), else None
 
     @property
     def real_time_factor(self) -> float:
@@ -76,7 +77,9 @@ def versions() -> dict[str, str]:
     }
 
 
-def _open_log(run: ResolvedRun, path: Path, compression: Compression | None) -> LogWriter:
+def _open_log(
+    run: ResolvedRun, path: Path, compression: Compression | None, keep: bool = False
+) -> LogWriter:
     # simulate() ends a chunk (hands it to the OS) every log.flush_interval_s of simulated
     # time; the writer itself only at chunk_size
     # chunks are compressed and written in the writer's thread while the step loop runs
@@ -86,6 +89,7 @@ def _open_log(run: ResolvedRun, path: Path, compression: Compression | None) -> 
         flush_interval_messages=0,
         compression=compression,
         background=True,
+        keep=keep,
     )
     writer.add_metadata(EXPERIMENT_RECORD, experiment_record(run))
     writer.add_metadata("musclerun.resolved", {"json": json.dumps(run.summary())})
@@ -134,12 +138,15 @@ def simulate(
     log_enabled: bool | None = None,
     sync_log: bool = True,
     log_compression: Compression | None = None,
+    keep_log: bool = False,
 ) -> RunResult:
     """Run one resolved experiment; write its MCAP log unless logging is off.
 
     ``sync_log=False``: the finished log is not fsynced (the caller syncs it, overlapped
     with other work, or removes it). ``log_compression``: the log's chunk compression
-    (default lz4, see :class:`~musclerun.record.LogWriter`).
+    (default lz4, see :class:`~musclerun.record.LogWriter`). ``keep_log``: the result's
+    ``log`` is the finished log as :func:`~musclerun.record.read_log` would read it back,
+    from the records in memory (:meth:`~musclerun.record.LogWriter.kept_log`).
 
     ``progress`` is called with the simulated time [s] about a hundred times per run.
     SIGINT/SIGTERM stop the run cleanly (status "interrupted", the log is finished).
@@ -153,7 +160,7 @@ def simulate(
     ctrl = controller(run)
     logging_on = exp.log.enabled if log_enabled is None else log_enabled
     path = (log_path or default_log_path(run)) if logging_on else None
-    writer = _open_log(run, path, log_compression) if path is not None else None
+    writer = _open_log(run, path, log_compression, keep_log) if path is not None else None
     dt = exp.control_dt_s
     n_control = int(round(exp.duration_s / dt))
     substeps = exp.substeps
@@ -242,10 +249,10 @@ def simulate(
         schedule.restore()  # the model as resolved, for another simulate() of this run
     if progress is not None:
         progress(sim_t)
-    result = RunResult(status, steps, sim_t, wall, path, nbytes, message)
     if error is not None:
         raise error
-    return result
+    kept = writer.kept_log() if writer is not None and keep_log else None
+    return RunResult(status, steps, sim_t, wall, path, nbytes, message, kept)
 
 
 def _segment_end(

@@ -14,17 +14,25 @@ Two implementations do this:
 
 - :class:`PythonPeriods`: numpy and the mujoco bindings, period by period.
 - :class:`CompiledPeriods`: ``musclerun/_steploop.c``, built when musclerun is installed
-  with a C compiler. It calls MuJoCo's C functions on the same ``mjModel``/``mjData``, does
-  the neuron step's arithmetic in C operation by operation as numpy does it (IEEE, no fused
-  multiply-add), and calls numpy's own float64 inner loops of ``tanh`` and ``matmul`` for
-  the two operations whose rounding belongs to a library, with the arguments a ufunc call
-  passes them; so a segment runs without the GIL, and the log's chunk writer runs on
-  another core meanwhile. Every logged value and every byte of the log is the Python
+  with a C compiler. It calls MuJoCo's C functions on the same ``mjModel``/``mjData`` and
+  does the neuron step's arithmetic in C operation by operation as
+  :meth:`musclerun.neuron.NeuronController.step` does it (IEEE, no fused multiply-add; the
+  C library's tanh, which Python's ``math.tanh`` is; the coupling summed over its nonzero
+  entries in a fixed order); so a segment runs without the GIL, and the log's chunk
+  writer runs on another core meanwhile. It reads every array by name
+  (:meth:`musclerun.neuron.NeuronController.arrays`, the sampler's rows and gathers, the
+  scene's buffers) and checks each one's element type and shape, and that a gather reads
+  the run's ``mjData`` itself. Every logged value and every byte of the log is the Python
   loop's (``tests/test_steploop.py``).
 
-The compiled loop is used where it applies: the extension is built, its MuJoCo header is
-the loaded library's version, numpy's inner loops give the ufunc calls' bits (checked once
-per process), and every logged readout is a gather
+Neither loop calls a library whose rounding depends on the CPU (numpy's SIMD tanh,
+BLAS's matrix-vector product): a run's log is the same on every machine with the same
+MuJoCo and C library.
+
+The compiled loop is used where it applies: the extension is built from the sources as
+they are (its C file and the declaration of the neuron's parameters), its MuJoCo header is
+the loaded library's version, its tanh is ``math.tanh`` (checked once per process), and
+every logged readout is a gather
 (:attr:`musclerun.streams.Sampler.reads_only_gathers`; obstacle and geom-contact readouts
 are Python). ``MUSCLERUN_STEP_LOOP=python`` forces the Python loop, ``compiled`` makes a
 run fail when the compiled loop cannot run it (for tests and benchmarks); ``auto`` (the
@@ -40,6 +48,7 @@ from __future__ import annotations
 
 import ctypes
 import glob
+import math
 import os
 from functools import cache
 from typing import TYPE_CHECKING, Any, Protocol
@@ -57,6 +66,13 @@ if TYPE_CHECKING:
     from musclerun.streams import Sampler
 
 MODE_ENV = "MUSCLERUN_STEP_LOOP"
+# the MuJoCo functions the compiled loop calls, by their names in the library
+MUJOCO_FUNCTIONS = ("mj_step1", "mj_step2", "mj_step", "mju_setLogHandler")
+# the controller's arrays besides its neuron parameters (NeuronController.arrays())
+CONTROLLER_FIXED: tuple[str, ...] = (
+    *("x", "b", "y", "s_rel", "target", "u", "tmp"),
+    *("decay", "db_gain", "half_a", "inv_span", "s_min", "mix_value", "mix_column"),
+)
 MODES = ("auto", "python", "compiled")
 
 
@@ -153,77 +169,16 @@ def instability(body: Body, ctrl: NeuronController) -> str:
 
 
 class CompiledPeriods:
-    """The control periods in C (``musclerun/_steploop.c``), on one plan of pointers into
-    the run's arrays (which this object keeps alive)."""
+    """The control periods in C (``musclerun/_steploop.c``), on one plan of the run's
+    arrays by name (:func:`compiled_plan`; the plan holds views of them while it lives)."""
 
     kind = "compiled"
 
     def __init__(self, loop: Loop, module: Any, library: ctypes.CDLL) -> None:
         self.loop, self._module = loop, module
-        body, ctrl, sampler, scene = loop.body, loop.ctrl, loop.sampler, loop.scene
-        p = ctrl.params
-        keep: list[Any] = []
-
-        def f64(a: Any) -> np.ndarray:
-            arr = np.ascontiguousarray(np.asarray(a, dtype=np.float64))
-            keep.append(arr)
-            return arr
-
-        def ip(a: Any) -> np.ndarray:
-            arr = np.ascontiguousarray(np.asarray(a, dtype=np.intp).reshape(-1))
-            keep.append(arr)
-            return arr
-
-        def at(a: np.ndarray) -> int:
-            return int(a.ctypes.data)
-
-        n = p.n
-        self._length = f64(np.zeros(n))
-        tendon, actuator = ip(body.tendon_ids), ip(body.actuator_ids)
-        params = [p.w_s, p.w_y, p.y_b, ctrl._decay, ctrl._db_gain, ctrl._half_a]
-        params += [ctrl._inv_span, ctrl.s_min]
-        params_f = [f64(np.broadcast_to(v, (n,))) for v in params]
-        rows = [ctrl.x, ctrl.b, ctrl.y, ctrl.s_rel, ctrl.target]
-        addrs = [n, *(at(r) for r in rows), *(at(v) for v in params_f)]
-        addrs += [at(ctrl._u), at(ctrl._tmp), at(self._length), at(tendon), at(actuator)]
-        mix = ctrl._mix_span  # target = mix @ y + s_min
-        addrs += [at(mix), *mix.strides]
-        keep += [ctrl, body, mix]
-        fns = (
-            _fn(library, "mj_step1"),
-            _fn(library, "mj_step2"),
-            _fn(library, "mj_step"),
-            ctypes.addressof(ctypes.c_void_p.in_dll(library, "mju_user_error")),
-        )
-        if sampler is not None:
-            keep.append(sampler)
-
-            def gathers(items: list[tuple[int, np.ndarray, np.ndarray]]) -> tuple[Any, ...]:
-                return tuple((col, at(src), at(ip(idx)), len(idx)) for col, src, idx in items)
-
-            smp = (
-                at(sampler.rows),
-                at(sampler.times),
-                sampler.rows.shape[1],
-                sampler.batch,
-                at(ctrl.state),
-                sampler.ctrl_columns.start,
-                sampler.length_columns.start,
-                gathers(sampler.state_gathers),
-                gathers(sampler.applied_gathers),
-            )
-        else:
-            smp = (0, 0, 0, 0, 0, 0, 0, (), ())
-        if scene is not None:
-            keep.append(scene)
-            xpos, xquat, xmat, times = scene.buffers()
-            sc = (scene.every, len(times), at(xpos), at(xquat), at(xmat), at(times))
-        else:
-            sc = (1, 0, 0, 0, 0, 0)
-        loop_counts = (loop.substeps, loop.log_every, loop.check_every, loop.n_control)
-        md = (body.model._address, body.data._address)
-        ufuncs = (np.tanh, np.matmul)
-        self._plan = module.prepare(fns, md, tuple(addrs), ufuncs, loop_counts, smp, sc, keep)
+        plan = compiled_plan(loop, library)
+        self._keep = (loop, plan)  # the model and data behind the plan's addresses
+        self._plan = module.prepare(plan, loop.ctrl.arrays())
 
     def run(self, k0: int, k1: int) -> tuple[int, bool]:
         lp = self.loop
@@ -237,6 +192,53 @@ class CompiledPeriods:
         if error is not None:
             raise MujocoStop(k, error)
         return k, bool(bad)
+
+
+def compiled_plan(loop: Loop, library: ctypes.CDLL) -> dict[str, Any]:
+    """What ``_steploop.prepare`` reads by name besides the controller's arrays: the MuJoCo
+    functions, the model and data, the muscles' tendons, actuators and lengths, the loop's
+    counts, and the sampler's and the scene's arrays (absent without a log or a scene)."""
+    body, ctrl, sampler, scene = loop.body, loop.ctrl, loop.sampler, loop.scene
+
+    def ids(values: Any) -> np.ndarray:
+        return np.ascontiguousarray(np.asarray(values, dtype=np.intp).reshape(-1))
+
+    plan: dict[str, Any] = {
+        **{name: _fn(library, name) for name in MUJOCO_FUNCTIONS},
+        "model": body.model._address,
+        "data": body.data._address,
+        "tendon": ids(body.tendon_ids),
+        "actuator": ids(body.actuator_ids),
+        "length": np.zeros(ctrl.params.n),
+        "substeps": loop.substeps,
+        "log_every": loop.log_every,
+        "check_every": loop.check_every,
+        "n_control": loop.n_control,
+    }
+    if sampler is not None:
+
+        def gathers(items: list[tuple[int, np.ndarray, np.ndarray]]) -> list[Any]:
+            return [(col, src, ids(idx)) for col, src, idx in items]
+
+        plan |= {
+            "rows": sampler.rows,
+            "times": sampler.times,
+            "controller_state": ctrl.state,
+            "controller_column": sampler.ctrl_columns.start,
+            "length_column": sampler.length_columns.start,
+            "state_gathers": gathers(sampler.state_gathers),
+            "applied_gathers": gathers(sampler.applied_gathers),
+        }
+    if scene is not None:
+        xpos, xquat, xmat, times = scene.buffers()
+        plan |= {
+            "scene_every": scene.every,
+            "scene_times": times,
+            "scene_xpos": xpos,
+            "scene_xquat": xquat,
+            "scene_xmat": xmat,
+        }
+    return plan
 
 
 def _fn(library: ctypes.CDLL, name: str) -> int:
@@ -272,40 +274,35 @@ def _compiled() -> tuple[Any, ctypes.CDLL | None, str]:
             None,
             f"built for MuJoCo {_steploop.MJVERSION_HEADER}, the library is {version}",
         )
-    why = _inner_loops_differ(_steploop)
+    why = _declaration_differs(_steploop) or _tanh_differs(_steploop)
     if why:
         return None, None, why
     return _steploop, library, ""
 
 
-def _inner_loops_differ(module: Any) -> str:
-    """'' when numpy's float64 inner loops of tanh and matmul, called as the compiled loop
-    calls them, give the bits of the ufunc calls (``np.tanh(a, out=a)``,
-    ``np.matmul(M, v, out=o)``) on test arrays of several sizes; else what differs."""
+def _declaration_differs(module: Any) -> str:
+    """'' when the compiled loop reads the arrays the controller has (the neuron parameters
+    of the declaration it was built from), else what differs."""
+    from musclerun.neuron_parameters import KEYS
+
+    wanted = set(CONTROLLER_FIXED) | set(KEYS)
+    built = set(module.CONTROLLER_ARRAYS)
+    if built != wanted:
+        return (
+            f"the compiled loop was built for the controller arrays {sorted(built)}, "
+            f"the controller has {sorted(wanted)}; rebuild it"
+        )
+    return ""
+
+
+def _tanh_differs(module: Any) -> str:
+    """'' when the C library's tanh, as the compiled loop calls it, is Python's
+    ``math.tanh`` (which the Python loop calls) on test values; else what differs."""
     rng = np.random.default_rng(0)
-    for n in (1, 3, 8, 24, 37, 100):
-        a = rng.normal(scale=4.0, size=n)
-        m = np.ascontiguousarray(rng.normal(size=(n, n)))
-        v = rng.uniform(size=n)
-        a_loop, o_loop = a.copy(), np.empty(n)
-        try:
-            module.inner_ops(
-                np.tanh,
-                np.matmul,
-                a_loop.ctypes.data,
-                n,
-                m.ctypes.data,
-                *m.strides,
-                v.ctypes.data,
-                o_loop.ctypes.data,
-            )
-        except (TypeError, ValueError) as err:
-            return f"numpy's inner loops cannot be called: {err}"
-        a_ufunc, o_ufunc = a.copy(), np.empty(n)
-        np.tanh(a_ufunc, out=a_ufunc)
-        np.matmul(m, v, out=o_ufunc)
-        if a_loop.tobytes() != a_ufunc.tobytes() or o_loop.tobytes() != o_ufunc.tobytes():
-            return f"numpy's tanh or matmul inner loop differs from the ufunc call (n = {n})"
+    values = [*rng.normal(scale=4.0, size=2000).tolist(), 0.0, -0.0, 1e-300, 20.0, -20.0]
+    for v in values:
+        if math.tanh(v).hex() != module.c_tanh(v).hex():
+            return f"the C library's tanh({v!r}) differs from Python's math.tanh"
     return ""
 
 

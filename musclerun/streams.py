@@ -6,7 +6,9 @@ part it describes is there (``/joints`` with hinge or slide joints, ``/legs`` wi
 ``/body`` with a torso, ``/contacts`` with feet, ``/obstacles`` in a world with obstacles
 (musclerun.world); ``/neurons`` and ``/muscles`` always).
 
-A *sample* holds one value array per quantity (:data:`QUANTITIES`). The step loop's
+A *sample* holds one value array per quantity (:data:`QUANTITIES`); how each is read, and
+its width per element, is its entry of :data:`musclerun.readouts.READOUTS` (the
+controller's quantities are the sampler's own). The step loop's
 :class:`Sampler` fills one row of a block per sample from the body's readouts and writes
 the block once per flush interval; a batched stepper passes a mapping from quantity names
 to its own arrays to :func:`write_topics`. Quantities MuJoCo computes in ``mj_step2`` from
@@ -24,6 +26,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import numpy.typing as npt
 
+from musclerun.readouts import READOUTS, Gather
 from musclerun.record import StreamSpec
 
 if TYPE_CHECKING:
@@ -43,26 +46,27 @@ class Topic:
         topic, schema: MCAP topic and ROS 2 message type.
         part: the body part whose element names the message carries: ``"muscles"``,
             ``"joints"``, ``"legs"``, ``"torso"``, ``"feet"`` or ``"obstacles"``.
-        fields: ``(field name, quantity, unit or None)`` in message order.
-        width: elements per field; None: one per element of ``part`` (three, x y z, for
-            the ``obstacle_position`` quantity).
+        fields: ``(field name, quantity, unit or None)`` in message order; a field holds
+            the quantity's width (:attr:`musclerun.readouts.Readout.width`: 3 for a
+            position, 1 for the controller's quantities) values per element of ``part``.
     """
 
     topic: str
     schema: str
     part: str
     fields: tuple[tuple[str, str, str | None], ...]
-    width: tuple[int, ...] | None = None
 
     @cached_property
     def quantities(self) -> tuple[str, ...]:
         """The sample quantities of the fields, in message order."""
         return tuple(q for _, q, _ in self.fields)
 
+    def widths(self, n: int) -> tuple[int, ...]:
+        """Values per field in a message of ``n`` elements."""
+        return tuple(n * width(q) for q in self.quantities)
+
     def spec(self, names: Sequence[str]) -> StreamSpec:
-        widths = self.width or tuple(
-            len(names) * (3 if q == "obstacle_position" else 1) for _, q, _ in self.fields
-        )
+        widths = self.widths(len(names))
         return StreamSpec(
             self.topic,
             self.schema,
@@ -111,7 +115,6 @@ TOPICS: tuple[Topic, ...] = (
             ("position", "torso_position", "m (x, y, z)"),
             ("orientation", "torso_quat", "quaternion (w, x, y, z)"),
         ),
-        width=(3, 4),
     ),
     Topic("/contacts", "musclerun/msg/Contacts", "feet", (("normal_force", "foot_force", "N"),)),
     Topic(
@@ -119,12 +122,21 @@ TOPICS: tuple[Topic, ...] = (
         "musclerun/msg/Obstacles",
         "obstacles",
         (("contact_force", "obstacle_force", "N"), ("position", "obstacle_position", "m")),
-        width=None,
     ),
 )
 
 QUANTITIES: tuple[str, ...] = tuple(q for t in TOPICS for q in t.quantities)
-APPLIED: frozenset[str] = frozenset({"force", "foot_force", "obstacle_force"})  # by mj_step2
+APPLIED: frozenset[str] = frozenset(q for q, r in READOUTS.items() if r.applied)  # by mj_step2
+# the controller's quantities (its state block, NeuronController.state, row by row) and the
+# muscle lengths the loop hands the controller: the sampler's own, one value per muscle
+CONTROLLER_QUANTITIES: tuple[str, ...] = ("x", "b", "y", "length_rel", "target")
+
+
+def width(quantity: str) -> int:
+    """Values per element of a quantity (:data:`musclerun.readouts.READOUTS`; 1 for the
+    controller's)."""
+    readout = READOUTS.get(quantity)
+    return 1 if readout is None else readout.width
 
 
 def part_names(body: Body) -> dict[str, list[str]]:
@@ -165,9 +177,11 @@ class Sampler:
     ``capture`` runs after ``mj_step1`` and copies the state before the step into the row:
     the controller's state (x, b, y, s_rel and target: one block,
     :attr:`~musclerun.neuron.NeuronController.state`) in one copy, the muscle lengths, and
-    each of the body's gathers (:meth:`~musclerun.body.Body.gathers`: joint and leg angles
-    and the torso pose from ``qpos`` in one call, ...); ``write`` runs after ``mj_step2``
-    and adds what MuJoCo applied from that state (:data:`APPLIED`: muscle and foot forces).
+    each gather of the logged readouts (:meth:`~musclerun.readouts.Readouts.plan`: joint and
+    leg angles and the torso pose from ``qpos`` in one call, ...) and the Python reads;
+    ``write`` runs after ``mj_step2`` and adds what MuJoCo applied from that state
+    (:data:`APPLIED`: muscle and foot forces). A readout whose values per sample are not its
+    field's width is a ValueError here, before the run.
     At :meth:`flush` (the caller's, at the latest when the rows are :attr:`full`), the
     block goes to the writer: one
     :meth:`~musclerun.record.LogWriter.write_rows` per topic, with the leg angles' signs
@@ -182,58 +196,52 @@ class Sampler:
         parts = part_names(body)
         width: dict[str, int] = {}
         for t in self.topics:
-            spec = t.spec(parts[t.part])
-            width.update(zip(t.quantities, (n for _, n in spec.fields), strict=True))
+            width.update(zip(t.quantities, t.widths(len(parts[t.part])), strict=True))
         columns: dict[str, slice] = {}
 
         def place(quantities: Sequence[tuple[str, int]]) -> slice:
             start = stop = sum(sl.stop - sl.start for sl in columns.values())
             for q, n in quantities:
+                if n != width[q]:
+                    raise ValueError(
+                        f"readout {q}: {n} values per sample, its field has {width[q]}"
+                    )
                 columns[q] = slice(stop, stop + n)
                 stop += n
             return slice(start, stop)
 
         n = len(body.muscle_names)
         # the controller's state block, rows x, b, y, s_rel, target (NeuronController.state)
-        ctrl_cols = place([(q, n) for q in ("x", "b", "y", "length_rel", "target")])
+        ctrl_cols = place([(q, n) for q in CONTROLLER_QUANTITIES])
         length_cols = place([("length", n)])
         self._ctrl_flat = ctrl.state.reshape(-1)  # a view: the state as it is at each capture
-        state: list[tuple[slice, FloatArray, npt.NDArray[np.intp]]] = []
-        applied: list[tuple[slice, FloatArray, npt.NDArray[np.intp]]] = []
+        gathers, reads = body.readouts.plan([q for q in width if q not in columns])
+        state: list[tuple[slice, Gather]] = []
+        applied: list[tuple[slice, Gather]] = []
         self._signs: list[tuple[slice, FloatArray]] = []
-        for g in body.gathers():
-            names = [q for q, _ in g.parts]
-            if not width.keys() & set(names):
-                continue
+        for g in gathers:
             cols = place(g.parts)
-            (applied if APPLIED & set(names) else state).append((cols, g.source, g.index))
+            (applied if g.applied else state).append((cols, g))
             self._signs += [(columns[q], sign) for q, sign in g.signs.items()]
-        readouts = {
-            "torso_position": body.torso_position,
-            "torso_quat": body.torso_quat,
-            "obstacle_position": body.obstacle_positions,
-            "foot_force": body.foot_forces,
-            "obstacle_force": body.obstacle_forces,
-        }
         self._state_reads: list[tuple[slice, Callable[[], FloatArray]]] = []
         self._applied_reads: list[tuple[slice, Callable[[], FloatArray]]] = []
-        for q in width:
-            if q not in columns:
-                cols = place([(q, width[q])])
-                reads = self._applied_reads if q in APPLIED else self._state_reads
-                reads.append((cols, readouts[q]))
+        for q, read, after_step in reads:
+            cols = place([(q, width[q])])
+            (self._applied_reads if after_step else self._state_reads).append((cols, read))
+        if set(columns) != set(width):
+            raise ValueError(f"no readout for {sorted(set(width) - set(columns))}")
         self.columns = columns
         self.rows = np.zeros((self.batch, sum(sl.stop - sl.start for sl in columns.values())))
         self.times = np.zeros(self.batch)  # simulation time of each row [s]
         self.n = 0  # rows filled
-        self._state_spans = [ctrl_cols, length_cols] + [c for c, _, _ in state]
-        self._applied_spans = [c for c, _, _ in applied]
-        self._state_gathers = [(src, idx) for _, src, idx in state]
-        self._applied_gathers = [(src, idx) for _, src, idx in applied]
+        self._state_spans = [ctrl_cols, length_cols] + [c for c, _ in state]
+        self._applied_spans = [c for c, _ in applied]
+        self._state_gathers = [(g.source, g.index) for _, g in state]
+        self._applied_gathers = [(g.source, g.index) for _, g in applied]
         # where each copy of a sample goes (for the compiled step loop, musclerun.steploop)
         self.ctrl_columns, self.length_columns = ctrl_cols, length_cols
-        self.state_gathers = [(c.start, src, idx) for c, src, idx in state]
-        self.applied_gathers = [(c.start, src, idx) for c, src, idx in applied]
+        self.state_gathers = [(c.start, g.source, g.index) for c, g in state]
+        self.applied_gathers = [(c.start, g.source, g.index) for c, g in applied]
         self.reads_only_gathers = not (self._state_reads or self._applied_reads)
 
     def _views(self, spans: Sequence[slice]) -> list[tuple[Any, ...]]:

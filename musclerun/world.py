@@ -1,16 +1,18 @@
 """The world around the robot: terrain, ground friction, payload and obstacles, built with
 ``mujoco.MjSpec`` from an experiment's ``environment:`` section.
 
-:func:`build_world` takes the model a run would simulate (:class:`~musclerun.body.ModelSource`,
-muscle actuators added) and returns the built one, written out by ``spec.to_xml()``: that
+:func:`edit_world` builds the environment into the ``mujoco.MjSpec`` of the model a run
+would simulate (:func:`musclerun.assemble.run_model`: the same spec gets the muscle
+actuators first), and :func:`compile_world` writes it out once with ``spec.to_xml()``: that
 text is what the run compiles and what its log carries as ``model.xml``, so a rerun
-simulates exactly the same world. An environment that leaves the model's world as it is
-returns the model unchanged, so that it gives the same run as no environment section, bit
-for bit (``to_xml`` rounds floats to 6 digits: a round trip alone moves joint ranges by
-up to 2e-7 rad, and a walking robot by millimetres after some seconds): every key at its
-default, a slope of 0 deg, rough ground of no amplitude, steps of no height, and a
-friction every floor already has where nothing that touches the floor has other contact
-parameters (:func:`friction_is_the_models`).
+simulates exactly the same world (:func:`build_world` does both for a
+:class:`~musclerun.model_file.ModelSource`). An environment that leaves the model's world as it is
+(:func:`keeps_the_models_world`) leaves the model unchanged, so that it gives the same run
+as no environment section, bit for bit (``to_xml`` rounds floats to 6 digits: a round trip
+alone moves joint ranges by up to 2e-7 rad, and a walking robot by millimetres after some
+seconds): every key at its default, a slope of 0 deg, rough ground of no amplitude, steps
+of no height, and a friction every floor already has where nothing that touches the floor
+has other contact parameters (:func:`friction_is_the_models`).
 
 - The *floor* is the model's plane geoms of the world body (the highest one carries the
   robot). A slope, a heightfield or a friction needs one; an error says so otherwise.
@@ -47,9 +49,10 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from musclerun.body import ModelSource
+from musclerun import readouts
 from musclerun.config import EnvironmentConfig, ObstacleConfig, TerrainConfig
 from musclerun.errors import ConfigError
+from musclerun.model_file import ModelSource
 
 PATCH_X_M = (-1.0, 4.0)  # terrain patch along x, relative to the start [m]
 PATCH_Y_M = (-1.5, 1.5)
@@ -150,7 +153,11 @@ def build_world(
     label: str,
     torso: str | None = None,
 ) -> ModelSource:
-    """The model with the environment built in (see the module docstring).
+    """The model with the environment built in (see the module docstring); ``source``
+    itself when the environment leaves its world as it is (:func:`keeps_the_models_world`).
+
+    A run builds its world in the one spec that also adds its muscle actuators
+    (:func:`musclerun.assemble.run_model`); this is the same for a model on its own.
 
     Args:
         source: the model as the run would simulate it.
@@ -160,15 +167,38 @@ def build_world(
         torso: the ``body.torso`` name (default: the free joint's body).
 
     Raises:
-        ConfigError: the environment needs a floor or a torso the model lacks.
+        ConfigError: the environment needs a floor or a torso the model lacks, or the built
+            world does not compile.
+    """
+    if not needs_building(env) or keeps_the_models_world(source.compile(label), env):
+        return source
+    spec = mujoco.MjSpec.from_string(source.xml, assets=source.assets or None)
+    edit_world(spec, env, seed, label, torso)
+    return compile_world(spec, source.assets, label)[0]
+
+
+def keeps_the_models_world(model: mujoco.MjModel, env: EnvironmentConfig) -> bool:
+    """Whether the environment leaves the compiled ``model``'s world as it is: nothing to
+    build, or a ground friction every floor already has (:func:`friction_is_the_models`)."""
+    if not needs_building(env):
+        return True
+    return _friction_only(env) and friction_is_the_models(model, env.friction)
+
+
+def edit_world(
+    spec: mujoco.MjSpec,
+    env: EnvironmentConfig,
+    seed: int,
+    label: str,
+    torso: str | None = None,
+) -> None:
+    """Build the environment into ``spec`` (edited in place; see the module docstring).
+
+    Args as :func:`build_world`. Raises ConfigError when the environment needs a floor or
+    a torso the model lacks.
     """
     terrain = env.terrain
     kind = effective_terrain(terrain)
-    if not needs_building(env):
-        return source
-    if _friction_only(env) and friction_is_the_models(source.compile(label), env.friction):
-        return source
-    spec = mujoco.MjSpec.from_string(source.xml, assets=source.assets or None)
     floors = _floor_geoms(spec)
     root = _free_root(spec)
     body = _torso(spec, torso)
@@ -253,15 +283,21 @@ def build_world(
     slope = terrain.slope_deg if kind == "slope" else 0.0
     for i, obstacle in enumerate(env.obstacles):
         _add_obstacle(spec, i, obstacle, start, ground, slope)
+
+
+def compile_world(
+    spec: mujoco.MjSpec, assets: dict[str, bytes], label: str
+) -> tuple[ModelSource, mujoco.MjModel]:
+    """The built world written out once by ``spec.to_xml()`` (the text the run compiles and
+    logs, with the model's ``assets``) and that text compiled. ConfigError naming ``label``
+    when MuJoCo cannot write it or stops; ModelError when MuJoCo rejects the text."""
     try:
-        text = str(spec.to_xml())
-        built = ModelSource(text, dict(source.assets))
-        built.compile(label)
+        built = ModelSource(str(spec.to_xml()), dict(assets))
+        return built, built.compile(label)
     except (ValueError, mujoco.FatalError) as err:
         raise ConfigError(
             f"{label}: environment: the built world does not compile: {err}"
         ) from None
-    return built
 
 
 def _add_obstacle(
@@ -372,8 +408,7 @@ def world_info(model: mujoco.MjModel, env: EnvironmentConfig, seed: int) -> Worl
     compiled model and the environment, so a rerun of the logged model gives the same."""
     kind = effective_terrain(env.terrain)
     t = env.terrain
-    own = _friction_only(env) and friction_is_the_models(model, env.friction)
-    info = WorldInfo(built=needs_building(env) and not own)
+    info = WorldInfo(built=not keeps_the_models_world(model, env))
     plane = int(mujoco.mjtGeom.mjGEOM_PLANE)
     floors = [
         g for g in range(model.ngeom) if model.geom_bodyid[g] == 0 and model.geom_type[g] == plane
@@ -387,30 +422,16 @@ def world_info(model: mujoco.MjModel, env: EnvironmentConfig, seed: int) -> Worl
     info.terrain = {"kind": kind, "pivot_x_m": pivot_x}
     if kind == "rough":
         info.terrain["seed"] = int(t.seed if t.seed is not None else seed)
-    hf = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_HFIELD, TERRAIN)
-    if hf >= 0:
-        info.terrain.update(
-            {
-                "nrow": int(model.hfield_nrow[hf]),
-                "ncol": int(model.hfield_ncol[hf]),
-                "size_m": [float(v) for v in model.hfield_size[hf]],
-            }
-        )
-    free = [j for j in range(model.njnt) if model.jnt_type[j] == int(mujoco.mjtJoint.mjJNT_FREE)]
-    if free:
-        adr = int(model.jnt_qposadr[free[0]])
-        x, z = float(model.qpos0[adr]), float(model.qpos0[adr + 2])
+    shape = readouts.hfield_shape(model, TERRAIN)
+    if shape is not None:
+        info.terrain.update(shape)
+    start = readouts.free_start(model)
+    if start is not None:
+        x, z = start
         slope = math.tan(math.radians(info.slope_deg))
         info.start_height_m = z - (info.ground_z_m + slope * (x - pivot_x))
     for i, o in enumerate(env.obstacles):
-        g = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, obstacle_name(i))
-        size = [2 * float(v) for v in model.geom_size[g]] if g >= 0 else []
-        if o.kind == "wall":
-            cx = float(model.geom_pos[g][0]) if g >= 0 else math.nan
-        else:
-            b = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, obstacle_name(i))
-            j = int(model.body_jntadr[b]) if b >= 0 else -1
-            cx = float(model.qpos0[model.jnt_qposadr[j]]) if j >= 0 else math.nan
+        size, cx = readouts.obstacle_layout(model, obstacle_name(i), fixed=o.kind == "wall")
         info.obstacles.append(
             {
                 "name": obstacle_name(i),

@@ -78,37 +78,73 @@ MUTATIONS: tuple[Mutation, ...] = (
     M(
         "explicit-euler-x",
         "musclerun/neuron.py",
-        "self._decay = np.exp(-self.dt / params.tau_x_s)",
-        "self._decay = 1.0 - self.dt / params.tau_x_s",
+        "self.decay = np.exp(-self.dt / params.tau_x_s)",
+        "self.decay = 1.0 - self.dt / params.tau_x_s",
         "x integrated with explicit Euler instead of its exact linear solution",
     ),
     M(
         "sigmoid-sign",
         "musclerun/neuron.py",
-        "np.subtract(x, self.b, out=tmp)",
-        "np.subtract(self.b, x, out=tmp)",
+        "np.subtract(self.x, self.b, out=tmp)",
+        "np.subtract(self.b, self.x, out=tmp)",
         "y = 1/(1 + exp(a (x - b))): activity falls with x",
     ),
     M(
         "no-mixing",
         "musclerun/neuron.py",
-        "np.matmul(self._mix_span, y, out=self.target)",
-        "np.multiply(self.span, y, out=self.target)",
+        "sparse_rows(self.span[:, None] * self.mixing)",
+        "sparse_rows(np.diag(self.span))",
         "targets ignore the mixing matrix (no force-mediated coupling)",
     ),
     M(
         "s_rel-not-normalised",
         "musclerun/neuron.py",
-        "s_rel *= self._inv_span\n",
+        "s_rel *= self.inv_span\n",
         "\n",
         "s_rel = s - s_min (not divided by the span)",
     ),
     M(
         "tau_b-is-tau_x",
         "musclerun/neuron.py",
-        "self._db_gain = self.dt / params.tau_b_s",
-        "self._db_gain = self.dt / params.tau_x_s",
+        "self.db_gain = self.dt / params.tau_b_s",
+        "self.db_gain = self.dt / params.tau_x_s",
         "the threshold b evolves with tau_x",
+    ),
+    M(
+        "coupling-transposed",
+        "musclerun/neuron.py",
+        "values[: len(cols), i] = matrix[i, cols]",
+        "values[: len(cols), i] = matrix[cols, i]",
+        "the coupling's sparse rows read W's columns (W transposed)",
+    ),
+    M(
+        "numpy-tanh",
+        "musclerun/neuron.py",
+        "values[:] = list(map(math.tanh, values.tolist()))",
+        "np.tanh(values, out=values)",
+        "the Python loop's tanh is numpy's (its own rounding, CPU-dependent)",
+    ),
+    # ------------------------------------------------------------ the compiled step loop
+    M(
+        "c-w_y-is-w_s",
+        "musclerun/_steploop.c",
+        "tmp[i] = c->w_y[i] * y[i];",
+        "tmp[i] = c->w_s[i] * y[i];",
+        "the compiled loop reads w_s where it needs w_y",
+    ),
+    M(
+        "c-coupling-first-entry-only",
+        "musclerun/_steploop.c",
+        "acc += y[c->mix_column[j * n + i]] * c->mix_value[j * n + i];",
+        "acc += 0.0;",
+        "the compiled loop's coupling keeps only each row's first entry",
+    ),
+    M(
+        "c-gather-source-unchecked",
+        "musclerun/_steploop.c",
+        "if (a < lo || a + v->len > hi) {",
+        "if (0) {",
+        "a gather that reads a copy of MuJoCo's array is not refused",
     ),
     # ------------------------------------------------------------ resolution and coupling
     M(
@@ -177,38 +213,59 @@ MUTATIONS: tuple[Mutation, ...] = (
     # ------------------------------------------------------------ body: force law, readouts
     M(
         "muscles-push",
-        "musclerun/body.py",
+        "musclerun/muscles.py",
         "m.actuator_forcerange[a] = (-setup.F_max_N[i], 0.0)",
         "m.actuator_forcerange[a] = (-setup.F_max_N[i], setup.F_max_N[i])",
         "muscles may push (no pull-only cut)",
     ),
     M(
         "no-damping",
-        "musclerun/body.py",
+        "musclerun/muscles.py",
         "m.actuator_biasprm[a, 2] = -setup.gamma_N_s_per_m[i]",
         "m.actuator_biasprm[a, 2] = 0.0",
         "the damping term -gamma ds/dt dropped from the force law",
     ),
     M(
         "span-too-large",
-        "musclerun/body.py",
+        "musclerun/muscles.py",
         "s_min[k], s_max[k] = min(lengths), max(lengths)",
         "s_min[k], s_max[k] = min(lengths), max(lengths) + 0.1 * (max(lengths) - min(lengths))",
         "the length range overstates s_max by 10% of the span",
     ),
     M(
         "protraction-reads-lift",
-        "musclerun/body.py",
-        "q = np.asarray(self.data.qpos[self.swing_qpos])",
-        "q = np.asarray(self.data.qpos[self.lift_qpos])",
+        "musclerun/readouts.py",
+        "q = np.asarray(self.data.qpos[self.body.swing_qpos])",
+        "q = np.asarray(self.data.qpos[self.body.lift_qpos])",
         "the protraction readout returns the lift angle",
+    ),
+    M(
+        "logged-protraction-reads-lift",
+        "musclerun/readouts.py",
+        '"protraction", array="qpos", start=lambda b: b.swing_qpos,',
+        '"protraction", array="qpos", start=lambda b: b.lift_qpos,',
+        "the registry's protraction gathers the lift joints (the logged /legs protraction)",
+    ),
+    M(
+        "muscle-force-read-at-the-state",
+        "musclerun/readouts.py",
+        'Readout("force", applied=True, array="actuator_force"',
+        'Readout("force", applied=False, array="actuator_force"',
+        "the logged muscle force is read before mj_step2 (the previous period's force)",
+    ),
+    M(
+        "obstacle-position-width-one",
+        "musclerun/readouts.py",
+        'Readout("obstacle_position", 3, read=',
+        'Readout("obstacle_position", 1, read=',
+        "an obstacle's logged position holds one value instead of x, y, z",
     ),
     # ------------------------------------------------------------ the step loop and the log
     M(
         "neurons-x-b-swapped",
         "musclerun/streams.py",
-        'for q in ("x", "b", "y", "length_rel", "target")',
-        'for q in ("b", "x", "y", "length_rel", "target")',
+        'CONTROLLER_QUANTITIES: tuple[str, ...] = ("x", "b", "y", "length_rel", "target")',
+        'CONTROLLER_QUANTITIES: tuple[str, ...] = ("b", "x", "y", "length_rel", "target")',
         "x and b swapped in /neurons",
     ),
     M(
@@ -322,7 +379,7 @@ MUTATIONS: tuple[Mutation, ...] = (
     ),
     M(
         "leg-muscles-lift-only",
-        "musclerun/events.py",
+        "musclerun/readouts.py",
         "dofs = [int(m.jnt_dofadr[lift_joint]), int(m.jnt_dofadr[swing_joint])]",
         "dofs = [int(m.jnt_dofadr[lift_joint])]",
         "a lost leg's muscles: only those of its lift joint (the swing muscles keep pulling)",
@@ -388,23 +445,23 @@ MUTATIONS: tuple[Mutation, ...] = (
     M(
         "the-floors-friction-built",
         "musclerun/world.py",
-        "if _friction_only(env) and friction_is_the_models(source.compile(label), env.friction):",
-        "if False:",
+        "    return _friction_only(env) and friction_is_the_models(model, env.friction)\n",
+        "    return False\n",
         "a friction the floor already has is built (to_xml's rounding changes the run)",
     ),
     # ------------------------------------------------------------ body length
     M(
         "body-length-numeric-ignored",
-        "musclerun/body.py",
-        'else self._custom_number("body_length_m")',
+        "musclerun/bodymap.py",
+        'else ro.custom_number(m, "body_length_m")',
         'else float("nan")',
         "the model's numeric body_length_m ignored (the torso's extent used)",
     ),
     M(
         "body-length-torso-first",
-        "musclerun/body.py",
+        "musclerun/bodymap.py",
         "if not np.isfinite(self.body_length_m) and self.torso_id is not None:",
-        "if cfg.body_length_m is None and self.torso_id is not None:",
+        "if config.body_length_m is None and self.torso_id is not None:",
         "the torso's extent wins over the model's numeric body_length_m",
     ),
     # ------------------------------------------------------------ optimize
@@ -460,9 +517,9 @@ MUTATIONS: tuple[Mutation, ...] = (
     # ------------------------------------------------------------ pose readouts, quadruped
     M(
         "pose-protraction-sign-dropped",
-        "musclerun/body.py",
-        'signs["protraction"] = self.swing_sign',
-        'signs["protraction"] = np.abs(self.swing_sign)',
+        "musclerun/readouts.py",
+        "start=lambda b: b.swing_qpos, sign=lambda b: b.swing_sign",
+        "start=lambda b: b.swing_qpos, sign=lambda b: None",
         "the logged protraction ignores body.legs' joint sign",
     ),
     M(
@@ -539,6 +596,25 @@ def _copy_tree(dest: Path) -> None:
             shutil.copy2(src, target)
 
 
+def _with_builds(copy: Path, mutation: Mutation) -> str:
+    """The copy gets the tree's compiled extensions (built from the same sources); one
+    whose sources the mutation edits is rebuilt there. '' or why the build failed."""
+    for built in (ROOT / "musclerun").glob("_*.so"):
+        shutil.copy2(built, copy / "musclerun" / built.name)
+    if (ROOT / "build" / "generated").is_dir():
+        shutil.copytree(ROOT / "build" / "generated", copy / "build" / "generated")
+    if not mutation.path.endswith(".c"):
+        return ""
+    proc = subprocess.run(
+        [sys.executable, "setup.py", "-q", "build_ext", "--inplace", "--force"],
+        cwd=copy,
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    return "" if proc.returncode == 0 else f"build failed: {proc.stderr.strip()[-300:]}"
+
+
 def check(mutation: Mutation) -> str | None:
     """Why the mutation cannot be applied to the current code, or None."""
     path = ROOT / mutation.path
@@ -568,6 +644,9 @@ def run_one(
         if mutation.find:
             target = copy / mutation.path
             target.write_text(target.read_text().replace(mutation.find, mutation.replace, 1))
+        built = _with_builds(copy, mutation)
+        if built:
+            return {"id": mutation.id, "status": "error", "detail": built}
         env = {**os.environ, "PYTHONPATH": str(copy), "MUSCLERUN_MUTANT": mutation.id}
         try:
             proc = subprocess.run(

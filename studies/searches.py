@@ -26,6 +26,8 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
+import re
 import shutil
 import sys
 import tempfile
@@ -226,8 +228,12 @@ def write_found(res: Any) -> None:
     header = "".join(line + "\n" for line in text.splitlines() if line.startswith("#"))
     body = "".join(line + "\n" for line in text.splitlines() if not line.startswith("#"))
     body = body.replace("name: search_fast_tripod\n", "name: hexapod_fast_tripod\n", 1)
-    model = str((ROOT / "models" / "hexapod.xml").resolve())
-    body = body.replace(f"model: {model}\n", "model: ../models/hexapod.xml\n", 1)
+    # best.yaml names its model relative to its own folder: here relative to experiments/
+    named = re.search(r"^model: (.+)$", body, re.MULTILINE)
+    assert named is not None, "best.yaml names no model"
+    model = (res.out_dir / named.group(1)).resolve()
+    relative = os.path.relpath(model, EXPERIMENTS.resolve())
+    body = body[: named.start(1)] + relative + body[named.end(1) :]
     intro = (
         "# The fastest tripod 'make searches' found (studies/searches.py writes this file\n"
         "# from out/searches/search_fast_tripod/best.yaml; see the README).\n"

@@ -47,6 +47,8 @@ def measured(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
     for name, workers, dask in report.SWEEPS:
         if dask is None:  # Dask's cluster takes seconds to start
             data[f"sweep:{name}"] = [measure.sweep(workers, dask, DURATION_S, 2)]
+    for name, _, _, workers, _ in report.COMMAND_SWEEPS:  # 4 tiny runs, not the study's
+        data[f"command:{name}"] = [measure.command(4, DURATION_S, workers)]
     measure.write_log(log, 0.5)
     return {"data": data, "precision": measure.precision(log), "tanh": measure.tanh_agreement()}
 
@@ -62,6 +64,9 @@ def test_the_measurements_report_what_they_ran(measured: dict[str, Any]) -> None
     assert data["budget"][0]["runs"] == 1
     assert all(v is not None for v in data["start:musclerun --help"])
     assert set(data["compression"][0]) >= {"lz4", "zstd", "none"}
+    command = data["command:small sweep, 16 x 10 s"][0]
+    assert command["runs"] == 4 and command["command_s"] > command["physics_2_processes_s"] > 0
+    assert [p["runs"] for p in command["replay_parts"]] == [2, 2]  # half the runs each
 
 
 def test_the_report_and_the_readme_block_render_from_the_measurements(
@@ -82,7 +87,13 @@ def test_the_report_and_the_readme_block_render_from_the_measurements(
         "summary": rep.summary,
         "float32": measured["precision"],
     }
-    assert report.speed_block(record).strip()
+    block = report.speed_block(record)
+    for name, runs, duration_s, workers, target in report.COMMAND_SWEEPS:
+        ratio = rep.summary[report.command_key(name, workers)]["after"]["median"]
+        line = next(
+            x for x in block.splitlines() if f"`musclerun sweep` of {runs} x {duration_s:g} s" in x
+        )
+        assert line.endswith(f" | {ratio:.2f} | {target} |")  # the row, generated
 
 
 def test_a_measurement_process_prints_its_record_for_bench() -> None:

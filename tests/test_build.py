@@ -93,7 +93,8 @@ def test_a_build_older_than_its_source_is_refused(tmp_path: Path) -> None:
     build = f"{sys.executable} setup.py build_ext --inplace --force"
     rebuild = f"rebuild it: cd {package.parent} && {build}"
     for name, why in (("_steploop", loop), ("_tfencode", encoder)):
-        assert why.startswith(f"{package / name}.c changed since musclerun.{name} was built")
+        sources = " or ".join(str(package / f) for f in extensions.SOURCES[name])
+        assert why.startswith(f"{sources} changed since musclerun.{name} was built")
         assert rebuild in why
     # the command the message names rebuilds both, and the compiled code runs again
     built = _run(package.parent, ["setup.py", "-q", "build_ext", "--inplace", "--force"])
@@ -125,10 +126,39 @@ def test_an_older_build_runs_the_python_loop_and_fails_when_compiled_is_asked(
     line = errors[0]
     assert re.fullmatch(
         r"error: MUSCLERUN_STEP_LOOP=compiled: the compiled step loop cannot run this: "
-        rf"{re.escape(str(package / '_steploop.c'))} changed since musclerun\._steploop was "
-        r"built; rebuild it: .* setup\.py build_ext --inplace --force \(or make venv\)",
+        rf"{re.escape(str(package / '_steploop.c'))} or "
+        rf"{re.escape(str(package / 'neuron_parameters.py'))} changed since "
+        r"musclerun\._steploop was built; rebuild it: .* setup\.py build_ext --inplace --force "
+        r"\(or make venv\)",
         line,
     ), line
+
+
+def test_an_edit_of_the_neuron_declaration_makes_the_compiled_loop_older(
+    tmp_path: Path,
+) -> None:
+    """The compiled loop is built from the declaration of the neuron's parameters too (its
+    header is written from it): an edit of the declaration alone refuses the build."""
+    _built("_steploop")
+    package = _package_copy(tmp_path, edit=False)
+    with (package / "neuron_parameters.py").open("a") as f:
+        f.write("# an edit after the build\n")
+    proc = _run(package.parent, ["-c", STATUS])
+    assert proc.returncode == 0, proc.stderr
+    loop = proc.stdout.splitlines()[1]
+    assert f"{package / 'neuron_parameters.py'} changed since musclerun._steploop" in loop
+
+
+def test_the_header_is_written_from_the_declaration() -> None:
+    """setup.py writes neuron_parameters.h from musclerun.neuron_parameters: one X(key)
+    per parameter, in the declaration's order."""
+    from musclerun import neuron_parameters
+
+    _built("_steploop")
+    header = ROOT / "build" / "generated" / neuron_parameters.HEADER
+    assert header.read_text() == neuron_parameters.c_header()
+    items = re.findall(r"X\((\w+)\)", header.read_text())
+    assert tuple(items) == neuron_parameters.KEYS
 
 
 def test_a_build_without_the_hash_is_refused_and_a_wheel_is_trusted(tmp_path: Path) -> None:

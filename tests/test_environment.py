@@ -18,8 +18,8 @@ import numpy as np
 import pytest
 from mcap.reader import make_reader
 
-from musclerun.body import ModelSource, load_model
 from musclerun.config import EnvironmentConfig
+from musclerun.model_file import ModelSource, load_model
 from musclerun.provenance import load_run
 from musclerun.record import read_log
 from musclerun.simulate import simulate

@@ -27,6 +27,7 @@ import numpy as np
 import pytest
 import yaml
 
+from musclerun.neuron_parameters import KEYS, PARAMETERS
 from musclerun.provenance import load_run
 from musclerun.record import Log, read_log
 from musclerun.simulate import simulate
@@ -63,11 +64,14 @@ def run_log(tmp_path_factory: pytest.TempPathFactory) -> tuple[dict[str, Any], L
     return config, read_log(out)
 
 
+DEFAULTS = {p.key: p.default for p in PARAMETERS}
+
+
 def _neuron_params(config: dict[str, Any], names: list[str]) -> dict[str, np.ndarray]:
     neuron = config["neuron"]
     out = {}
-    for key in ("tau_x_s", "tau_b_s", "a", "w_s", "w_y", "y_b"):
-        values = np.full(len(names), float(neuron[key]))
+    for key in KEYS:
+        values = np.full(len(names), float(neuron.get(key, DEFAULTS[key])))
         for muscle, override in neuron.get("overrides", {}).items():
             if key in override:
                 values[names.index(muscle)] = override[key]

@@ -15,7 +15,9 @@ def _oscillates(a: float, tau_x: float, tau_b: float, w_y: np.ndarray) -> np.nda
     """Which isolated neurons (w_s = 0, y_b = 1/2) keep oscillating, one per w_y value."""
     n = len(w_y)
     one = np.ones(n)
-    p = NeuronParams(tau_x * one, tau_b * one, a * one, 0 * one, w_y, 0.5 * one)
+    p = NeuronParams(
+        tau_x_s=tau_x * one, tau_b_s=tau_b * one, a=a * one, w_s=0 * one, w_y=w_y, y_b=0.5 * one
+    )
     # start next to the fixed point x* = b* = w_y / 2
     _, _, y = simulate_isolated(p, 80 * tau_b, tau_x / 40, w_y / 2 + 0.05, w_y / 2)
     q = len(y) // 8

@@ -14,9 +14,9 @@ import numpy as np
 import pytest
 import yaml
 
-from musclerun import body as body_module
-from musclerun.body import load_model
+from musclerun import model_file as body_module
 from musclerun.config import dump_yaml, load_experiment
+from musclerun.model_file import load_model
 
 ROOT = Path(__file__).resolve().parents[1]
 HEXAPOD = ROOT / "models" / "hexapod.xml"

@@ -114,7 +114,7 @@ def test_plot_functions_on_synthetic_signals(tmp_path) -> None:
 def captured(monkeypatch: pytest.MonkeyPatch) -> list:
     """The figures the plot functions save, kept (with their Axes) before they are cleared."""
     figures: list = []
-    save = plots._save
+    save = plots.figure.save
 
     def keep(fig, stem, formats):
         figures.append(
@@ -140,7 +140,8 @@ def captured(monkeypatch: pytest.MonkeyPatch) -> list:
         )
         return save(fig, stem, formats)
 
-    monkeypatch.setattr(plots, "_save", keep)
+    for module in (plots.run, plots.sweep, plots.search):  # each saves its figures
+        monkeypatch.setattr(module, "save", keep)
     return figures
 
 

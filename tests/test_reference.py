@@ -23,8 +23,10 @@ _spec.loader.exec_module(make_reference)
 def test_logged_values_match_the_reference(tmp_path, name) -> None:
     reference = np.load(DATA / f"reference_{name}.npz")
     now = make_reference.reference_arrays(name, make_reference.CASES[name], tmp_path / "x.mcap")
-    assert set(now) == set(reference.files)
+    # the streams the reference has (a new stream needs no new reference; a lost one fails)
+    assert set(reference.files) <= set(now), sorted(set(reference.files) - set(now))
     for key in reference.files:
-        # bit-identical on one machine; the tolerance admits last-bit differences of other
-        # CPUs' BLAS and SIMD paths, not a change of the numerics
+        # bit-identical with the same MuJoCo and C library (no CPU-dependent kernel is in
+        # the loop); the tolerance admits another C library's tanh or another MuJoCo
+        # build, not a change of the numerics
         np.testing.assert_allclose(now[key], reference[key], rtol=1e-7, atol=1e-9, err_msg=key)

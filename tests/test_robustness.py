@@ -668,7 +668,7 @@ def drawn(monkeypatch: pytest.MonkeyPatch) -> dict[str, list[dict[str, Any]]]:
     from musclerun import plots
 
     figures: dict[str, list[dict[str, Any]]] = {}
-    save = plots._save
+    save = plots.figure.save
 
     def keep(fig, stem, formats):  # type: ignore[no-untyped-def]
         figures[Path(stem).name] = [
@@ -685,7 +685,8 @@ def drawn(monkeypatch: pytest.MonkeyPatch) -> dict[str, list[dict[str, Any]]]:
         ]
         return save(fig, stem, formats)
 
-    monkeypatch.setattr(plots, "_save", keep)
+    for module in (plots.run, plots.sweep, plots.search):  # each saves its figures
+        monkeypatch.setattr(module, "save", keep)
     return figures
 
 
@@ -709,12 +710,12 @@ def test_an_event_moves_the_figure_span_to_it() -> None:
 
     t = np.arange(0.0, 30.0, 0.01)
     window = t >= 10.0
-    last = plots._span(t, window, 6.0)
+    last = plots.time_span(t, window, 6.0)
     assert t[last][0] == pytest.approx(24.0, abs=0.011)  # no event: the last 6 s
     event = plots.EventMark(12.0, 12.0, "amputate R2")
-    around = plots._span(t, window, 6.0, [event])
+    around = plots.time_span(t, window, 6.0, [event])
     assert t[around][0] == pytest.approx(10.0) and t[around][-1] >= 16.0 - 0.011
-    late = plots._span(t, window, 6.0, [plots.EventMark(20.0, 20.1, "push")])
+    late = plots.time_span(t, window, 6.0, [plots.EventMark(20.0, 20.1, "push")])
     assert t[late][0] == pytest.approx(18.0, abs=0.011) and t[late][-1] >= 24.0 - 0.011
 
 

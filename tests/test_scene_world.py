@@ -18,6 +18,7 @@ from mcap.reader import make_reader
 from mcap_protobuf.decoder import DecoderFactory
 
 import musclerun.render as render
+from musclerun import readouts
 from musclerun.config import load_experiment
 from musclerun.expand import resolve
 from musclerun.record import read_log
@@ -244,7 +245,7 @@ def test_moving_box_is_placed_from_its_logged_position(logs: dict[str, Path]) ->
     adr = int(model.jnt_qposadr[model.body_jntadr[b]])
     np.testing.assert_array_equal(data.qpos[adr + 3 : adr + 7], model.qpos0[adr + 3 : adr + 7])
     # the camera frames the robot, not the box it leaves behind or pushes
-    assert g not in render._robot_geoms(model, poser.body.root_id)
+    assert g not in readouts.robot_geoms(model, poser.body.root_id)
 
 
 def test_visible_floor_on_a_slope(logs: dict[str, Path]) -> None:

@@ -12,6 +12,7 @@ from mcap.reader import make_reader
 from musclerun.config import load_experiment
 from musclerun.expand import resolve
 from musclerun.neuron import hopf_margin
+from musclerun.neuron_parameters import KEYS
 from musclerun.provenance import load_run
 from musclerun.record import read_log
 from musclerun.simulate import simulate
@@ -43,7 +44,7 @@ def test_overrides_change_the_targeted_muscle_only() -> None:
     others_i = np.arange(24) != i
     others_j = np.arange(24) != j
     assert (run.neuron.w_s[i], run.neuron.tau_b_s[i], run.neuron.y_b[i]) == (0.5, 0.4, 0.6)
-    for key in ("w_s", "tau_b_s", "y_b", "tau_x_s", "a", "w_y"):
+    for key in KEYS:
         np.testing.assert_array_equal(
             getattr(run.neuron, key)[others_i], getattr(base.neuron, key)[others_i]
         )

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import ctypes
 import os
 import subprocess
 import sys
@@ -16,6 +15,7 @@ from musclerun.config import load_experiment
 from musclerun.errors import MusclerunError, SimulationFailed, SimulationUnstable
 from musclerun.events import Schedule
 from musclerun.expand import resolve
+from musclerun.neuron_parameters import KEYS, PARAMETERS
 from musclerun.record import read_log
 from musclerun.simulate import simulate
 
@@ -30,8 +30,13 @@ EVENTS = [
     "environment.damage=[{leg: R2, time_s: 1.01, kind: amputate},"
     " {leg: L1, time_s: 1.7, kind: paralyse}]",
 ]
+# one muscle's neuron with every declared parameter away from its default, so that the
+# comparison covers each parameter's arithmetic in both loops
+OTHER = {p.key: round(p.default * 1.1, 6) if p.default else 0.05 for p in PARAMETERS}
+OVERRIDES = "neuron.overrides={L1_up: {" + ", ".join(f"{k}: {v}" for k, v in OTHER.items()) + "}}"
 CASES = {
     "hexapod": ("hexapod_tripod.yaml", ["duration_s=2"]),
+    "neuron_overrides": ("hexapod_tripod.yaml", ["duration_s=1", OVERRIDES]),
     # control and log at every physics step
     "every_step": (
         "hexapod_tripod.yaml",
@@ -242,21 +247,163 @@ def test_next_change_is_the_next_period_at_which_apply_acts() -> None:
 
 
 class _OffByOneBit:
-    """The extension, except that its tanh inner loop's first value is one bit off."""
+    """The extension, except that its tanh is one bit off at one value."""
 
-    def __init__(self, module: object) -> None:
-        self._module = module
+    def __init__(self, module: object, at: float) -> None:
+        self._module, self._at = module, at
+        self.CONTROLLER_ARRAYS = module.CONTROLLER_ARRAYS  # type: ignore[attr-defined]
 
-    def inner_ops(self, tanh: object, matmul: object, a: int, n: int, *rest: object) -> None:
-        self._module.inner_ops(tanh, matmul, a, n, *rest)  # type: ignore[attr-defined]
-        first = np.frombuffer((ctypes.c_double * n).from_address(a), dtype=np.float64)
-        first[0] = np.nextafter(first[0], np.inf)
+    def c_tanh(self, v: float) -> float:
+        t = float(self._module.c_tanh(v))  # type: ignore[attr-defined]
+        return float(np.nextafter(t, np.inf)) if v == self._at else t
 
 
-def test_the_inner_loop_check_finds_a_differing_bit() -> None:
-    """numpy's inner loops, as the compiled loop calls them, give the ufunc calls' bits;
-    a loop one bit off is found (and the compiled loop would not be used)."""
+def test_the_tanh_check_finds_a_differing_bit() -> None:
+    """The C library's tanh, as the compiled loop calls it, is Python's math.tanh; a tanh
+    one bit off at one test value is found (and the compiled loop would not be used)."""
     _needs_compiled()
     module = steploop._compiled()[0]
-    assert steploop._inner_loops_differ(module) == ""
-    assert "differs from the ufunc call" in steploop._inner_loops_differ(_OffByOneBit(module))
+    assert steploop._tanh_differs(module) == ""
+    why = steploop._tanh_differs(_OffByOneBit(module, 20.0))
+    assert why == "the C library's tanh(20.0) differs from Python's math.tanh"
+
+
+class _Declared:
+    def __init__(self, names: tuple[str, ...]) -> None:
+        self.CONTROLLER_ARRAYS = names
+
+
+def test_a_loop_built_for_other_neuron_parameters_is_refused() -> None:
+    """The compiled loop's fields are the declaration's (musclerun.neuron_parameters)."""
+    _needs_compiled()
+    module = steploop._compiled()[0]
+    built = tuple(module.CONTROLLER_ARRAYS)
+    assert set(built) == set(steploop.CONTROLLER_FIXED) | set(KEYS)
+    assert steploop._declaration_differs(module) == ""
+    assert "rebuild it" in steploop._declaration_differs(_Declared((*built, "an_extra")))
+    fewer = tuple(n for n in built if n != "w_s")
+    assert "rebuild it" in steploop._declaration_differs(_Declared(fewer))
+
+
+@pytest.fixture
+def hexapod_loop(tmp_path: Path) -> object:
+    """A hexapod's step loop with its log and scene, as simulate() builds it."""
+    from musclerun.scene import open_scene
+    from musclerun.simulate import _open_log, controller
+    from musclerun.streams import Sampler
+
+    path = EXP / "hexapod_tripod.yaml"
+    run = resolve(load_experiment(path, ["duration_s=0.2"]), path)
+    writer = _open_log(run, tmp_path / "plan.mcap", None)
+    ctrl = controller(run)
+    sampler = Sampler(run.body, ctrl, writer, 10)
+    scene = open_scene(run.body.model, writer, 50.0, run.experiment.control_dt_s, 10)
+    yield steploop.Loop(run.body, ctrl, sampler, scene, 5, 1, 100, 20)
+    writer.close()
+
+
+def _prepare_error(loop: object, change: object) -> str:
+    module, library, _ = steploop._compiled()
+    plan = steploop.compiled_plan(loop, library)  # type: ignore[arg-type]
+    arrays = loop.ctrl.arrays()  # type: ignore[attr-defined]
+    change(plan, arrays)  # type: ignore[operator]
+    try:
+        module.prepare(plan, arrays)
+    except (ValueError, KeyError, TypeError) as err:
+        return str(err)
+    return ""
+
+
+def test_the_compiled_plan_checks_every_array_by_name(hexapod_loop: object) -> None:
+    """A missing array, a wrong type or shape, a copy of MuJoCo's array instead of the
+    array itself, a gather wider than its columns or beyond its source: each one refused
+    before a period runs."""
+    _needs_compiled()
+    assert _prepare_error(hexapod_loop, lambda plan, arrays: None) == ""
+
+    def drop_w_s(plan: dict, arrays: dict) -> None:
+        del arrays["w_s"]
+        arrays["an_extra"] = np.zeros(24)
+
+    assert "'w_s'" in _prepare_error(hexapod_loop, drop_w_s)
+
+    def short_w_y(plan: dict, arrays: dict) -> None:
+        arrays["w_y"] = np.zeros(23)
+
+    assert _prepare_error(hexapod_loop, short_w_y) == "'w_y': dimension 0 is 23, expected 24"
+
+    def float32_rows(plan: dict, arrays: dict) -> None:
+        plan["rows"] = plan["rows"].astype(np.float32)
+
+    assert "'rows': expected float64 elements" in _prepare_error(hexapod_loop, float32_rows)
+
+    def copied_source(plan: dict, arrays: dict) -> None:
+        col, src, idx = plan["state_gathers"][0]
+        plan["state_gathers"][0] = (col, src.copy(), idx)
+
+    why = _prepare_error(hexapod_loop, copied_source)
+    assert why == "'state_gathers': a gather's source is not an array of the mjData"
+
+    def too_wide(plan: dict, arrays: dict) -> None:
+        col, src, idx = plan["applied_gathers"][-1]
+        plan["applied_gathers"][-1] = (plan["rows"].shape[1] - len(idx) + 1, src, idx)
+
+    why = _prepare_error(hexapod_loop, too_wide)
+    assert why == "'applied_gathers': columns beyond the row's width"
+
+    def beyond_source(plan: dict, arrays: dict) -> None:
+        col, src, idx = plan["state_gathers"][0]
+        plan["state_gathers"][0] = (col, src, np.full_like(idx, src.size))
+
+    why = _prepare_error(hexapod_loop, beyond_source)
+    assert why == "'state_gathers': a gathered element out of range"
+
+    def no_counts(plan: dict, arrays: dict) -> None:
+        del plan["log_every"]
+
+    assert "no 'log_every'" in _prepare_error(hexapod_loop, no_counts)
+
+
+def test_a_segment_longer_than_the_rows_is_refused(hexapod_loop: object) -> None:
+    """run() refuses periods whose samples would not fit the sampler's rows."""
+    _needs_compiled()
+    module, library, _ = steploop._compiled()
+    loop = hexapod_loop
+    plan = module.prepare(steploop.compiled_plan(loop, library), loop.ctrl.arrays())  # type: ignore[attr-defined]
+    with pytest.raises(ValueError, match="the sampler's rows would run out"):
+        module.run(plan, 0, 11, 0, 0)  # 11 samples, 10 rows
+    assert module.run(plan, 0, 10, 0, 0)[:2] == (10, 10)
+
+
+@pytest.mark.parametrize(
+    "env",
+    [
+        {"OPENBLAS_CORETYPE": "Sandybridge"},
+        {"NPY_DISABLE_CPU_FEATURES": "AVX512F AVX512CD AVX512_SKX AVX2 FMA3"},
+    ],
+    ids=["blas-kernel", "numpy-simd"],
+)
+@pytest.mark.parametrize("mode", ["python", "compiled"])
+def test_the_log_does_not_depend_on_the_cpus_kernels(
+    tmp_path: Path, env: dict[str, str], mode: str
+) -> None:
+    """A run's log is the same bytes when numpy and BLAS take other CPU kernels (as on
+    another machine): neither loop calls a library whose rounding depends on the CPU."""
+    if mode == "compiled":
+        _needs_compiled()
+    exp = EXP / "hexapod_tripod.yaml"
+    logs = []
+    for name, extra in (("here", {}), ("other", env)):
+        out = tmp_path / f"{name}.mcap"
+        cli = ["-c", "from musclerun.cli import app; app()", "simulate", str(exp), "-o", str(out)]
+        environ = {**os.environ, steploop.MODE_ENV: mode, **extra}
+        proc = subprocess.run(
+            [sys.executable, *cli, "-q", "--set", "duration_s=1.5"],
+            env=environ,
+            capture_output=True,
+            text=True,
+            check=False,
+        )
+        assert proc.returncode == 0, proc.stderr
+        logs.append(out.read_bytes())
+    assert logs[0] == logs[1]

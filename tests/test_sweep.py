@@ -217,6 +217,50 @@ def test_non_convex_point_found_before_any_run(tmp_path) -> None:
     assert f"[run {key}=0.45]" in msg and "coupling" in msg and "> 1" in msg
 
 
+@pytest.mark.parametrize(
+    "grid",
+    [
+        {"coupling.groups.ipsilateral.beta": [0.3, 0.45]},  # a row's weights sum to > 1
+        {"neuron.w_s": [0.8], "coupling.alpha": [0.2, 0.9]},
+        {"neuron.overrides": [{}, {"L1_nope": {"w_s": 1.0}}]},  # an unknown muscle
+    ],
+    ids=["beta", "alpha", "override"],
+)
+def test_a_controller_point_fails_as_resolve_fails(tmp_path, grid) -> None:
+    """A point that differs from the one resolved before it only in neuron or coupling
+    values is checked without compiling its model again, with resolve's own error."""
+    from musclerun.expand import resolve
+    from musclerun.sweep.study import _point_experiment
+
+    path = write_study(tmp_path, {"grid": grid}, HEXAPOD)
+    with pytest.raises(ConfigError) as info:
+        sw.expand_study(path)
+    data = yaml.safe_load(path.read_text())
+    base = {k: v for k, v in data.items() if k != "sweep"}
+    bad = {k: v[-1] for k, v in grid.items()}
+    label = sw.run_label(path, re.search(r"\[run (.*?)\]", str(info.value)).group(1))
+    with pytest.raises(ConfigError) as direct:
+        resolve(_point_experiment(base, bad, label, path.parent), label)
+    assert str(info.value) == str(direct.value)
+
+
+def test_resolve_reads_the_controller_only_for_neurons_and_coupling() -> None:
+    """What a study's check relies on: two experiments that differ only in neuron and
+    coupling values resolve to the same model, muscles, ranges and initial state."""
+    from musclerun.expand import resolve
+
+    a = load_experiment(HEXAPOD)
+    b = load_experiment(
+        HEXAPOD, ["neuron.w_s=0.5", "neuron.tau_b_s=2.0", "coupling.alpha=0.1", "neuron.a=7"]
+    )
+    ra, rb = resolve(a, "a"), resolve(b, "b")
+    sa, sb = ra.summary(), rb.summary()
+    assert sa["neuron"] != sb["neuron"] and sa["mixing"] != sb["mixing"]
+    for key in set(sa) - {"neuron", "mixing"}:
+        assert sa[key] == sb[key], key
+    assert ra.model == rb.model and ra.world == rb.world
+
+
 def test_duplicate_ids_and_repeated_keys(tmp_path) -> None:
     with pytest.raises(ConfigError, match="same run id"):
         sw.expand_study(write_study(tmp_path, {"grid": {"neuron.w_s": [0.5, 0.5]}}))
@@ -290,7 +334,7 @@ def test_same_sweep_twice_same_summary_serial(small_sweep, tmp_path) -> None:
 def _first_run_in_this_worker(task: dict[str, Any]) -> tuple[list[str], bool, str]:
     """Runs ``task`` in a pool worker; the modules its run loaded, whether it swept a muscle
     length range."""
-    from musclerun import body
+    from musclerun import muscles as body
     from musclerun.sweep.task import run_task
 
     before, ranges = set(sys.modules), len(body._LENGTH_RANGES)
@@ -302,11 +346,11 @@ def test_a_pool_workers_first_run_loads_nothing(tmp_path) -> None:
     """A worker starts prepared (musclerun.sweep.worker, the parent's length ranges): its
     first run imports no module and sweeps no muscle length range."""
     from musclerun.sweep import executors
-    from musclerun.sweep.run import _task
+    from musclerun.sweep.run import sweep_task
 
     path = write_study(tmp_path, {"grid": {"neuron.w_s": [1.0]}}, base=HEXAPOD, duration_s=0.5)
     study = sw.expand_study(path)
-    task = _task(study, study.runs[0], tmp_path / "out", True)
+    task = sweep_task(study, study.runs[0], tmp_path / "out", True)
     pool = executors.PoolExecutor(1)
     try:
         imported, swept, status = (
@@ -316,6 +360,27 @@ def test_a_pool_workers_first_run_loads_nothing(tmp_path) -> None:
         pool.close()
     assert status == "completed"
     assert imported == [] and not swept
+
+
+@pytest.mark.skipif(sys.platform != "linux", reason="workers fork from the sweep on Linux only")
+def test_pool_workers_fork_from_a_process_of_one_thread_only() -> None:
+    """A process of one thread (the command) forks its workers; one that runs another
+    thread starts them from the fork server (a fork would copy that thread's locks held)."""
+    code = (
+        "import threading\n"
+        "from musclerun.threads import limit_blas_threads\n"
+        "limit_blas_threads()\n"  # as the command does before numpy starts BLAS threads
+        "from musclerun.sweep.executors import _mp_context\n"
+        "print(_mp_context().get_start_method())\n"
+        "stop = threading.Event()\n"
+        "threading.Thread(target=stop.wait, daemon=True).start()\n"
+        "print(_mp_context().get_start_method())\n"
+        "stop.set()\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=True
+    )
+    assert out.stdout.split() == ["fork", "forkserver"]
 
 
 def test_resume_skips_finished_runs(small_sweep, tmp_path) -> None:
@@ -372,7 +437,7 @@ def test_failing_run_does_not_stop_the_others(tmp_path) -> None:
 
 def test_run_task_records_errors_instead_of_raising(tmp_path) -> None:
     study = sw.expand_study(write_study(tmp_path, {"grid": {"neuron.w_s": [1.0]}}))
-    task = sweep_run._task(study, study.runs[0], tmp_path / "out", analyze=True)
+    task = sweep_run.sweep_task(study, study.runs[0], tmp_path / "out", analyze=True)
     task["experiment"]["model"] = str(tmp_path / "missing.xml")
     record = sw.run_task(task)
     assert record["status"] == "failed" and "missing.xml" in record["error"]
@@ -386,7 +451,7 @@ def test_a_log_removed_after_its_analysis_gives_the_kept_logs_metrics(tmp_path) 
     study = sw.expand_study(write_study(tmp_path, {"grid": {"neuron.w_s": [1.0]}}))
     records = {}
     for keep in (True, False):
-        task = sweep_run._task(study, study.runs[0], tmp_path / f"out{keep}", analyze=True)
+        task = sweep_run.sweep_task(study, study.runs[0], tmp_path / f"out{keep}", analyze=True)
         records[keep] = sw.run_task({**task, "keep_log": keep})
     kept, removed = records[True], records[False]
     assert kept["status"] == removed["status"] == "completed"
@@ -557,7 +622,7 @@ def test_a_batch_stops_at_the_first_signal_and_at_once_at_the_second(tmp_path) -
             time.sleep(0.01)
         assert batch.stop.is_set()
         study = sw.expand_study(write_study(tmp_path, {"grid": {"neuron.w_s": [1.0]}}))
-        task = sweep_run._task(study, study.runs[0], tmp_path / "out", True)
+        task = sweep_run.sweep_task(study, study.runs[0], tmp_path / "out", True)
         assert list(batch.run([task])) == []  # stopped: nothing more starts
         os.kill(os.getpid(), signal.SIGINT)
         time.sleep(5)  # the second signal raises KeyboardInterrupt before this ends
@@ -593,6 +658,34 @@ def _wait_for_a_completed_run(out: Path, proc: subprocess.Popen[str]) -> None:
                 pass
         time.sleep(0.05)
     raise AssertionError(f"no run completed; exit code {proc.poll()}")
+
+
+def test_sigterm_to_the_sweep_alone_stops_the_workers_runs(tmp_path) -> None:
+    """A SIGTERM that reaches only the sweep's process (a job scheduler's, not a
+    terminal's): the sweep tells its pool workers, their running runs stop and come back
+    interrupted at once (each would run for many minutes)."""
+    values = [0.5, 0.6, 0.7]
+    durations = [1.0, 100_000.0, 100_000.0]
+    path = write_study(tmp_path, {"zip": {"neuron.w_s": values, "duration_s": durations}})
+    out = tmp_path / "out"
+    proc = _sweep_cli(
+        str(path), "-o", str(out), "-q", "--workers", "2", "--set", "log.rate_hz=10"
+    )
+    try:
+        _wait_for_a_completed_run(out, proc)
+        deadline = time.monotonic() + 60
+        while len(list(out.glob("*/log.mcap"))) < 3 and time.monotonic() < deadline:
+            time.sleep(0.05)  # until both long runs have opened their logs
+        proc.send_signal(signal.SIGTERM)  # the sweep's process only
+        stdout, stderr = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.communicate()
+    assert "Traceback" not in stdout + stderr
+    assert re.search(r"interrupted: 1 of 3 runs finished", stderr), stderr
+    statuses = sorted(r["status"] for r in read_rows(out / "summary.csv"))
+    assert statuses == ["completed", "interrupted", "interrupted"], statuses
 
 
 @pytest.mark.parametrize("workers", ["1", "2"], ids=["serial", "pool"])

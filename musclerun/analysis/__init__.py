@@ -5,7 +5,8 @@ public names. Modules: ``part`` (the framework: :class:`Part`, the run it reads 
 gait analysis several parts share), one module per part (``walking``: gait and tripod;
 ``robustness``, ``limb``, ``joints``, ``muscles``) and ``analyze`` (the kinds,
 :func:`analyze_log`, :func:`format_table`). The log is read through
-:func:`musclerun.record.read_log` only; the metrics come from :mod:`musclerun.gait`; the
+:func:`musclerun.record.read_log` only (or handed over as a run kept it in memory,
+:func:`analyze`); the metrics come from :mod:`musclerun.gait`; the
 figures from :mod:`musclerun.plots` (imported only when figures are asked for, so the
 metrics path does not pay for matplotlib).
 
@@ -79,6 +80,7 @@ from musclerun.analysis.analyze import (
     METRIC_KEYS,
     PARTS,
     REQUIRED_TOPICS,
+    analyze,
     analyze_log,
     detect_kind,
     format_table,
@@ -136,6 +138,7 @@ __all__ = [
     "SEGMENT_KEYS",
     "WINDOW_EVENT_KEYS",
     "WindowEventWarning",
+    "analyze",
     "analyze_log",
     "antagonist_pairs",
     "default_out_dir",

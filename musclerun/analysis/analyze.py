@@ -172,12 +172,43 @@ def analyze_log(
     A gait window or log rate too short for stride metrics emits a
     :class:`~musclerun.gait.GaitReliabilityWarning` (and ``stride_metrics_reliable`` is false).
     """
-    path = Path(path)
+    fmts = _formats(formats)
+    return analyze(
+        read_log(Path(path)),
+        out_dir,
+        start_s=start_s,
+        end_s=end_s,
+        formats=fmts,
+        figures=figures,
+        write=write,
+    )
+
+
+def _formats(formats: Sequence[str]) -> tuple[str, ...]:
+    """The figure formats, normalised (``".PNG"`` -> ``"png"``); AnalysisError if unknown."""
     fmts = tuple(str(f).lower().lstrip(".") for f in formats)
     bad = [f for f in fmts if f not in FIGURE_FORMATS]
     if bad:
         raise AnalysisError(f"unknown figure format(s) {bad}; valid: {list(FIGURE_FORMATS)}")
-    log = read_log(path)
+    return fmts
+
+
+def analyze(
+    log: Log,
+    out_dir: Path | str | None = None,
+    *,
+    start_s: float | None = None,
+    end_s: float | None = None,
+    formats: Sequence[str] = ("png",),
+    figures: bool = True,
+    write: bool = True,
+) -> AnalysisResult:
+    """:func:`analyze_log` of a log in memory: one read by :func:`~musclerun.record.read_log`,
+    or a finished run's (:meth:`~musclerun.record.LogWriter.kept_log`, the same streams bit
+    for bit, so the same metrics). ``log.path`` names the log in the metrics and errors and
+    places the default ``out_dir``; the other arguments are :func:`analyze_log`'s."""
+    path = log.path
+    fmts = _formats(formats)
     kind = detect_kind(log)
     _require(log, kind)
     t, streams = aligned_streams(log, _topics(kind, log))

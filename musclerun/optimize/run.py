@@ -35,6 +35,7 @@ from musclerun.runfolder import (
     write_text_atomic,
 )
 from musclerun.sweep.executors import Batch
+from musclerun.sweep.study import scene_off_unless_asked
 from musclerun.sweep.task import config_yaml
 
 SEARCH_FILE = "search.yaml"
@@ -209,7 +210,7 @@ def _tasks(
             )
             run_dir = out / EVALUATIONS_DIR / f"g{generation:04d}" / rid.split(".", 1)[1]
             try:
-                exp = search.experiment(vals, seed, label, scenario)
+                exp = scene_off_unless_asked(search.experiment(vals, seed, label, scenario))
             except ConfigError as err:
                 done[rid] = {"run_id": rid, "status": "failed", "error": str(err), "metrics": {}}
                 continue

@@ -108,10 +108,11 @@ from musclerun.sweep.run import (
     resume_command,
     run_sweep,
     summary_rows,
+    sweep_task,
     write_summary,
 )
 from musclerun.sweep.study import RunSpec, Study, expand_base, expand_study, run_label
-from musclerun.sweep.task import config_yaml, run_task
+from musclerun.sweep.task import analyze_run, config_yaml, run_task
 
 __all__ = [
     "CONFIG_FILE",
@@ -124,6 +125,7 @@ __all__ = [
     "RunSpec",
     "Study",
     "SweepResult",
+    "analyze_run",
     "axis_label",
     "base_value",
     "check_sweep_folder",
@@ -146,5 +148,6 @@ __all__ = [
     "run_task",
     "summary_rows",
     "sweep_caption",
+    "sweep_task",
     "write_summary",
 ]

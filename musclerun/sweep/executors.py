@@ -29,17 +29,35 @@ from musclerun.threads import limit_blas_threads
 WORKER_MODULES = ("musclerun.sweep.worker",)
 
 
-def _mp_context() -> multiprocessing.context.BaseContext:
-    """Workers are forked from a fork server that has imported the worker modules.
+def _single_threaded() -> bool:
+    """Whether this process runs one thread, as Python and as Linux count them (a fork
+    copies only the calling thread: another one's locks would stay held in the child)."""
+    if threading.active_count() != 1:
+        return False
+    try:
+        return len(os.listdir("/proc/self/task")) == 1
+    except OSError:
+        return False
 
-    Safe whatever threads this process runs (unlike a plain fork), and a pool starts
-    in milliseconds once the server is up (unlike spawn, which imports everything anew
-    in every worker). A main program without a file (read from stdin) gets plain fork.
+
+def _mp_context() -> multiprocessing.context.BaseContext:
+    """How the pool's workers start.
+
+    On Linux, from a process that runs one thread (the ``musclerun`` command): forked from
+    this process, which has imported what a run needs (the study's check imported the
+    model's modules), so a worker starts in milliseconds and imports only the rest; the
+    fork server would first import all of it once more, in a new interpreter (~0.3 s
+    before the first run starts). Else forked from a fork server that has imported the
+    worker modules: safe whatever threads this process runs, and a pool starts in
+    milliseconds once the server is up (unlike spawn, which imports everything anew in
+    every worker). A main program without a file (read from stdin) gets plain fork.
     """
     methods = multiprocessing.get_all_start_methods()
     main_file = getattr(sys.modules.get("__main__"), "__file__", None)
     if main_file is not None and not Path(main_file).is_file() and "fork" in methods:
         # a program read from stdin ('<stdin>'): spawned workers could not re-import it
+        return multiprocessing.get_context("fork")
+    if sys.platform == "linux" and "fork" in methods and _single_threaded():
         return multiprocessing.get_context("fork")
     limit_blas_threads()  # before the fork server (or a spawned worker) imports numpy
     if "forkserver" not in methods:
@@ -49,19 +67,24 @@ def _mp_context() -> multiprocessing.context.BaseContext:
     return ctx
 
 
-def _init_worker(length_ranges: dict[Any, Any] | None = None) -> None:
+def _init_worker(length_ranges: dict[Any, Any] | None = None, pids: Any = None) -> None:
     """Pool worker initializer: Ctrl-C stops only the running simulation (it handles SIGINT),
+    SIGTERM ends the worker (not the handler a forked worker inherits from the sweep),
     the modules a run needs are imported before the first run's clock starts, and the
     muscle length ranges the sweep's check swept in the parent (``length_ranges``:
-    :func:`musclerun.body.length_ranges`) are this worker's too."""
+    :func:`musclerun.muscles.length_ranges`) are this worker's too. The worker's pid goes
+    to ``pids`` (a queue of the pool's), so that a stop can reach its running run."""
+    if pids is not None:
+        pids.put(os.getpid())
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
     for name in WORKER_MODULES:
         try:
             importlib.import_module(name)
         except ImportError:
             pass
     if length_ranges:
-        from musclerun.body import seed_length_ranges
+        from musclerun.muscles import seed_length_ranges
 
         seed_length_ranges(length_ranges)
 
@@ -109,17 +132,6 @@ def open_executor(workers: int, dask: str | None = None) -> Executor:
     return PoolExecutor(workers)
 
 
-def _interrupt_workers(executor: ProcessPoolExecutor) -> None:
-    """SIGINT to every pool worker: a running simulation stops and finishes its log."""
-    processes = getattr(executor, "_processes", None) or {}
-    for process in list(processes.values()):
-        try:
-            if process.pid is not None:
-                os.kill(process.pid, signal.SIGINT)
-        except (OSError, ValueError):
-            pass
-
-
 class PoolExecutor(Executor):
     """A local process pool (forked from a server that has imported the worker modules)."""
 
@@ -127,20 +139,34 @@ class PoolExecutor(Executor):
         self.workers = workers
         self.name = f"process pool ({workers} workers)"
         self._executor: ProcessPoolExecutor | None = None
+        self._pids: Any = None  # the workers' pids, as each one started (_init_worker)
+        self._worker_pids: set[int] = set()
 
     def _pool(self) -> ProcessPoolExecutor:
         if self._executor is None:
             # small: a compiled model (~0.85 MB for the hexapod) would be piped to each
             # worker in turn, which cost more than the worker compiling it (~4 ms)
-            from musclerun.body import length_ranges
+            from musclerun.muscles import length_ranges
 
+            context = _mp_context()
+            self._pids, self._worker_pids = context.SimpleQueue(), set()
             self._executor = ProcessPoolExecutor(
                 max_workers=self.workers,
-                mp_context=_mp_context(),
+                mp_context=context,
                 initializer=_init_worker,
-                initargs=(length_ranges(),),
+                initargs=(length_ranges(), self._pids),
             )
         return self._executor
+
+    def _interrupt_workers(self) -> None:
+        """SIGINT to every pool worker: a running simulation stops and finishes its log."""
+        while self._pids is not None and not self._pids.empty():
+            self._worker_pids.add(int(self._pids.get()))
+        for pid in sorted(self._worker_pids):
+            try:
+                os.kill(pid, signal.SIGINT)
+            except OSError:  # it has ended
+                pass
 
     def run(
         self, tasks: Sequence[dict[str, Any]], stop: threading.Event
@@ -166,7 +192,7 @@ class PoolExecutor(Executor):
                     stopping = True
                     for fut in pending:
                         fut.cancel()
-                    _interrupt_workers(executor)
+                    self._interrupt_workers()
                     pending = {f for f in pending if not f.cancelled()}
                     continue
                 done, pending = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)

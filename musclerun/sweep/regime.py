@@ -587,17 +587,16 @@ def metric_cap(base: Experiment, metric: str) -> tuple[float, str] | None:
     if pattern is None or not member:
         return None
     try:
-        import mujoco
-
-        from musclerun.body import load_model
+        from musclerun.model_file import load_model
+        from musclerun.readouts import joint_range_deg
 
         model = load_model(Path(base.model))[1]
     except (MusclerunError, OSError, ValueError):
         return None
-    j = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, pattern.format(member))
-    if j < 0 or not model.jnt_limited[j]:
+    limits = joint_range_deg(model, pattern.format(member))
+    if limits is None:
         return None
-    lo, hi = (math.degrees(float(v)) for v in model.jnt_range[j])
+    lo, hi = limits
     return (hi - lo) / 2.0, f"{pattern.format(member)} range {lo:g}..{hi:g} deg"
 
 
@@ -751,18 +750,8 @@ def plot_sweep(
     from musclerun.paths import check_figure_stem, parse_formats
 
     formats = parse_formats(",".join(formats))
-    metrics = [metric] if isinstance(metric, str) else list(metric)
-    if not metrics:
-        raise ConfigError("--metric: give at least one summary.csv column, e.g. r_tri")
-    if y_key is not None and len(metrics) > 1:
-        raise ConfigError(
-            f"--metric given {len(metrics)} times with --y: a regime map shows one metric; "
-            "valid: one --metric with --y, or several without --y (stacked line plots)"
-        )
-    out = Path(out_dir)
-    if not out.is_dir():
-        what = "no such folder" if not out.exists() else "not a folder"
-        raise PathError(f"{out}: {what}; valid: a folder written by musclerun sweep")
+    metrics = _metric_list(metric, y_key)
+    out = _sweep_folder(out_dir)
     if path is not None:
         check_figure_stem(path, formats)
     base = expand_base(out / SWEEP_FILE) if (out / SWEEP_FILE).is_file() else None
@@ -772,53 +761,113 @@ def plot_sweep(
     target = Path(path) if path is not None else out / _stem(metrics, x_key, y_key, sl.fixed)
     plotted = [x_axis.key] if y_key is None else [x_axis.key, parse_axis(y_key, "--y").key]
     caption = sweep_caption(out, base, plotted, sl.fixed, sl.rows)
-    # matplotlib lives in musclerun.plots only; imported here, when a figure is asked for
-    from musclerun.plots import LinePanel, plot_regime_map, plot_sweep_lines
-
     if y_key is None:
         _check_one_key(out, sl, x_axis)
-        panels = []
-        xs: FloatArray = np.unique(sl.coords[:, 0][np.isfinite(sl.coords[:, 0])])
-        for m in metrics:
-            values, boolean = sl.metric(m)
-            _, per_x = _line(sl.coords[:, 0], values)
-            panels.append(
-                LinePanel(
-                    per_x,
-                    metric_label(m),
-                    fraction=boolean,
-                    cap=metric_cap(base, m) if base is not None else None,
-                )
-            )
-        bx = base_position(base, x_axis, sl.ticks[0]) if base is not None else None
-        hopf_x = None
-        if hopf and base is not None and x_axis.whole and x_axis.key == "neuron.w_y":
-            from musclerun.neuron import hopf_line_w_y
+        return _plot_line(sl, x_axis, metrics, base, target, caption, hopf, tuple(formats))
+    return _plot_map(sl, (x_key, y_key), metrics[0], base, target, caption, hopf, tuple(formats))
 
-            n = base.neuron
-            hopf_x = float(hopf_line_w_y(n.a, n.tau_x_s, n.tau_b_s))
-        return plot_sweep_lines(
-            xs,
-            panels,
-            axis_text_label(x_axis, base),
-            target,
-            ticks=_tick_names(sl.ticks[0], xs),
-            marker=_marker(bx, None, xs, None, sl.ticks[0]),
-            caption=caption,
-            vline=None if hopf_x is None else (hopf_x, "Hopf line (isolated neuron)"),
-            formats=tuple(formats),
+
+def _metric_list(metric: str | Sequence[str], y_key: str | None) -> list[str]:
+    """The metrics to draw as a list; a map (``y_key``) takes one.
+
+    Raises:
+        ConfigError: no metric, or several with ``y_key``.
+    """
+    metrics = [metric] if isinstance(metric, str) else list(metric)
+    if not metrics:
+        raise ConfigError("--metric: give at least one summary.csv column, e.g. r_tri")
+    if y_key is not None and len(metrics) > 1:
+        raise ConfigError(
+            f"--metric given {len(metrics)} times with --y: a regime map shows one metric; "
+            "valid: one --metric with --y, or several without --y (stacked line plots)"
         )
-    assert y_key is not None
-    y_axis = parse_axis(y_key, "--y")
-    values, boolean = sl.metric(metrics[0])
+    return metrics
+
+
+def _sweep_folder(out_dir: Path | str) -> Path:
+    """``out_dir`` as a path, once it is a folder (else PathError)."""
+    out = Path(out_dir)
+    if not out.is_dir():
+        what = "no such folder" if not out.exists() else "not a folder"
+        raise PathError(f"{out}: {what}; valid: a folder written by musclerun sweep")
+    return out
+
+
+def _plot_line(
+    sl: SweepSlice,
+    x_axis: Axis,
+    metrics: Sequence[str],
+    base: Experiment | None,
+    target: Path,
+    caption: str,
+    hopf: bool,
+    formats: tuple[str, ...],
+) -> list[Path]:
+    """The line figure of :func:`plot_sweep` (no ``y_key``): one panel per metric over the
+    plotted values of ``x_axis``; returns the written files."""
+    # matplotlib lives in musclerun.plots only; imported here, when a figure is asked for
+    from musclerun.plots import LinePanel, plot_sweep_lines
+
+    panels = []
+    xs: FloatArray = np.unique(sl.coords[:, 0][np.isfinite(sl.coords[:, 0])])
+    for m in metrics:
+        values, boolean = sl.metric(m)
+        _, per_x = _line(sl.coords[:, 0], values)
+        panels.append(
+            LinePanel(
+                per_x,
+                metric_label(m),
+                fraction=boolean,
+                cap=metric_cap(base, m) if base is not None else None,
+            )
+        )
+    bx = base_position(base, x_axis, sl.ticks[0]) if base is not None else None
+    hopf_x = _hopf_w_y(base, x_axis) if hopf and base is not None else None
+    return plot_sweep_lines(
+        xs,
+        panels,
+        axis_text_label(x_axis, base),
+        target,
+        ticks=_tick_names(sl.ticks[0], xs),
+        marker=_marker(bx, None, xs, None, sl.ticks[0]),
+        caption=caption,
+        vline=None if hopf_x is None else (hopf_x, "Hopf line (isolated neuron)"),
+        formats=formats,
+    )
+
+
+def _hopf_w_y(base: Experiment, x_axis: Axis) -> float | None:
+    """The isolated neuron's Hopf line w_y = 4/a + tau_x/tau_b of the base experiment when
+    a line runs over ``neuron.w_y`` itself, else None."""
+    if not (x_axis.whole and x_axis.key == "neuron.w_y"):
+        return None
+    from musclerun.neuron import hopf_line_w_y
+
+    n = {k: getattr(base.neuron, k) for k in ("a", "tau_x_s", "tau_b_s")}
+    return float(hopf_line_w_y(n["a"], n["tau_x_s"], n["tau_b_s"]))
+
+
+def _plot_map(
+    sl: SweepSlice,
+    keys: tuple[str, str],
+    metric: str,
+    base: Experiment | None,
+    target: Path,
+    caption: str,
+    hopf: bool,
+    formats: tuple[str, ...],
+) -> list[Path]:
+    """The regime map of :func:`plot_sweep` over ``keys`` (the --x and --y texts), coloured
+    by ``metric`` (its fraction of runs true for a true/false metric); returns the written
+    files."""
+    from musclerun.plots import plot_regime_map
+
+    x_key, y_key = keys
+    x_axis, y_axis = parse_axis(x_key, "--x"), parse_axis(y_key, "--y")
+    values, boolean = sl.metric(metric)
     xs, ys, grid = _grid(sl.coords, values)
     plain = x_axis.whole and y_axis.whole and sl.ticks == [None, None]
-    line = hopf_line(base, x_key, y_key) if hopf and base is not None and plain else None
-    extra = None
-    if line is not None and x_key == "neuron.w_s":
-        isolated = line
-        # the muscle follows its target, so s_rel ~ y and w_s acts like extra self-coupling
-        extra = ("embodied estimate: w_y + w_s = Hopf line", lambda x: isolated(x) - x)
+    line, extra = _boundaries(base, x_key, y_key) if hopf and plain else (None, None)
     marker = None
     if base is not None:
         marker = _marker(
@@ -827,7 +876,7 @@ def plot_sweep(
             xs,
             ys,
         )
-    label = metric_label(metrics[0])
+    label = metric_label(metric)
     return plot_regime_map(
         xs,
         ys,
@@ -838,14 +887,28 @@ def plot_sweep(
         target,
         hopf_line=line,
         extra_line=extra,
-        formats=tuple(formats),
-        cap=metric_cap(base, metrics[0]) if base is not None else None,
+        formats=formats,
+        cap=metric_cap(base, metric) if base is not None else None,
         marker=marker,
         caption=caption,
         x_ticks=_tick_names(sl.ticks[0], xs),
         y_ticks=_tick_names(sl.ticks[1], ys),
         limits=(0.0, 1.0) if boolean else None,
     )
+
+
+def _boundaries(
+    base: Experiment | None, x_key: str, y_key: str
+) -> tuple[Callable[[Any], Any] | None, tuple[str, Callable[[Any], Any]] | None]:
+    """The lines a map over (``x_key``, ``y_key``) shows: the isolated neuron's Hopf line
+    (:func:`hopf_line`) and, over ``neuron.w_s``, the embodied estimate w_y + w_s = Hopf
+    line, as (y(x) or None, (legend, y(x)) or None)."""
+    line = hopf_line(base, x_key, y_key) if base is not None else None
+    if line is None or x_key != "neuron.w_s":
+        return line, None
+    isolated = line
+    # the muscle follows its target, so s_rel ~ y and w_s acts like extra self-coupling
+    return line, ("embodied estimate: w_y + w_s = Hopf line", lambda x: isolated(x) - x)
 
 
 def _tick_names(ticks: Sequence[str] | None, positions: FloatArray) -> list[str] | None:

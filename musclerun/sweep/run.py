@@ -96,7 +96,9 @@ class SweepResult:
         return all(r.status == "completed" for r in self.runs)
 
 
-def _task(study: Study, spec: RunSpec, out_dir: Path, analyze: bool) -> dict[str, Any]:
+def sweep_task(study: Study, spec: RunSpec, out_dir: Path, analyze: bool) -> dict[str, Any]:
+    """The task of one run of a study (the plain data :func:`~musclerun.sweep.task.run_task`
+    takes), its folder ``out_dir/<run_id>``; ``analyze``: analyse the run once it completes."""
     exp_json = spec.experiment.model_dump(mode="json", exclude={"sweep"})
     return {
         "run_id": spec.run_id,
@@ -326,7 +328,7 @@ def _tasks_to_run(
     for spec in study.runs:
         if batch.stop.is_set():
             break
-        task = _task(study, spec, out, analyze)
+        task = sweep_task(study, spec, out, analyze)
         run_dir = Path(task["run_dir"])
         record = finished_record(run_dir, task["config_sha256"]) if resume else None
         if record is None:

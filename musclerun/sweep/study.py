@@ -35,6 +35,10 @@ from musclerun.runid import (
 # Fields of an experiment that cannot make expand.resolve fail (used to resolve each distinct
 # model-dependent configuration once, not once per seed).
 _RESOLVE_IRRELEVANT = ("name", "description", "duration_s", "seed", "initial_state", "log")
+# Fields that resolve reads only through expand.neuron_params and expand.mixing_matrix: a run
+# that differs from the one resolved before it only in these (and the irrelevant fields) is
+# checked by those two functions on that run's body, not by compiling its model again.
+_CONTROLLER = ("neuron", "coupling")
 
 
 # --------------------------------------------------------------------------------------------
@@ -158,13 +162,23 @@ def sweep_axes(
     return keys, axes
 
 
+def scene_off_unless_asked(exp: Experiment) -> Experiment:
+    """The experiment of a study's run: without the 3D scene (``log.scene_rate_hz`` 0)
+    unless the file, a ``--set`` or a swept key sets ``log.scene_rate_hz``. The scene is
+    for looking at single runs; ``musclerun scene LOG`` adds it to any log afterwards,
+    identical to what the run would have written."""
+    if "scene_rate_hz" in exp.log.model_fields_set:
+        return exp
+    return exp.model_copy(update={"log": exp.log.model_copy(update={"scene_rate_hz": 0.0})})
+
+
 def _point_experiment(
     base_data: dict[str, Any], overrides: Mapping[str, Any], source: str, base_dir: Path
 ) -> Experiment:
     data = copy.deepcopy(base_data)
     for key, value in overrides.items():
         apply_set(data, key.split("."), copy.deepcopy(value), f"{source}: {key}")
-    return build_experiment(data, source, base_dir)
+    return scene_off_unless_asked(build_experiment(data, source, base_dir))
 
 
 def _canonical(exp: Experiment, overrides: Mapping[str, Any]) -> dict[str, Any]:
@@ -183,13 +197,42 @@ def _resolve_key(exp: Experiment) -> str:
     return exp.model_dump_json(exclude=set(_RESOLVE_IRRELEVANT))
 
 
-def _check_resolves(exp: Experiment, source: str) -> None:
-    from musclerun.expand import resolve  # compiles the model: mujoco only when needed
+def _model_key(exp: Experiment) -> str:
+    """:func:`_resolve_key` without the controller's fields (:data:`_CONTROLLER`)."""
+    return exp.model_dump_json(exclude=set(_RESOLVE_IRRELEVANT + _CONTROLLER))
 
-    try:
-        resolve(exp, source)
-    except ModelError as err:
-        raise ConfigError(f"{source}: model: {err}") from None
+
+class _Checker:
+    """Checks that each run of a study resolves (:func:`musclerun.expand.resolve`), with the
+    errors resolve raises, doing each piece of work once: a run equal to one checked before
+    (but for :data:`_RESOLVE_IRRELEVANT`) is not checked again, and a run that differs from
+    the last resolved one only in the controller's fields is checked by the two functions
+    that read them (neuron parameters, coupling matrix) on that run's body: its model,
+    world, muscles and events are the last one's."""
+
+    def __init__(self) -> None:
+        self._checked: set[str] = set()
+        self._last: tuple[str, Any] | None = None  # (model key, resolved run)
+
+    def check(self, exp: Experiment, source: str) -> None:
+        """ConfigError (as resolve raises it) when ``exp`` does not resolve."""
+        from musclerun.expand import mixing_matrix, neuron_params, resolve  # mujoco on use
+
+        key = _resolve_key(exp)
+        if key in self._checked:
+            return
+        model_key = _model_key(exp)
+        if self._last is not None and self._last[0] == model_key:
+            body = self._last[1].body
+            neuron_params(exp, body.muscle_names, source)
+            mixing_matrix(exp, body.muscle_names, source, body.leg_muscle)
+        else:
+            try:
+                run = resolve(exp, source)
+            except ModelError as err:
+                raise ConfigError(f"{source}: model: {err}") from None
+            self._last = (model_key, run)
+        self._checked.add(key)
 
 
 def run_label(path: Path, run_id: str) -> str:
@@ -226,7 +269,7 @@ def expand_study(path: Path | str, sets: Sequence[str] | None = None) -> Study:
 
     runs: list[RunSpec] = []
     seen: dict[str, dict[str, Any]] = {}
-    resolved: set[str] = set()
+    checker = _Checker()
     for combo in itertools.product(*axes):
         merged = {k: v for part in combo for k, v in part.items()}
         raw = {k: merged[k] for k in keys}
@@ -239,10 +282,7 @@ def expand_study(path: Path | str, sets: Sequence[str] | None = None) -> Study:
                 f"({seen[rid]} and {overrides}); make the values distinct"
             )
         seen[rid] = overrides
-        key = _resolve_key(exp)
-        if key not in resolved:
-            _check_resolves(exp, run_label(path, rid))
-            resolved.add(key)
+        checker.check(exp, run_label(path, rid))
         runs.append(RunSpec(rid, overrides, exp))
 
     definition = copy.deepcopy(data)

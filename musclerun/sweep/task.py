@@ -8,7 +8,7 @@ import time
 import warnings
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -32,6 +32,9 @@ from musclerun.runfolder import (
     write_text_atomic,
 )
 
+if TYPE_CHECKING:
+    from musclerun.record import Log
+
 # --------------------------------------------------------------------------------------------
 # one run (the worker function)
 # --------------------------------------------------------------------------------------------
@@ -43,13 +46,23 @@ def config_yaml(exp: Experiment, header: str = "") -> str:
     return header + dump_yaml(data)
 
 
-def _analyze(log_path: Path, run_dir: Path) -> dict[str, Any]:
-    """The run's metrics (musclerun.analysis, no figures); also writes its metrics.json."""
-    from musclerun.analysis import analyze_log
+def analyze_run(log: Log | Path, run_dir: Path) -> dict[str, Any]:
+    """A run's metrics (musclerun.analysis, no figures, warnings silenced); also writes its
+    ``run_dir/metrics.json``.
+
+    Args:
+        log: the run's log file, or the finished log in memory
+            (:meth:`~musclerun.record.LogWriter.kept_log`: the logged values bit for bit,
+            so the same metrics without reading the file back).
+        run_dir: the run's folder.
+    """
+    from musclerun.analysis import analyze, analyze_log
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        return dict(analyze_log(log_path, run_dir, figures=False).metrics)
+        if isinstance(log, Path):
+            return dict(analyze_log(log, run_dir, figures=False).metrics)
+        return dict(analyze(log, run_dir, figures=False).metrics)
 
 
 def run_task(task: Mapping[str, Any]) -> dict[str, Any]:
@@ -80,6 +93,7 @@ def run_task(task: Mapping[str, Any]) -> dict[str, Any]:
     record = new_record(task)
     t0 = time.perf_counter()
     syncing: _Sync | None = None
+    log: Log | None = None  # the finished log in memory, for the analysis
     try:
         exp = Experiment.model_validate(task["experiment"])
         header = f"# run {task['run_id']} of the study {task['study']}\n"
@@ -92,14 +106,17 @@ def run_task(task: Mapping[str, Any]) -> dict[str, Any]:
         drop_log = not task.get("keep_log", True) and task["analyze"]  # once analysed
         try:
             # the log is synced below (in a thread, overlapping the analysis), or removed;
-            # a log to be removed is not compressed (that would only cost time twice)
+            # a log to be removed is not compressed (that would only cost time twice); the
+            # analysis reads the log's streams as kept in memory, not the file
             result = simulate(
                 run,
                 log_path,
                 log_enabled=True,
                 sync_log=False,
                 log_compression="none" if drop_log else None,
+                keep_log=bool(task["analyze"]),
             )
+            log = result.log
             record["status"], record["error"] = result.status, result.message
             record["simulation"] = {
                 "steps": result.steps,
@@ -113,7 +130,7 @@ def run_task(task: Mapping[str, Any]) -> dict[str, Any]:
             syncing = _Sync(log_path)  # the log stays: its disk wait overlaps the analysis
         if record["status"] == "completed" and task["analyze"]:
             try:
-                record["metrics"] = _analyze(log_path, run_dir)
+                record["metrics"] = analyze_run(log if log is not None else log_path, run_dir)
             except Exception as err:  # noqa: BLE001 - any analysis failure fails this run only
                 record["status"] = "failed"
                 record["error"] = f"analysis failed: {one_line(err)}"

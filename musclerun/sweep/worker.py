@@ -2,8 +2,9 @@
 otherwise does in its first run.
 
 The process pool's fork server imports it (:data:`musclerun.sweep.executors.WORKER_MODULES`),
-so every worker forked from the server starts with it done; a spawned worker imports it
-in its initializer. What it prepares is per process and the same for any model:
+so every worker forked from the server starts with it done; a worker forked from the
+sweep's own process (which has imported most of it) or a spawned one imports it in its
+initializer. What it prepares is per process and the same for any model:
 
 - the modules a run loads on first use: the log writer's MCAP and compression modules,
   ``numpy.random`` (the initial state's draw), ``numpy.fft`` and ``numpy.ma`` (the
@@ -13,7 +14,7 @@ in its initializer. What it prepares is per process and the same for any model:
   library loaded, numpy's inner loops compared with the ufunc calls).
 
 The muscle length ranges a sweep's check swept in the parent reach the workers through the
-pool's initializer (:func:`musclerun.body.seed_length_ranges`); what is left to a worker's
+pool's initializer (:func:`musclerun.muscles.seed_length_ranges`); what is left to a worker's
 first run is compiling its model (a few ms) and the first touch of its memory.
 """
 
@@ -22,6 +23,7 @@ from __future__ import annotations
 import importlib
 
 import musclerun.analysis  # noqa: F401
+import musclerun.assemble  # noqa: F401 - resolve's model pipeline, imported on first use
 import musclerun.expand  # noqa: F401
 import musclerun.simulate  # noqa: F401
 import musclerun.sweep.task  # noqa: F401
