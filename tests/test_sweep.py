@@ -668,9 +668,7 @@ def test_sigterm_to_the_sweep_alone_stops_the_workers_runs(tmp_path) -> None:
     durations = [1.0, 100_000.0, 100_000.0]
     path = write_study(tmp_path, {"zip": {"neuron.w_s": values, "duration_s": durations}})
     out = tmp_path / "out"
-    proc = _sweep_cli(
-        str(path), "-o", str(out), "-q", "--workers", "2", "--set", "log.rate_hz=10"
-    )
+    proc = _sweep_cli(str(path), "-o", str(out), "-q", "--workers", "2", "--set", "log.rate_hz=10")
     try:
         _wait_for_a_completed_run(out, proc)
         deadline = time.monotonic() + 60
