@@ -651,8 +651,8 @@ def replay_at(duration_s: float, start_at: float) -> dict[str, Any]:
 
 
 def tanh_agreement(n: int = 200_000) -> dict[str, Any]:
-    """How often numpy's tanh (the controller's) and the C library's (``math.tanh``) differ,
-    on uniform values in [-6, 6]: a C loop on the C library's would change results."""
+    """How often numpy's tanh and the C library's (``math.tanh``, the step loops') differ,
+    on uniform values in [-6, 6]: the size of the change from numpy's to the C library's."""
     import math
 
     x = np.random.default_rng(0).uniform(-6.0, 6.0, n)

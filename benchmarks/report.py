@@ -586,7 +586,7 @@ class Report:
         if t:
             self.lines += [
                 "",
-                f"numpy's tanh (the controller's) and the C library's differ in {t['differ']} of "
+                f"numpy's tanh and the C library's (the step loops') differ in {t['differ']} of "
                 f"{t['values']} values in [-6, 6] (by at most {t['max_abs_difference']:.1e})",
             ]
 
@@ -846,9 +846,10 @@ def speed_block(bench: dict[str, Any]) -> str:
     tanh = summary.get("tanh_numpy_vs_libm")
     if tanh:
         text = (
-            f"numpy's `tanh` (the controller's) and the C library's differ in {tanh['differ']} "
-            f"of {tanh['values']} values in [-6, 6], by one rounding step (at most "
-            f"{tanh['max_abs_difference']:.1e}): the compiled step loop calls numpy's."
+            f"numpy's `tanh` and the C library's (which both step loops call) differ in "
+            f"{tanh['differ']} of {tanh['values']} values in [-6, 6], by one rounding step "
+            f"(at most {tanh['max_abs_difference']:.1e}): numpy's is an approximation of its "
+            "own (SIMD code)."
         )
         lines += ["", *textwrap.wrap(text, 88)]
     return "\n".join(lines) + "\n"
