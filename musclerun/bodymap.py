@@ -25,7 +25,7 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from musclerun import readouts as ro
+from musclerun import model_names as ro
 from musclerun.config import BodyConfig
 from musclerun.errors import ModelError
 
