@@ -15,8 +15,8 @@ one whose ``write``/``write_raw`` do nothing (everything else the logging costs 
 the extra state reads, the /tf encoding) and without a log; (real - null) / messages is
 what :class:`LogWriter` costs per message in the real loop, chunk writing included.
 ``--writer-module FILE`` (repeatable) adds the ``LogWriter`` of another copy of
-``record.py`` to ``--loop`` (e.g. the previous version, to compare). ``--skip-files``
-runs only ``--simulate``/``--loop``.
+``record/writer.py`` (or of the former single ``record.py``) to ``--loop`` (e.g. the previous
+version, to compare). ``--skip-files`` runs only ``--simulate``/``--loop``.
 """
 
 from __future__ import annotations
@@ -139,7 +139,7 @@ def bench_simulate(reps: int, experiment: Path, out: Path) -> None:
 
 
 def _load_writer_class(module_file: Path) -> type[LogWriter]:
-    """``LogWriter`` of another copy of record.py (e.g. an older version)."""
+    """``LogWriter`` of another copy of record/writer.py or record.py (e.g. an older version)."""
     name = f"_bench_record_{module_file.stem}_{abs(hash(module_file))}"
     spec = importlib.util.spec_from_file_location(name, module_file)
     assert spec is not None and spec.loader is not None
@@ -153,7 +153,7 @@ def _load_writer_class(module_file: Path) -> type[LogWriter]:
 def bench_loop(reps: int, experiment: Path, out: Path, others: Sequence[Path] = ()) -> None:
     """The simulate loop in-process, interleaved: real writer(s), null writer, no log.
 
-    ``others``: further record.py files whose LogWriter is timed the same way.
+    ``others``: further writer files whose LogWriter is timed the same way.
     """
     import musclerun.simulate as sim
     from musclerun.config import load_experiment

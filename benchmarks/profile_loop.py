@@ -63,7 +63,7 @@ def piece(key: Key) -> str | None:
         return "controller"
     if module == "streams.py":
         return "setup" if name in ("stream_specs", "topics", "part_names") else "sampler"
-    if module == "record.py":
+    if "/musclerun/record/" in file.replace("\\", "/"):  # the log package
         if name in (
             "_end_chunk",
             "_write_chunk",

@@ -335,7 +335,7 @@ MUTATIONS: tuple[Mutation, ...] = (
     ),
     M(
         "no-file-flush-after-chunk",
-        "musclerun/record.py",
+        "musclerun/record/writer.py",
         "                uncompressed_size=pos,\n            )\n        )\n        f.flush()\n",
         "                uncompressed_size=pos,\n            )\n        )\n",
         "a finished chunk is not handed to the OS (no file flush)",

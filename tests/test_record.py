@@ -27,7 +27,6 @@ from mcap.writer import Writer
 from mcap_ros2._dynamic import serialize_dynamic
 from mcap_ros2.decoder import DecoderFactory
 
-from musclerun import record
 from musclerun.errors import LogFormatError
 from musclerun.record import (
     Log,
@@ -37,6 +36,7 @@ from musclerun.record import (
     check_musclerun_log,
     log_summary,
     read_log,
+    reader,
 )
 
 NEURON_NAMES = tuple(f"n{i}" for i in range(24))
@@ -758,8 +758,8 @@ def test_read_log_uses_the_indexes(
     def no_scan(*args: object, **kwargs: object) -> NoReturn:
         raise AssertionError("read_log fell back to the sequential scan")
 
-    monkeypatch.setattr(record, "_scan", no_scan)
-    monkeypatch.setattr(record, "_split_chunk", no_scan)
+    monkeypatch.setattr(reader, "_scan", no_scan)
+    monkeypatch.setattr(reader, "_split_chunk", no_scan)
     for path in paths:
         log = read_log(path)
         assert log.complete
@@ -971,9 +971,9 @@ def test_the_background_writer_holds_two_chunks_at_most(tmp_path: Path) -> None:
     missing from the file."""
     import threading
 
-    from musclerun.record import _ChunkWorker
+    from musclerun.record.chunk_worker import ChunkWorker
 
-    worker = _ChunkWorker()
+    worker = ChunkWorker()
     release, written = threading.Event(), []
     worker.submit(lambda: (release.wait(5), written.append("first")))
     worker.submit(lambda: written.append("second"))  # waits in the queue, not here

@@ -9,7 +9,7 @@ initializer. What it prepares is per process and the same for any model:
 - the modules a run loads on first use: the log writer's MCAP and compression modules,
   ``numpy.random`` (the initial state's draw), ``numpy.fft`` and ``numpy.ma`` (the
   analysis), ``importlib.metadata`` (the log's library name);
-- the log's library name (:func:`musclerun.record._library_identifier`);
+- the log's library name (:func:`musclerun.record.library_identifier`);
 - the compiled step loop's check (:func:`musclerun.steploop.compiled_status`: the MuJoCo
   library loaded, numpy's inner loops compared with the ufunc calls).
 
@@ -42,7 +42,7 @@ def prepare() -> None:
         except ImportError:
             pass
     try:
-        record._library_identifier()
+        record.library_identifier()
         steploop.compiled_status()
     except Exception:  # noqa: BLE001, S110 - only a cache warm-up; the run redoes and reports
         pass
