@@ -38,7 +38,7 @@ import numpy as np
 from musclerun.config import Experiment
 from musclerun.expand import ResolvedRun, resolve
 from musclerun.simulate import controller, simulate
-from musclerun.sweep import Study, expand_study, run_sweep
+from musclerun.sweep import ExecutorChoice, Study, expand_study, run_sweep
 
 STUDY = Path(__file__).resolve().parents[1] / "experiments" / "study_hexapod_coupling.yaml"
 
@@ -56,7 +56,7 @@ def best_of(repeat: int, fn: Callable[[], Any]) -> tuple[float, Any]:
 def pipeline(study: Study, workers: int) -> float:
     """Wall time [s] of run_sweep into a fresh folder."""
     with tempfile.TemporaryDirectory() as tmp:
-        result = run_sweep(study, Path(tmp), workers=workers, resume=False)
+        result = run_sweep(study, Path(tmp), executor=ExecutorChoice(workers=workers), resume=False)
         assert result.ok, result.counts
         return result.wall_time_s
 

@@ -448,7 +448,7 @@ def precision(log_path: Path) -> dict[str, Any]:
 def sweep(workers: int, dask: str | None, duration_s: float, runs: int) -> dict[str, Any]:
     import dataclasses
 
-    from musclerun.sweep import expand_study, run_sweep
+    from musclerun.sweep import ExecutorChoice, expand_study, run_sweep
 
     study_file = tree() / "experiments" / "study_hexapod_coupling.yaml"
     study = expand_study(study_file, [f"duration_s={duration_s:g}"])
@@ -458,7 +458,12 @@ def sweep(workers: int, dask: str | None, duration_s: float, runs: int) -> dict[
 
     def wall(address: str | None, replay_runs: bool = False) -> float:
         with tempfile.TemporaryDirectory() as tmp:
-            result = run_sweep(study, Path(tmp), workers=workers, dask=address, resume=False)
+            result = run_sweep(
+                study,
+                Path(tmp),
+                executor=ExecutorChoice(workers=workers, dask=address),
+                resume=False,
+            )
             if not result.ok:
                 raise SystemExit(f"sweep failed: {result.counts}")
             if replay_runs:  # each run's physics alone: its logged targets through mj_step

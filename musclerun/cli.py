@@ -584,8 +584,15 @@ def sweep(
     with user_errors():
         limit_blas_threads()  # before numpy: runs in this process (--workers 1) and workers
         from musclerun.paths import check_output_dir
-        from musclerun.sweep import check_sweep_folder, expand_study, interruption_line, run_sweep
+        from musclerun.sweep import (
+            ExecutorChoice,
+            check_sweep_folder,
+            expand_study,
+            interruption_line,
+            run_sweep,
+        )
 
+        executor = ExecutorChoice(workers, dask)
         study = expand_study(experiment, set_)
         out = output or Path("out") / study.name
         check_output_dir(out, "-o")
@@ -598,8 +605,7 @@ def sweep(
             result = run_sweep(
                 study,
                 out,
-                workers=workers,
-                dask=dask,
+                executor=executor,
                 resume=not no_resume,
                 progress=(lambda outcome, done, total: bar.update(1)) if bar else None,
                 force=force,
@@ -614,7 +620,7 @@ def sweep(
             f"summary: {result.summary_csv}"
         )
         if result.interrupted:
-            line = interruption_line(result, study, workers=workers, dask=dask, quiet=quiet)
+            line = interruption_line(result, study, executor=executor, quiet=quiet)
             typer.echo(line, err=True)
             raise typer.Exit(130)
         for r in result.runs:
@@ -654,7 +660,9 @@ def optimize(
         from musclerun.optimize import expand_search, run_search
         from musclerun.optimize.run import check_search_folder, resume_command
         from musclerun.paths import check_output_dir
+        from musclerun.sweep import ExecutorChoice
 
+        executor = ExecutorChoice(workers, dask)
         search = expand_search(experiment, set_)
         out = output or Path("out") / search.name
         check_output_dir(out, "-o")
@@ -685,8 +693,7 @@ def optimize(
         result = run_search(
             search,
             out,
-            workers=workers,
-            dask=dask,
+            executor=executor,
             resume=resume,
             keep_logs=keep_logs,
             progress=None if quiet else report,
@@ -710,7 +717,7 @@ def optimize(
         )
         if result.interrupted:
             command = resume_command(
-                search, out, workers=workers, dask=dask, keep_logs=keep_logs, quiet=quiet
+                search, out, executor=executor, keep_logs=keep_logs, quiet=quiet
             )
             typer.echo(
                 f"interrupted: {len(result.generations)} of {search.generations} generations "

@@ -250,12 +250,17 @@ def run_study(
     name: str, workers: int | None = None
 ) -> tuple[tuple[str, ...], list[dict[str, str]]]:
     """Run a study file of experiments/ into a temporary folder: (swept keys, summary rows)."""
-    from musclerun.sweep import expand_study, read_summary, run_sweep
+    from musclerun.sweep import ExecutorChoice, expand_study, read_summary, run_sweep
 
     study = expand_study(EXPERIMENTS / name)
     with tempfile.TemporaryDirectory() as tmp, warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        result = run_sweep(study, Path(tmp), workers=workers or os.cpu_count(), resume=False)
+        result = run_sweep(
+            study,
+            Path(tmp),
+            executor=ExecutorChoice(workers=workers or os.cpu_count()),
+            resume=False,
+        )
         rows = read_summary(result.summary_csv)
     return tuple(k for k in study.keys if k != "seed"), rows
 

@@ -57,9 +57,13 @@ BASELINE = "hexapod_tripod.yaml"
 
 def run(file: str, sets: Sequence[str], out: Path, workers: int | None) -> Any:
     from musclerun.optimize import expand_search, run_search
+    from musclerun.sweep import ExecutorChoice
 
     return run_search(
-        expand_search(EXPERIMENTS / file, list(sets)), out, workers=workers, resume=True
+        expand_search(EXPERIMENTS / file, list(sets)),
+        out,
+        executor=ExecutorChoice(workers=workers),
+        resume=True,
     )
 
 
@@ -82,7 +86,7 @@ def random_baseline(workers: int | None) -> list[tuple[dict[str, float], float]]
     from musclerun.config import read_yaml
     from musclerun.errors import ConfigError
     from musclerun.optimize import expand_search
-    from musclerun.sweep import expand_study, run_sweep
+    from musclerun.sweep import ExecutorChoice, expand_study, run_sweep
 
     search = expand_search(EXPERIMENTS / TRIPOD)
     rng = np.random.default_rng(RANDOM_SEED)
@@ -107,7 +111,9 @@ def random_baseline(workers: int | None) -> list[tuple[dict[str, float], float]]
     OUT.mkdir(parents=True, exist_ok=True)
     study_file = OUT / "random_baseline.yaml"
     study_file.write_text(yaml.safe_dump(data, sort_keys=False))
-    result = run_sweep(expand_study(study_file), OUT / "random_baseline", workers=workers)
+    result = run_sweep(
+        expand_study(study_file), OUT / "random_baseline", executor=ExecutorChoice(workers=workers)
+    )
     by_point: dict[tuple[Any, ...], list[float]] = {}
     for r in result.runs:
         point = tuple(r.overrides[k] for k in search.keys)

@@ -28,6 +28,7 @@ from musclerun.analysis import analyze_log
 from musclerun.optimize import expand_search, run_search
 from musclerun.provenance import load_run
 from musclerun.simulate import simulate
+from musclerun.sweep import ExecutorChoice
 
 ROOT = Path(__file__).resolve().parents[1]
 HOPF = 4 / 10.0 + 0.05 / 0.5  # the single joint's Hopf line: w_y = 0.5
@@ -75,7 +76,7 @@ def rows(path: Path) -> list[dict[str, str]]:
 def amplitude_search(tmp_path_factory: pytest.TempPathFactory):
     folder = tmp_path_factory.mktemp("amp")
     path = search_file(folder, AMPLITUDE)
-    result = run_search(expand_search(path), folder / "out", workers=1)
+    result = run_search(expand_search(path), folder / "out", executor=ExecutorChoice(workers=1))
     return path, folder / "out", result
 
 
@@ -128,7 +129,7 @@ def test_best_yaml_names_its_model_relative_to_its_folder(tmp_path) -> None:
     data = yaml.safe_load(path.read_text())
     data["model"] = "models/single_joint.xml"
     path.write_text(yaml.safe_dump(data, sort_keys=False))
-    run_search(expand_search(path), project / "out" / "search", workers=1)
+    run_search(expand_search(path), project / "out" / "search", executor=ExecutorChoice(workers=1))
     best = yaml.safe_load((project / "out" / "search" / "best.yaml").read_text())
     assert best["model"] == "../../models/single_joint.xml"
     # the project moves: best.yaml still finds its model, from any working directory
@@ -154,13 +155,13 @@ def test_two_workers_and_a_resume_give_the_same_history(amplitude_search, tmp_pa
     path, out, _ = amplitude_search
     reference = (out / "history.csv").read_text()
     two = tmp_path / "two"
-    run_search(expand_search(path), two, workers=2)
+    run_search(expand_search(path), two, executor=ExecutorChoice(workers=2))
     assert (two / "history.csv").read_text() == reference
     # keep the first generation only, as if the search had stopped after it
     lines = (two / "generations.jsonl").read_text().splitlines()
     (two / "generations.jsonl").write_text(lines[0] + "\n")
     (two / "history.csv").unlink()
-    resumed = run_search(expand_search(path), two, workers=2, resume=True)
+    resumed = run_search(expand_search(path), two, executor=ExecutorChoice(workers=2), resume=True)
     assert resumed.resumed == 1
     assert (two / "history.csv").read_text() == reference
 
@@ -175,7 +176,9 @@ def test_dask_gives_the_same_history(amplitude_search, tmp_path) -> None:
     old = signal.signal(signal.SIGALRM, fail)
     signal.alarm(120)
     try:
-        result = run_search(expand_search(path), tmp_path / "dask", workers=2, dask="local")
+        result = run_search(
+            expand_search(path), tmp_path / "dask", executor=ExecutorChoice(workers=2, dask="local")
+        )
     finally:
         signal.alarm(0)
         signal.signal(signal.SIGALRM, old)
@@ -274,7 +277,11 @@ def test_failed_candidates_are_recorded_and_the_search_goes_on(tmp_path) -> None
         "method": {"population": 8, "sigma0": 0.5, "seed": 2},
         "budget": {"generations": 2},
     }
-    result = run_search(expand_search(search_file(tmp_path, optimize)), tmp_path / "o", workers=1)
+    result = run_search(
+        expand_search(search_file(tmp_path, optimize)),
+        tmp_path / "o",
+        executor=ExecutorChoice(workers=1),
+    )
     history = rows(tmp_path / "o" / "history.csv")
     assert len(history) == 16
     failed = [r for r in history if r["status"] == "failed"]
@@ -298,7 +305,11 @@ def test_constraints_rank_feasible_candidates_first(tmp_path) -> None:
         "method": {"population": 6, "sigma0": 0.3, "seed": 0},
         "budget": {"evaluations": 12},
     }
-    result = run_search(expand_search(search_file(tmp_path, optimize)), tmp_path / "o", workers=1)
+    result = run_search(
+        expand_search(search_file(tmp_path, optimize)),
+        tmp_path / "o",
+        executor=ExecutorChoice(workers=1),
+    )
     history = rows(tmp_path / "o" / "history.csv")
     for r in history:
         if r["status"] == "ok":
@@ -471,7 +482,7 @@ def test_a_search_over_scenarios_scores_every_candidate_on_each(tmp_path) -> Non
     search = expand_search(path)
     assert search.scenario_ids == ("muscle.K_s_N=60", "muscle.K_s_N=140")
     assert search.evaluations_per_generation == 6 * 2 * 2
-    result = run_search(search, tmp_path / "o", workers=1)
+    result = run_search(search, tmp_path / "o", executor=ExecutorChoice(workers=1))
     history = rows(tmp_path / "o" / "history.csv")
     assert len(history) == 2 * 6 * 4
     for c in result.generations[0]:
@@ -507,7 +518,7 @@ def test_an_evaluation_budget_runs_exactly_that_many_simulations(tmp_path) -> No
     )
     search = expand_search(path)
     assert (search.generations, search.evaluations_per_generation) == (3, 12)
-    result = run_search(search, tmp_path / "o", workers=1)
+    result = run_search(search, tmp_path / "o", executor=ExecutorChoice(workers=1))
     simulated = list((tmp_path / "o" / "evaluations").rglob("run.json"))
     assert len(simulated) == 36 == result.evaluations
     assert len(rows(tmp_path / "o" / "history.csv")) == 36

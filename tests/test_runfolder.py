@@ -219,7 +219,7 @@ def test_settings_differences_name_the_keys_that_differ() -> None:
 def test_a_sweep_folder_made_with_other_settings_is_refused_in_one_line(tmp_path) -> None:
     out = tmp_path / "out"
     sets = ["sweep.grid.neuron.w_s=[0.0, 1.0]", "sweep.grid.neuron.w_y=null", "duration_s=0.3"]
-    sw.run_sweep(sw.expand_study(SINGLE_JOINT, sets), out, workers=1)
+    sw.run_sweep(sw.expand_study(SINGLE_JOINT, sets), out, executor=sw.ExecutorChoice(workers=1))
     before = {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()}
     args = [sys.executable, "-m", "musclerun.cli", "sweep", str(SINGLE_JOINT), "-o", str(out)]
     other = [*sets[:2], "duration_s=0.4"]

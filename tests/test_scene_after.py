@@ -26,7 +26,7 @@ from musclerun.optimize import expand_search, run_search
 from musclerun.record import read_log
 from musclerun.scene_after import add_scene, default_scene_rate_hz
 from musclerun.simulate import simulate
-from musclerun.sweep import expand_study, run_sweep
+from musclerun.sweep import ExecutorChoice, expand_study, run_sweep
 
 ROOT = Path(__file__).resolve().parents[1]
 HEXAPOD = ROOT / "experiments" / "hexapod_tripod.yaml"
@@ -244,7 +244,9 @@ def test_a_sweep_logs_the_scene_only_when_asked(tmp_path) -> None:
 
 
 def test_a_sweep_run_gets_its_scene_afterwards(tmp_path) -> None:
-    result = run_sweep(expand_study(_study(tmp_path)), tmp_path / "out", workers=1)
+    result = run_sweep(
+        expand_study(_study(tmp_path)), tmp_path / "out", executor=ExecutorChoice(workers=1)
+    )
     assert result.ok
     log = tmp_path / "out" / "seed=0" / "log.mcap"
     assert not set(SCENE) & set(_content(log)["channels"])
@@ -267,7 +269,9 @@ def test_a_search_logs_no_scene(tmp_path) -> None:
     )
     path = tmp_path / "search.yaml"
     path.write_text(yaml.safe_dump(data, sort_keys=False))
-    run_search(expand_search(path), tmp_path / "out", workers=1, keep_logs=True)
+    run_search(
+        expand_search(path), tmp_path / "out", executor=ExecutorChoice(workers=1), keep_logs=True
+    )
     found = sorted((tmp_path / "out").rglob("log.mcap"))
     assert len(found) == 2
     for log in found:

@@ -295,7 +295,7 @@ def small_sweep(tmp_path_factory) -> tuple[sw.Study, Path, sw.SweepResult]:
     tmp = tmp_path_factory.mktemp("small")
     path = write_study(tmp, {"grid": {"neuron.w_s": [0.0, 1.0]}, "seeds": 2}, duration_s=2.0)
     study = sw.expand_study(path)
-    result = sw.run_sweep(study, tmp / "out", workers=2)
+    result = sw.run_sweep(study, tmp / "out", executor=sw.ExecutorChoice(workers=2))
     return study, tmp / "out", result
 
 
@@ -323,7 +323,7 @@ def test_sweep_writes_runs_and_summary(small_sweep) -> None:
 
 def test_same_sweep_twice_same_summary_serial(small_sweep, tmp_path) -> None:
     study, out, _ = small_sweep
-    again = sw.run_sweep(study, tmp_path / "again", workers=1)
+    again = sw.run_sweep(study, tmp_path / "again", executor=sw.ExecutorChoice(workers=1))
     assert again.executor == "serial"
     assert (tmp_path / "again" / "summary.csv").read_text() == (out / "summary.csv").read_text()
     for spec in study.runs:  # the pool's workers ran on the length ranges the parent swept
@@ -389,16 +389,19 @@ def test_resume_skips_finished_runs(small_sweep, tmp_path) -> None:
     shutil.copytree(out, copy)
     seen: list[tuple[str, bool]] = []
     result = sw.run_sweep(
-        study, copy, workers=2, progress=lambda o, d, n: seen.append((o.run_id, o.skipped))
+        study,
+        copy,
+        executor=sw.ExecutorChoice(workers=2),
+        progress=lambda o, d, n: seen.append((o.run_id, o.skipped)),
     )
     assert result.skipped == 4 and all(skipped for _, skipped in seen) and len(seen) == 4
     victim = study.runs[2].run_id
     (copy / victim / "run.json").unlink()
-    result = sw.run_sweep(study, copy, workers=2)
+    result = sw.run_sweep(study, copy, executor=sw.ExecutorChoice(workers=2))
     assert result.skipped == 3
     assert [r.run_id for r in result.runs if not r.skipped] == [victim]
     assert (copy / "summary.csv").read_text() == (out / "summary.csv").read_text()
-    result = sw.run_sweep(study, copy, workers=2, resume=False)
+    result = sw.run_sweep(study, copy, executor=sw.ExecutorChoice(workers=2), resume=False)
     assert result.skipped == 0
 
 
@@ -410,18 +413,18 @@ def test_resume_reruns_incomplete_or_changed_runs(small_sweep, tmp_path) -> None
     (copy / first / "log.mcap").write_bytes(b"not an mcap file")
     longer = sw.expand_study(study.path, ["duration_s=1.0"])  # same ids, other experiment
     assert ids(longer) == ids(study)
-    result = sw.run_sweep(study, copy, workers=1)
+    result = sw.run_sweep(study, copy, executor=sw.ExecutorChoice(workers=1))
     assert [r.run_id for r in result.runs if not r.skipped] == [first]
     with pytest.raises(PathError, match="other settings"):
-        sw.run_sweep(longer, copy, workers=2)
-    result = sw.run_sweep(longer, copy, workers=2, force=True)
+        sw.run_sweep(longer, copy, executor=sw.ExecutorChoice(workers=2))
+    result = sw.run_sweep(longer, copy, executor=sw.ExecutorChoice(workers=2), force=True)
     assert result.skipped == 0 and second in [r.run_id for r in result.runs]
 
 
 def test_failing_run_does_not_stop_the_others(tmp_path) -> None:
     path = write_study(tmp_path, {"grid": {"muscle.K_s_N": [100.0, 1.0e13], "neuron.w_s": [1.0]}})
     study = sw.expand_study(path, UNSTABLE)
-    result = sw.run_sweep(study, tmp_path / "out", workers=2)
+    result = sw.run_sweep(study, tmp_path / "out", executor=sw.ExecutorChoice(workers=2))
     assert result.counts == {"completed": 1, "unstable": 1} and not result.ok
     rows = {r["run_id"]: r for r in read_rows(tmp_path / "out" / "summary.csv")}
     bad = rows["muscle.K_s_N=1e+13,neuron.w_s=1"]
@@ -431,7 +434,7 @@ def test_failing_run_does_not_stop_the_others(tmp_path) -> None:
     assert rows["muscle.K_s_N=100,neuron.w_s=1"]["status"] == "completed"
     record = json.loads((tmp_path / "out" / bad["run_id"] / "run.json").read_text())
     assert record["status"] == "unstable" and record["error"] == bad["error"]
-    again = sw.run_sweep(study, tmp_path / "out", workers=1)
+    again = sw.run_sweep(study, tmp_path / "out", executor=sw.ExecutorChoice(workers=1))
     assert again.skipped == 1  # the unstable run is tried again, the completed one is not
 
 
@@ -466,8 +469,9 @@ def test_pool_works_for_a_program_read_from_stdin(tmp_path) -> None:
     """Spawned or fork-server workers re-import the main file; '<stdin>' has none."""
     path = write_study(tmp_path, {"grid": {"neuron.w_s": [0.5, 1.0]}}, duration_s=0.5)
     script = (
-        "from musclerun.sweep import expand_study, run_sweep\n"
-        f"r = run_sweep(expand_study({str(path)!r}), {str(tmp_path / 'out')!r}, workers=2)\n"
+        "from musclerun.sweep import ExecutorChoice, expand_study, run_sweep\n"
+        f"r = run_sweep(expand_study({str(path)!r}), {str(tmp_path / 'out')!r},\n"
+        "              executor=ExecutorChoice(workers=2))\n"
         "print(r.counts, r.executor)\n"
     )
     proc = subprocess.run(
@@ -549,7 +553,9 @@ def alarm() -> Iterator[None]:
 def test_dask_local_cluster_gives_the_same_summary(small_sweep, tmp_path, alarm) -> None:
     pytest.importorskip("dask.distributed")
     study, out, _ = small_sweep
-    result = sw.run_sweep(study, tmp_path / "dask", workers=2, dask="local")
+    result = sw.run_sweep(
+        study, tmp_path / "dask", executor=sw.ExecutorChoice(workers=2, dask="local")
+    )
     assert result.executor == "dask local" and result.counts == {"completed": 4}
     assert (tmp_path / "dask" / "summary.csv").read_text() == (out / "summary.csv").read_text()
 
@@ -580,13 +586,15 @@ def test_a_folder_of_another_sweep_is_refused_unless_forced(small_sweep, tmp_pat
     before = {p: p.read_bytes() for p in (copy / "summary.csv", copy / "sweep.yaml")}
     other = sw.expand_study(study.path, ["sweep.seeds=3"])
     with pytest.raises(PathError) as info:
-        sw.run_sweep(other, copy, workers=1)
+        sw.run_sweep(other, copy, executor=sw.ExecutorChoice(workers=1))
     msg = str(info.value)
     assert str(copy) in msg and "other settings" in msg and "sweep.seeds" in msg
     assert "--force" in msg and "\n" not in msg
     assert {p: p.read_bytes() for p in before} == before  # nothing was touched
-    assert sw.run_sweep(study, copy, workers=1).skipped == 4  # the same settings resume
-    forced = sw.run_sweep(other, copy, workers=2, force=True)
+    assert (
+        sw.run_sweep(study, copy, executor=sw.ExecutorChoice(workers=1)).skipped == 4
+    )  # the same settings resume
+    forced = sw.run_sweep(other, copy, executor=sw.ExecutorChoice(workers=2), force=True)
     assert forced.skipped == 4 and forced.counts == {"completed": 6}
     assert "seeds: 3" in (copy / "sweep.yaml").read_text()
 
@@ -596,13 +604,17 @@ def test_a_folder_that_is_not_a_sweeps_is_refused(tmp_path) -> None:
     (tmp_path / "notes").mkdir()
     (tmp_path / "notes" / "todo.txt").write_text("keep me")
     with pytest.raises(PathError, match="not empty and holds no sweep.yaml"):
-        sw.run_sweep(study, tmp_path / "notes", workers=1)
+        sw.run_sweep(study, tmp_path / "notes", executor=sw.ExecutorChoice(workers=1))
     (tmp_path / "afile").write_text("x")
     with pytest.raises(PathError, match="is a file"):
-        sw.run_sweep(study, tmp_path / "afile", workers=1, force=True)
+        sw.run_sweep(study, tmp_path / "afile", executor=sw.ExecutorChoice(workers=1), force=True)
     (tmp_path / "empty").mkdir()
-    assert sw.run_sweep(study, tmp_path / "empty", workers=1).ok  # an empty folder is fine
-    assert sw.run_sweep(study, tmp_path / "notes", workers=1, force=True).ok
+    assert sw.run_sweep(
+        study, tmp_path / "empty", executor=sw.ExecutorChoice(workers=1)
+    ).ok  # an empty folder is fine
+    assert sw.run_sweep(
+        study, tmp_path / "notes", executor=sw.ExecutorChoice(workers=1), force=True
+    ).ok
     assert (tmp_path / "notes" / "todo.txt").read_text() == "keep me"
 
 
@@ -612,10 +624,10 @@ def test_a_folder_that_is_not_a_sweeps_is_refused(tmp_path) -> None:
 def test_a_batch_stops_at_the_first_signal_and_at_once_at_the_second(tmp_path) -> None:
     """The batch runner of sweeps and searches: SIGINT sets its stop flag, a second one
     ends the block at once (no KeyboardInterrupt escapes), and the handlers are restored."""
-    from musclerun.sweep.executors import Batch
+    from musclerun.sweep.executors import Batch, ExecutorChoice
 
     handler = signal.getsignal(signal.SIGINT)
-    with Batch(1) as batch:
+    with Batch(ExecutorChoice(workers=1)) as batch:
         os.kill(os.getpid(), signal.SIGINT)
         deadline = time.monotonic() + 5
         while not batch.stop.is_set() and time.monotonic() < deadline:
@@ -629,11 +641,34 @@ def test_a_batch_stops_at_the_first_signal_and_at_once_at_the_second(tmp_path) -
         raise AssertionError("the second signal did not stop the block")
     assert batch.interrupted and batch.executor_name == "serial"
     assert signal.getsignal(signal.SIGINT) is handler
-    with Batch(2) as batch:  # a pool no larger than the batch
+    with Batch(ExecutorChoice(workers=2)) as batch:  # a pool no larger than the batch
         assert batch.open(1).name == "serial"
     assert not batch.interrupted
+
+
+def test_an_executor_choice_opens_describes_and_writes_itself_back() -> None:
+    """The choice of executor (``--workers``, ``--dask``): refused before anything runs
+    when it cannot be, opened no larger than a batch, and written back as the options of a
+    resume line (``--workers`` before ``--dask``, nothing for the defaults)."""
+    from musclerun.sweep.executors import ExecutorChoice, PoolExecutor
+
     with pytest.raises(MusclerunError, match="workers must be >= 1, got 0"):
-        Batch(0)
+        ExecutorChoice(workers=0)
+    assert ExecutorChoice().args() == []
+    assert ExecutorChoice(workers=3).args() == ["--workers", "3"]
+    assert ExecutorChoice(workers=2, dask="local").args() == ["--workers", "2", "--dask", "local"]
+    assert ExecutorChoice(dask="tcp://h:8786").args() == ["--dask", "tcp://h:8786"]
+    assert ExecutorChoice(workers=1).describe() == "this process"
+    assert ExecutorChoice(workers=4).describe() == "a process pool of 4 workers"
+    assert ExecutorChoice(workers=2, dask="local").describe() == "a Dask LocalCluster of 2 workers"
+    assert ExecutorChoice(dask="tcp://h:8786").describe() == "the Dask scheduler at tcp://h:8786"
+    assert ExecutorChoice().worker_count == (os.cpu_count() or 1)
+    with ExecutorChoice(workers=1).open() as one:
+        assert one.name == "serial"
+    with ExecutorChoice(workers=4).open(2) as pool:  # opening starts no process
+        assert isinstance(pool, PoolExecutor) and pool.name == "process pool (2 workers)"
+    with ExecutorChoice(workers=4).open(1) as small:
+        assert small.name == "serial"
 
 
 def _sweep_cli(*args: str, **kwargs: Any) -> subprocess.Popen[str]:

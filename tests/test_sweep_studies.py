@@ -48,7 +48,7 @@ def pushes(tmp_path_factory: pytest.TempPathFactory) -> Path:
     tmp = tmp_path_factory.mktemp("pushes")
     impulses = [[0.3, 0.0, 0.0], [0.0, 0.3, 0.0], [2.0, 0.0, 0.0]]
     path = _study(tmp, {"grid": {IMPULSE: impulses, PAYLOAD: [0.0, 0.5]}, "seeds": 2})
-    result = sw.run_sweep(sw.expand_study(path), tmp / "out", workers=2)
+    result = sw.run_sweep(sw.expand_study(path), tmp / "out", executor=sw.ExecutorChoice(workers=2))
     assert result.ok
     return tmp / "out"
 
@@ -59,7 +59,9 @@ def legs(tmp_path_factory: pytest.TempPathFactory) -> Path:
     tmp = tmp_path_factory.mktemp("legs")
     damage = [{"leg": "L1", "time_s": 5.0, "kind": "amputate"}]
     path = _study(tmp, {"grid": {LEG: ["L1", "L3"]}}, damage=damage)
-    assert sw.run_sweep(sw.expand_study(path), tmp / "out", workers=2).ok
+    assert sw.run_sweep(
+        sw.expand_study(path), tmp / "out", executor=sw.ExecutorChoice(workers=2)
+    ).ok
     return tmp / "out"
 
 

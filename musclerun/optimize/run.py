@@ -34,7 +34,7 @@ from musclerun.runfolder import (
     read_json_lines,
     write_text_atomic,
 )
-from musclerun.sweep.executors import Batch
+from musclerun.sweep.executors import Batch, ExecutorChoice
 from musclerun.sweep.study import scene_off_unless_asked
 from musclerun.sweep.task import config_yaml
 
@@ -421,8 +421,7 @@ def resume_command(
     search: Search,
     out_dir: Path | str,
     *,
-    workers: int | None = None,
-    dask: str | None = None,
+    executor: ExecutorChoice = ExecutorChoice(),
     keep_logs: bool = False,
     quiet: bool = False,
 ) -> str:
@@ -431,10 +430,7 @@ def resume_command(
     args = ["musclerun", "optimize", str(search.path), "-o", str(out_dir)]
     for assignment in search.sets:
         args += ["--set", assignment]
-    if workers is not None:
-        args += ["--workers", str(workers)]
-    if dask is not None:
-        args += ["--dask", dask]
+    args += executor.args()
     if keep_logs:
         args.append("--keep-logs")
     if quiet:
@@ -451,8 +447,7 @@ def run_search(
     search: Search,
     out_dir: Path | str,
     *,
-    workers: int | None = None,
-    dask: str | None = None,
+    executor: ExecutorChoice = ExecutorChoice(),
     resume: bool = False,
     keep_logs: bool = False,
     progress: ProgressFn | None = None,
@@ -471,11 +466,11 @@ def run_search(
             a history that does not replay.
         ConfigError: the objective or a constraint names a metric this robot's analysis
             does not write (found at the first evaluation that completes).
-        MusclerunError: ``workers`` < 1, or Dask cannot be started or reached.
+        MusclerunError: Dask cannot be started or reached.
     """
     t0 = time.perf_counter()
     out = Path(out_dir)
-    batch = Batch(workers, dask)
+    batch = Batch(executor)
     check_search_folder(out, search, resume)
     out.mkdir(parents=True, exist_ok=True)
     write_text_atomic(out / SEARCH_FILE, _search_yaml(search))

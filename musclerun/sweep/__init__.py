@@ -57,9 +57,10 @@ depend on the output folder). Wall times are in
 run.json only, so the same sweep run twice, in any folder, on any number of workers or on
 Dask, gives a byte-identical summary.csv.
 
-Execution: ``workers=1`` runs in this process, one run after the other; more workers use a
-``concurrent.futures.ProcessPoolExecutor`` (spawned processes, no server); ``dask="local"``
-starts a ``dask.distributed.LocalCluster`` and ``dask="tcp://host:port"`` connects to a running
+Execution: an :class:`ExecutorChoice` says where the runs go (the ``--workers`` and
+``--dask`` options): ``ExecutorChoice(workers=1)`` runs them in this process, one after the
+other; more workers use a ``concurrent.futures.ProcessPoolExecutor``; ``dask="local"`` starts
+a ``dask.distributed.LocalCluster`` and ``dask="tcp://host:port"`` connects to a running
 scheduler. All three call the same top-level function :func:`run_task` with plain data (the
 experiment as JSON-compatible dict and paths), so a Dask worker needs musclerun installed and
 must see the model files and the output folder at the same paths (a shared filesystem).
@@ -80,6 +81,7 @@ finished and which command resumes the rest.
 """
 
 from musclerun.runid import format_run_id, format_value
+from musclerun.sweep.executors import ExecutorChoice
 from musclerun.sweep.layout import (
     CONFIG_FILE,
     LOG_FILE,
@@ -121,6 +123,7 @@ __all__ = [
     "STATUSES",
     "SUMMARY_FILE",
     "SWEEP_FILE",
+    "ExecutorChoice",
     "RunOutcome",
     "RunSpec",
     "Study",

@@ -1,5 +1,7 @@
-"""Executors: run the tasks in this process, on a process pool or on Dask; :class:`Batch`
-runs batches of them until Ctrl-C, for a sweep and a search alike."""
+"""Executors: run the tasks in this process, on a process pool or on Dask;
+:class:`ExecutorChoice` says which one (what ``--workers`` and ``--dask`` ask for) and
+opens it; :class:`Batch` runs batches of tasks on it until Ctrl-C, for a sweep and a search
+alike."""
 
 from __future__ import annotations
 
@@ -13,6 +15,7 @@ from collections.abc import Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from contextlib import ExitStack
+from dataclasses import dataclass
 from pathlib import Path
 from types import TracebackType
 from typing import Any
@@ -95,7 +98,8 @@ class Executor:
     generation on the same workers) until :meth:`close`.
 
     Adding an executor (a Slurm or Ray launcher) means one subclass with :meth:`run` (and
-    :meth:`close` if it holds resources) and one line in :func:`open_executor`.
+    :meth:`close` if it holds resources), its field and branch in :class:`ExecutorChoice`,
+    and its option in the CLI.
     """
 
     name = "serial"
@@ -119,17 +123,70 @@ class Executor:
         self.close()
 
 
-def open_executor(workers: int, dask: str | None = None) -> Executor:
-    """The executor for ``workers`` processes: this process (1), a local process pool, or
-    Dask (``dask="local"`` starts a LocalCluster of ``workers``; else a scheduler address).
+@dataclass(frozen=True)
+class ExecutorChoice:
+    """Which executor a sweep or a search runs on: this process, a local process pool or
+    Dask; what the ``--workers`` and ``--dask`` options ask for.
 
-    Raises MusclerunError when the Dask cluster cannot be started or reached.
+    Args:
+        workers: parallel processes (None: the number of cores); 1 runs in this process;
+            with ``dask="local"`` the number of Dask workers.
+        dask: None for this process or a local pool; ``"local"`` for a Dask LocalCluster; or
+            the address of a running Dask scheduler (``"tcp://host:8786"``).
+
+    Raises:
+        MusclerunError: ``workers`` < 1 (at construction, before anything runs).
     """
-    if dask is not None:
-        return DaskExecutor(dask, workers)
-    if workers <= 1:
-        return Executor()
-    return PoolExecutor(workers)
+
+    workers: int | None = None
+    dask: str | None = None
+
+    def __post_init__(self) -> None:
+        if self.workers is not None and int(self.workers) < 1:
+            raise MusclerunError(f"workers must be >= 1, got {self.workers}")
+
+    @property
+    def worker_count(self) -> int:
+        """:attr:`workers`, or the number of cores when None."""
+        return (os.cpu_count() or 1) if self.workers is None else int(self.workers)
+
+    def open(self, size: int | None = None) -> Executor:
+        """The executor: Dask with :attr:`worker_count` workers, else this process (one
+        worker) or a local pool of :attr:`worker_count` workers, at most ``size`` (the most
+        tasks a batch will have).
+
+        Raises:
+            MusclerunError: the Dask cluster cannot be started or reached.
+        """
+        n = self.worker_count
+        if self.dask is not None:
+            return DaskExecutor(self.dask, n)
+        if size is not None:
+            n = min(n, size)
+        if n <= 1:
+            return Executor()
+        return PoolExecutor(n)
+
+    def describe(self) -> str:
+        """The choice in words: ``this process``, ``a process pool of 4 workers``, ``a Dask
+        LocalCluster of 4 workers``, ``the Dask scheduler at tcp://host:8786``."""
+        if self.dask == "local":
+            return f"a Dask LocalCluster of {self.worker_count} workers"
+        if self.dask is not None:
+            return f"the Dask scheduler at {self.dask}"
+        if self.worker_count <= 1:
+            return "this process"
+        return f"a process pool of {self.worker_count} workers"
+
+    def args(self) -> list[str]:
+        """The command-line options that make this choice again (``--workers N``, then
+        ``--dask WHERE``; none for the defaults), for the resume lines."""
+        args: list[str] = []
+        if self.workers is not None:
+            args += ["--workers", str(self.workers)]
+        if self.dask is not None:
+            args += ["--dask", self.dask]
+        return args
 
 
 class PoolExecutor(Executor):
@@ -279,18 +336,6 @@ class DaskExecutor(Executor):
             self.cluster.close()
 
 
-def worker_count(workers: int | None) -> int:
-    """``workers``, or the number of cores when None.
-
-    Raises:
-        MusclerunError: ``workers`` < 1.
-    """
-    n = (os.cpu_count() or 1) if workers is None else int(workers)
-    if n < 1:
-        raise MusclerunError(f"workers must be >= 1, got {workers}")
-    return n
-
-
 class Batch:
     """Runs batches of tasks on one executor until SIGINT/SIGTERM (Ctrl-C) stops them.
 
@@ -302,17 +347,11 @@ class Batch:
     closed at the end of the block.
 
     Args:
-        workers: parallel processes (None: the number of cores); with ``dask="local"`` the
-            number of Dask workers.
-        dask: None for this process or a local pool, else as :func:`open_executor`.
-
-    Raises:
-        MusclerunError: ``workers`` < 1 (at construction, before anything runs).
+        choice: the executor (default: a local pool of as many workers as cores).
     """
 
-    def __init__(self, workers: int | None, dask: str | None = None) -> None:
-        self.workers = worker_count(workers)
-        self.dask = dask
+    def __init__(self, choice: ExecutorChoice | None = None) -> None:
+        self.choice = ExecutorChoice() if choice is None else choice
         self.stop = threading.Event()
         self.interrupted = False
         self.executor_name = ""  # the executor's name once opened
@@ -342,15 +381,14 @@ class Batch:
         return second
 
     def open(self, size: int) -> Executor:
-        """The executor, opened unless it is open: a local pool of at most ``size`` workers
-        (the most tasks a batch will have), Dask with :attr:`workers`.
+        """The executor, opened unless it is open (:meth:`ExecutorChoice.open`: a local
+        pool of at most ``size`` workers, the most tasks a batch will have).
 
         Raises:
             MusclerunError: the Dask cluster cannot be started or reached.
         """
         if self._executor is None:
-            n = self.workers if self.dask is not None else min(self.workers, size)
-            self._executor = open_executor(n, self.dask)
+            self._executor = self.choice.open(size)
             self.executor_name = self._executor.name
         return self._executor
 

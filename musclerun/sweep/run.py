@@ -25,7 +25,7 @@ from musclerun.runfolder import (
     write_text_atomic,
 )
 from musclerun.runid import format_value
-from musclerun.sweep.executors import Batch
+from musclerun.sweep.executors import Batch, ExecutorChoice
 from musclerun.sweep.layout import (
     STATUSES,
     SUMMARY_FILE,
@@ -201,20 +201,17 @@ def resume_command(
     study: Study,
     out_dir: Path | str,
     *,
-    workers: int | None = None,
-    dask: str | None = None,
+    executor: ExecutorChoice = ExecutorChoice(),
     quiet: bool = False,
 ) -> str:
     """The command line that runs the rest of an interrupted study (shell-quoted): the
-    file, the folder, every ``--set`` and the options it was started with (not
-    ``--no-resume`` or ``--force``: the folder now holds this study)."""
+    file, the folder, every ``--set`` and the options it was started with (``executor``'s
+    :meth:`~ExecutorChoice.args`; not ``--no-resume`` or ``--force``: the folder now holds
+    this study)."""
     args = ["musclerun", "sweep", str(study.path), "-o", str(out_dir)]
     for assignment in study.sets:
         args += ["--set", assignment]
-    if workers is not None:
-        args += ["--workers", str(workers)]
-    if dask is not None:
-        args += ["--dask", dask]
+    args += executor.args()
     if quiet:
         args.append("-q")
     return shlex.join(args)
@@ -224,14 +221,13 @@ def interruption_line(
     result: SweepResult,
     study: Study,
     *,
-    workers: int | None = None,
-    dask: str | None = None,
+    executor: ExecutorChoice = ExecutorChoice(),
     quiet: bool = False,
 ) -> str:
     """``interrupted: 7 of 25 runs finished; resume with: musclerun sweep FILE -o OUT``
     (the options as in :func:`resume_command`)."""
     finished = sum(r.status in ("completed", "failed", "unstable") for r in result.runs)
-    command = resume_command(study, result.out_dir, workers=workers, dask=dask, quiet=quiet)
+    command = resume_command(study, result.out_dir, executor=executor, quiet=quiet)
     return f"interrupted: {finished} of {len(result.runs)} runs finished; resume with: {command}"
 
 
@@ -239,8 +235,7 @@ def run_sweep(
     study: Study,
     out_dir: Path | str,
     *,
-    workers: int | None = None,
-    dask: str | None = None,
+    executor: ExecutorChoice = ExecutorChoice(),
     resume: bool = True,
     progress: ProgressFn | None = None,
     analyze: bool = True,
@@ -251,10 +246,8 @@ def run_sweep(
     Args:
         study: from :func:`expand_study`.
         out_dir: output folder (created); layout in the module docstring.
-        workers: parallel processes (default ``os.cpu_count()``); 1 runs in this process.
-            With ``dask="local"`` the number of Dask workers.
-        dask: None for the local pool; ``"local"`` for a Dask LocalCluster; or the address of
-            a running Dask scheduler (``"tcp://host:8786"``).
+        executor: where the runs go (default: a local pool of as many workers as cores;
+            ``ExecutorChoice(workers=1)`` runs them in this process, ``dask=`` on Dask).
         resume: skip runs that completed before with the same configuration.
         progress: called as ``progress(outcome, done, total)`` after each run (and for each
             skipped run, with ``outcome.skipped``).
@@ -270,13 +263,13 @@ def run_sweep(
         is True; summary.csv is written in every case. A second signal stops at once.
 
     Raises:
-        MusclerunError: ``workers`` < 1, or the Dask cluster cannot be started or reached.
+        MusclerunError: the Dask cluster cannot be started or reached.
         PathError: ``out_dir`` is a file, or holds something else than this study (unless
             ``force``).
     """
     t0 = time.perf_counter()
     out = Path(out_dir)
-    batch = Batch(workers, dask)
+    batch = Batch(executor)
     check_sweep_folder(out, study, force=force)
     out.mkdir(parents=True, exist_ok=True)
     write_text_atomic(out / SWEEP_FILE, _sweep_yaml(study))
