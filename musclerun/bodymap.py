@@ -105,10 +105,14 @@ class BodyMap:
         self._find_obstacles()
 
     def _map_muscles(self, cfg: BodyConfig) -> None:
-        """Muscles from ``body.muscles``, else every actuated tendon."""
+        """Muscles from ``body.muscles`` then ``body.auto_muscles``' tendons, else every
+        actuated tendon (the auto ones among them)."""
         m, path = self.model, self.path
         if cfg.muscles:
-            tendons = muscle_tendons(m, cfg.muscles, str(path))
+            auto = cfg.auto_muscles
+            joints = [ro.name_of(m, "joint", j) for j in ro.hinge_and_slide_joints(m)]
+            patterns = [*cfg.muscles, *(auto.tendon_names(joints) if auto else [])]
+            tendons = muscle_tendons(m, patterns, str(path))
             actuators = ro.tendon_actuators(m)
             if any(t not in actuators for t in tendons):
                 raise ModelError(f"{path}: body.muscles: a muscle tendon has no actuator")

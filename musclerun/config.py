@@ -8,6 +8,7 @@ convex mixing weights) are done in :mod:`musclerun.expand` when a run is resolve
 
 from __future__ import annotations
 
+import fnmatch
 import json
 import math
 import re
@@ -24,7 +25,10 @@ from pydantic import (
     BeforeValidator,
     ConfigDict,
     Field,
+    SerializerFunctionWrapHandler,
     ValidationError,
+    field_validator,
+    model_serializer,
     model_validator,
 )
 
@@ -519,6 +523,47 @@ class LegConfig(Strict):
     )
 
 
+AUTO_MUSCLE_ROLES = ("flex", "ext")  # <joint>_flex: coefficient -r; <joint>_ext: +r
+
+
+class AutoMuscles(Strict):
+    """An antagonistic pair of pull-only muscles on each matched hinge or slide joint
+    (built by :mod:`musclerun.auto_muscles`): fixed tendons ``<joint>_flex`` (coefficient
+    -r: it shortens as the joint angle grows, so pulling it turns the joint towards positive
+    angles) and ``<joint>_ext`` (+r: towards negative angles)."""
+
+    joints: list[Annotated[str, Field(min_length=1)]] = Field(
+        ...,
+        min_length=1,
+        description="hinge and slide joints: names or glob patterns (fnmatch); each must "
+        "match at least one joint",
+    )
+    moment_arm_m: float | Literal["auto"] = Field(
+        "auto",
+        description="r: the tendon coefficient [m per rad on a hinge; m per m on a slide]; "
+        "auto: a tenth of the reach of the joint's child bodies on a hinge, 1 on a slide",
+    )
+
+    @field_validator("moment_arm_m", mode="before")
+    @classmethod
+    def _positive_or_auto(cls, value: Any) -> Any:
+        """One message for every bad value (the union would give one per member)."""
+        number = isinstance(value, int | float) and not isinstance(value, bool)
+        if value == "auto" or (number and math.isfinite(value) and value > 0):
+            return float(value) if number else value
+        raise ValueError("valid: a number > 0 or 'auto'")
+
+    def tendon_names(self, joint_names: Sequence[str]) -> list[str]:
+        """The muscle tendons of the matched joints among ``joint_names`` (in their order):
+        ``<joint>_flex``, ``<joint>_ext`` for each."""
+        return [f"{j}_{role}" for j in self.matched(joint_names) for role in AUTO_MUSCLE_ROLES]
+
+    def matched(self, joint_names: Sequence[str]) -> list[str]:
+        """The names of ``joint_names`` that one of the globs matches, in their order
+        (unnamed joints never match)."""
+        return [j for j in joint_names if j and any(fnmatch.fnmatchcase(j, g) for g in self.joints)]
+
+
 class BodyConfig(Strict):
     """How a model maps onto muscles, legs and a torso (every key optional).
 
@@ -542,6 +587,21 @@ class BodyConfig(Strict):
         description="for speeds in body lengths/s; default: the model's numeric "
         "body_length_m, else the torso's extent along x [m]",
     )
+    auto_muscles: AutoMuscles | None = Field(
+        None,
+        description="an antagonistic pair of pull-only muscles on each matched hinge or "
+        "slide joint (<joint>_flex, <joint>_ext), after body.muscles in joint order; "
+        "without body.muscles: these and every actuated tendon of the model",
+    )
+
+    @model_serializer(mode="wrap")
+    def _without_unset_auto_muscles(self, handler: SerializerFunctionWrapHandler) -> Any:
+        """The section as written before ``auto_muscles`` existed when it is unset (so the
+        logs and run ids of experiments without it do not change)."""
+        data = handler(self)
+        if self.auto_muscles is None and isinstance(data, dict):
+            data.pop("auto_muscles", None)
+        return data
 
 
 class Experiment(Strict):

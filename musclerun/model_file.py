@@ -186,22 +186,29 @@ def add_muscle_actuators(
     spec: mujoco.MjSpec, model: mujoco.MjModel, tendons: Sequence[int]
 ) -> None:
     """Add musclerun's pull-only actuator to ``spec`` for each tendon id of ``model`` (the
-    spec compiled) in ``tendons``: named after its tendon (``<tendon>_muscle`` when an
-    actuator already has that name); gain, bias and force range are set from the experiment
-    when the run starts (:func:`musclerun.muscles.configure_muscles`)."""
+    spec compiled) in ``tendons`` (:func:`add_pull_only_actuator`)."""
     taken = set(ro.names(model, "actuator"))
     for t in tendons:
-        tendon = ro.name_of(model, "tendon", t)
-        act = spec.add_actuator()
-        act.name = tendon if tendon not in taken else f"{tendon}_muscle"
-        act.trntype = mujoco.mjtTrn.mjTRN_TENDON
-        act.target = tendon
-        act.dyntype = mujoco.mjtDyn.mjDYN_NONE
-        act.gaintype = mujoco.mjtGain.mjGAIN_FIXED
-        act.biastype = mujoco.mjtBias.mjBIAS_AFFINE
-        act.ctrllimited = 0
-        act.forcelimited = 1
-        act.forcerange = [-1.0, 0.0]  # placeholders: configure_muscles sets the force law
+        add_pull_only_actuator(spec, ro.name_of(model, "tendon", t), taken)
+
+
+def add_pull_only_actuator(spec: mujoco.MjSpec, tendon: str, taken: set[str]) -> str:
+    """Add musclerun's pull-only actuator on the tendon named ``tendon`` to ``spec`` and
+    return its name: the tendon's (``<tendon>_muscle`` when ``taken``, the actuator names in
+    use, has it; the name is added to ``taken``). Gain, bias and force range are set from
+    the experiment when the run starts (:func:`musclerun.muscles.configure_muscles`)."""
+    act = spec.add_actuator()
+    act.name = tendon if tendon not in taken else f"{tendon}_muscle"
+    taken.add(act.name)
+    act.trntype = mujoco.mjtTrn.mjTRN_TENDON
+    act.target = tendon
+    act.dyntype = mujoco.mjtDyn.mjDYN_NONE
+    act.gaintype = mujoco.mjtGain.mjGAIN_FIXED
+    act.biastype = mujoco.mjtBias.mjBIAS_AFFINE
+    act.ctrllimited = 0
+    act.forcelimited = 1
+    act.forcerange = [-1.0, 0.0]  # placeholders: configure_muscles sets the force law
+    return str(act.name)
 
 
 def with_muscle_actuators(

@@ -20,7 +20,11 @@ robot's geoms (over the rendered frames, relative to the tracked torso) spans ab
 ``FRAME_FILL`` of the frame height, and it follows a free-moving torso (``--camera NAME``
 picks a camera of the model instead). Sites are hidden (the red origin and insertion dots
 would read as muscle activity); tendons are drawn at least ``TENDON_WIDTH_FRACTION`` of
-that radius wide. Each frame carries the simulated time
+that radius wide. A muscle on a fixed tendon (``body.auto_muscles``: ``<joint>_flex``,
+``<joint>_ext``) has no path to draw: it is a ball ``JOINT_MUSCLE_FRACTION`` of that radius
+across beside its (first) joint's anchor, coloured as the other muscles, on one side of the
+joint for a negative coefficient (a flexor) and on the other for a positive one, along a
+line across the joint's axis (horizontal where it can be). Each frame carries the simulated time
 (``t = 24.50 s``, the time of the sample shown) in its top-left corner and a colour key of
 the muscle force (``0 N`` slack grey to ``F_ref`` red) in its bottom-left corner, stamped
 into the pixels with a built-in 5 x 7 bitmap font (``mujoco.Renderer`` draws no text
@@ -114,6 +118,7 @@ _NICE = (1.0, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0)
 HIDDEN_GROUP = 5  # tendons of a lost leg are moved to this group, which is not drawn
 MIN_TENDON_WIDTH_M = 0.002  # thinner tendons are drawn this wide, so they show at 640x480
 TENDON_WIDTH_FRACTION = 0.012  # ... and at least this fraction of the robot's radius
+JOINT_MUSCLE_FRACTION = 0.03  # a fixed-tendon muscle: a ball this fraction of the radius
 CAMERA_AZIMUTH_DEG = 115.0  # framed camera without a model camera: from the front right
 CAMERA_ELEVATION_DEG = -35.0  # ... looking down at least this much (no horizon in view)
 FIXED_ELEVATION_DEG = -50.0  # ... and this much at a robot fixed to the world (over its stand)
@@ -794,6 +799,8 @@ class _Poser:
         self.lost_at = np.array([t for t, _ in replay.amputations], dtype=float)
         self.geom_alpha = np.array(model.geom_rgba[:, 3])
         self.tendon_group = np.array(model.tendon_group)
+        self.joint_muscles = _joint_muscles(model, self.tendon_ids)
+        self.joint_muscle_m = 0.0  # the balls' radius [m], set once the robot is framed
         # directional lights of the world follow the torso (see the module docstring)
         self.suns = readouts.world_suns(model)
 
@@ -822,6 +829,28 @@ class _Poser:
         if root is not None and len(self.suns):
             readouts.follow_root(data, self.suns, root)
 
+    def draw_joint_muscles(self, scene: Any) -> None:
+        """Add a ball per fixed-tendon muscle to ``scene`` (after ``update_scene``), in the
+        colour :meth:`pose` gave its tendon (see the module docstring)."""
+        import mujoco
+
+        radius, d = self.joint_muscle_m, self.data
+        size, mat = np.array([radius, 0.0, 0.0]), np.eye(3).ravel()
+        for tendon, joint, side in self.joint_muscles:
+            if scene.ngeom >= scene.maxgeom or self.model.tendon_group[tendon] == HIDDEN_GROUP:
+                continue
+            axis = d.xaxis[joint]
+            across = np.cross(axis, (0.0, 0.0, 1.0))
+            if np.linalg.norm(across) < 1e-6:
+                across = np.cross(axis, (1.0, 0.0, 0.0))
+            across /= np.linalg.norm(across)
+            pos = d.xanchor[joint] + side * 1.5 * radius * across
+            rgba = np.asarray(self.model.tendon_rgba[tendon], dtype=np.float32)
+            mujoco.mjv_initGeom(
+                scene.geoms[scene.ngeom], int(mujoco.mjtGeom.mjGEOM_SPHERE), size, pos, mat, rgba
+            )
+            scene.ngeom += 1
+
     def _hide_lost(self, time_s: float) -> None:
         """Geoms and tendons of the legs lost by ``time_s`` invisible, the others as built:
         geoms by alpha 0 (MuJoCo leaves them out), tendons by moving them to the group
@@ -834,6 +863,20 @@ class _Poser:
             if time_s >= at - 1e-9:
                 m.geom_rgba[geoms, 3] = 0.0
                 m.tendon_group[tendons] = HIDDEN_GROUP
+
+
+def _joint_muscles(model: Any, tendons: npt.NDArray[np.intp]) -> list[tuple[int, int, float]]:
+    """(tendon, joint, side) of each fixed-tendon muscle among ``tendons``: the first joint
+    it spans, and +1 for a negative coefficient there (a flexor), -1 for a positive one."""
+    import mujoco
+
+    found = []
+    for t in tendons:
+        adr = int(model.tendon_adr[t])
+        if int(model.wrap_type[adr]) == int(mujoco.mjtWrap.mjWRAP_JOINT):
+            side = 1.0 if model.wrap_prm[adr] < 0 else -1.0
+            found.append((int(t), int(model.wrap_objid[adr]), side))
+    return found
 
 
 def _lost_parts(
@@ -879,6 +922,7 @@ def _render(
     cam = _camera(model, data, camera, log.path, framing)
     width, height = int(size[0]), int(size[1])
     _size_to_robot(model, framing, poser.tendon_ids, cam, width / height)
+    poser.joint_muscle_m = max(MIN_TENDON_WIDTH_M, JOINT_MUSCLE_FRACTION * framing.radius_m)
     _fit_offscreen(model, width, height)
     overlay = _Overlay(height, replay.key)
     option = _scene_option()
@@ -893,6 +937,7 @@ def _render(
         for k, i in enumerate(idx):
             poser.pose(int(i))
             renderer.update_scene(data, camera=cam, scene_option=option)
+            poser.draw_joint_muscles(renderer.scene)
             frame = overlay.draw(renderer.render(), float(replay.time_s[int(i)]))
             writer.send(frame)
             if clip is not None:

@@ -22,6 +22,7 @@ ANTAGONIST_ROLES: tuple[tuple[str, str], ...] = (
     ("up", "down"),
     ("fwd", "back"),
     ("flexor", "extensor"),
+    ("flex", "ext"),  # the muscle pairs of body.auto_muscles (musclerun.auto_muscles)
 )
 MUSCLE_KEYS: tuple[str, ...] = (
     "muscles",
@@ -38,9 +39,9 @@ def antagonist_pairs(names: Sequence[str]) -> list[tuple[str, str]]:
     """Antagonistic muscle pairs from the muscle names.
 
     A name ``<prefix>_<role>`` (or just ``<role>``) is paired with the same prefix and the
-    opposite role of ``ANTAGONIST_ROLES`` ((up, down), (fwd, back), (flexor, extensor)), in
-    the order the first role's muscle appears. With no such pair and exactly two muscles,
-    the two are the pair.
+    opposite role of ``ANTAGONIST_ROLES`` ((up, down), (fwd, back), (flexor, extensor), (flex,
+    ext)), in the order the first role's muscle appears. With no such pair and exactly two
+    muscles, the two are the pair.
     """
 
     def split(name: str) -> tuple[str, str]:
