@@ -146,6 +146,13 @@ MUTATIONS: tuple[Mutation, ...] = (
         "if (0) {",
         "a gather that reads a copy of MuJoCo's array is not refused",
     ),
+    M(
+        "auto-muscles-same-side",
+        "musclerun/auto_muscles.py",
+        "zip(cfg.tendon_names([joint]), (-r, r), strict=True)",
+        "zip(cfg.tendon_names([joint]), (-r, -r), strict=True)",
+        "both auto muscles of a joint pull the same way (no antagonist pair)",
+    ),
     # ------------------------------------------------------------ resolution and coupling
     M(
         "neuron-overrides-ignored",
