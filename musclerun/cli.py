@@ -249,6 +249,7 @@ def validate(
     with user_errors():
         import numpy as np
 
+        from musclerun.assemble import replaced_actuators
         from musclerun.config import load_experiment
         from musclerun.expand import resolve
         from musclerun.neuron import hopf_margin
@@ -278,6 +279,15 @@ def validate(
         run = resolve(exp, experiment)
         typer.echo(f"experiment {exp.name}: {experiment}")
         typer.echo(f"model: {exp.model}")
+        replaced = replaced_actuators(exp)
+        if replaced is not None:
+            sensors = replaced.sensors
+            also = f" (and {_count(len(sensors), 'sensor')} reading them)" if sensors else ""
+            typer.echo(
+                f"body.actuators: replace: {_count(replaced.removed, 'actuator')} of the model "
+                f"removed{also}, {_count(len(replaced.tendons), 'muscle')} given musclerun's "
+                "pull-only actuator"
+            )
         env = exp.environment
         if not env.is_default and run.world is not None:
             w = run.world

@@ -594,14 +594,33 @@ class BodyConfig(Strict):
         "without body.muscles: these and every actuated tendon of the model",
     )
 
+    actuators: Literal["keep", "replace"] = Field(
+        "keep",
+        description="the model's own actuators. keep: each muscle's actuator is rewritten to "
+        "the pull-only force law, which needs no activation state (dyntype none), no "
+        "plugin, no control delay, no actuator damping and gear 1 (any gain and bias "
+        "type is rewritten); another actuator stays with ctrl 0 and must exert no force "
+        "there (a motor is fine; a position or velocity servo, a bias force or a ctrl "
+        "range without 0 is an error). replace: every actuator of the model (and every "
+        "sensor of a removed one) is removed and each muscle tendon gets musclerun's "
+        "pull-only actuator; the muscles are body.muscles, else the tendons that had an "
+        "actuator",
+    )
+
     @model_serializer(mode="wrap")
-    def _without_unset_auto_muscles(self, handler: SerializerFunctionWrapHandler) -> Any:
-        """The section as written before ``auto_muscles`` existed when it is unset (so the
-        logs and run ids of experiments without it do not change)."""
-        data = handler(self)
-        if self.auto_muscles is None and isinstance(data, dict):
-            data.pop("auto_muscles", None)
+    def _leave_out_defaults(self, handler: SerializerFunctionWrapHandler) -> dict[str, Any]:
+        """The dump without the keys of :data:`BODY_KEYS_OMITTED_AT_DEFAULT` at their
+        default: an experiment that does not use them dumps (and logs) as before."""
+        data: dict[str, Any] = handler(self)
+        for key in BODY_KEYS_OMITTED_AT_DEFAULT:
+            if key in data and data[key] == BodyConfig.model_fields[key].default:
+                del data[key]
         return data
+
+
+# body: keys a dump leaves out at their default value, so that the logs (and resume hashes)
+# of experiments that do not use them stay byte for byte what they were before the keys
+BODY_KEYS_OMITTED_AT_DEFAULT = ("actuators", "auto_muscles")
 
 
 class Experiment(Strict):

@@ -20,7 +20,7 @@ from musclerun.body import Body
 from musclerun.config import Experiment, RangeOrValue
 from musclerun.errors import ConfigError, ModelError, one_line
 from musclerun.model_file import ModelSource
-from musclerun.muscles import MuscleSetup
+from musclerun.muscles import MuscleSetup, check_actuators
 from musclerun.neuron import NeuronParams
 from musclerun.neuron_parameters import KEYS
 from musclerun.world import WorldInfo
@@ -194,6 +194,7 @@ def resolve(
             body = Body(exp.model, model, exp.body, compiled=compiled)
         except ModelError as err:
             raise ConfigError(f"{source}: model: {err}") from None
+        check_actuators(body, source)  # body.actuators: keep needs actuators it can drive
         world = world_info(body.model, exp.environment, exp.seed)
         Schedule.of(exp.environment, body, exp.control_dt_s, source)  # checks legs and torso
         names = body.muscle_names

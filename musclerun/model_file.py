@@ -4,7 +4,9 @@ actuators added with ``mujoco.MjSpec`` to muscle tendons that have none.
 
 A muscle tendon without an actuator (``body.muscles`` of the experiment) gets one
 (:func:`add_muscle_actuators`); its gain, bias and force range are set from the experiment
-when the run starts (:func:`musclerun.muscles.configure_muscles`).
+when the run starts (:func:`musclerun.muscles.configure_muscles`). With ``body.actuators:
+replace`` every actuator the model brings is removed first and every muscle tendon gets one
+(:func:`actuator_replacement`, :func:`replace_actuators`).
 """
 
 from __future__ import annotations
@@ -183,22 +185,33 @@ def missing_muscle_actuators(
 
 
 def add_muscle_actuators(
-    spec: mujoco.MjSpec, model: mujoco.MjModel, tendons: Sequence[int]
+    spec: mujoco.MjSpec,
+    model: mujoco.MjModel,
+    tendons: Sequence[int],
+    names: Sequence[str] | None = None,
 ) -> None:
     """Add musclerun's pull-only actuator to ``spec`` for each tendon id of ``model`` (the
-    spec compiled) in ``tendons`` (:func:`add_pull_only_actuator`)."""
+    spec compiled) in ``tendons``: named ``names[k]``, else after its tendon
+    (:func:`add_pull_only_actuator`)."""
     taken = set(ro.names(model, "actuator"))
-    for t in tendons:
-        add_pull_only_actuator(spec, ro.name_of(model, "tendon", t), taken)
+    for k, t in enumerate(tendons):
+        name = names[k] if names is not None else None
+        add_pull_only_actuator(spec, ro.name_of(model, "tendon", t), taken, name)
 
 
-def add_pull_only_actuator(spec: mujoco.MjSpec, tendon: str, taken: set[str]) -> str:
+def add_pull_only_actuator(
+    spec: mujoco.MjSpec, tendon: str, taken: set[str], name: str | None = None
+) -> str:
     """Add musclerun's pull-only actuator on the tendon named ``tendon`` to ``spec`` and
-    return its name: the tendon's (``<tendon>_muscle`` when ``taken``, the actuator names in
-    use, has it; the name is added to ``taken``). Gain, bias and force range are set from
-    the experiment when the run starts (:func:`musclerun.muscles.configure_muscles`)."""
+    return its name: ``name`` if given, else the tendon's (``<tendon>_muscle`` when
+    ``taken``, the actuator names in use, has it); the name is added to ``taken``. Gain,
+    bias and force range are set from the experiment when the run starts
+    (:func:`musclerun.muscles.configure_muscles`)."""
     act = spec.add_actuator()
-    act.name = tendon if tendon not in taken else f"{tendon}_muscle"
+    if name is not None:
+        act.name = name
+    else:
+        act.name = tendon if tendon not in taken else f"{tendon}_muscle"
     taken.add(act.name)
     act.trntype = mujoco.mjtTrn.mjTRN_TENDON
     act.target = tendon
@@ -211,17 +224,97 @@ def add_pull_only_actuator(spec: mujoco.MjSpec, tendon: str, taken: set[str]) ->
     return str(act.name)
 
 
+@dataclass(frozen=True)
+class ActuatorReplacement:
+    """What ``body.actuators: replace`` does to a compiled model (:func:`replace_actuators`).
+
+    ``removed``: every actuator the model brings (motors, muscles, tendon actuators; on
+    joints, tendons or sites), ``tendons``: the muscle tendon ids in muscle order, each
+    given musclerun's pull-only actuator named ``names[k]`` (the name of the actuator it
+    had, else the tendon's), ``sensors``: the ids of the sensors that read a removed
+    actuator no new one takes the name of (removed with it).
+    """
+
+    removed: int
+    tendons: tuple[int, ...]
+    names: tuple[str, ...]
+    sensors: tuple[int, ...]
+
+
+def actuator_replacement(
+    model: mujoco.MjModel, patterns: Sequence[str] | None, label: str, auto_muscles: bool = False
+) -> ActuatorReplacement:
+    """The replacement of ``model``'s actuators: the muscles are the tendons of
+    ``body.muscles`` (``patterns``), else the tendons that have an actuator (in actuator
+    order). ModelError naming ``label`` for a pattern no tendon matches, or when no muscle
+    is left (no actuator drives a tendon, ``body.muscles`` is not given and there are no
+    ``auto_muscles``, the pairs ``body.auto_muscles`` adds after the replacement)."""
+    first = ro.tendon_actuators(model)
+    if patterns:
+        tendons = muscle_tendons(model, patterns, label)
+    else:
+        tendons = sorted(first, key=first.__getitem__)
+    if not tendons and not auto_muscles:
+        raise ModelError(
+            f"{label}: body.actuators: replace: no actuator of the model drives a tendon, so "
+            "no tendon is a muscle; name the muscle tendons in body.muscles, or add muscles "
+            "on the joints with body.auto_muscles"
+        )
+    names: list[str] = []
+    for t in tendons:
+        name = ro.name_of(model, "actuator", first[t]) if t in first else ""
+        name = name or ro.name_of(model, "tendon", t)
+        names.append(name if name not in names else f"{name}_muscle")
+    actuator = int(mujoco.mjtObj.mjOBJ_ACTUATOR)
+    sensors = tuple(
+        s
+        for s in range(model.nsensor)
+        if model.sensor_objtype[s] == actuator
+        and ro.name_of(model, "actuator", model.sensor_objid[s]) not in names
+    )
+    return ActuatorReplacement(int(model.nu), tuple(tendons), tuple(names), sensors)
+
+
+def replace_actuators(
+    spec: mujoco.MjSpec, model: mujoco.MjModel, replacement: ActuatorReplacement
+) -> None:
+    """Remove every actuator of ``spec`` (``model`` compiled) and the sensors of
+    ``replacement``, clear the keyframes' controls and activations (their sizes change),
+    and give each muscle tendon musclerun's pull-only actuator (:func:`add_muscle_actuators`)."""
+    dropped = set(replacement.sensors)  # the spec lists its sensors in id order
+    for sensor in [s for i, s in enumerate(spec.sensors) if i in dropped]:
+        spec.delete(sensor)
+    for act in list(spec.actuators):
+        spec.delete(act)
+    for key in spec.keys:
+        key.ctrl = []
+        key.act = []
+    add_muscle_actuators(spec, model, replacement.tendons, replacement.names)
+
+
 def with_muscle_actuators(
-    source: ModelSource, model: mujoco.MjModel, patterns: Sequence[str] | None, label: Path | str
+    source: ModelSource,
+    model: mujoco.MjModel,
+    patterns: Sequence[str] | None,
+    label: Path | str,
+    *,
+    replace: bool = False,
 ) -> tuple[ModelSource, mujoco.MjModel]:
-    """The model with musclerun's pull-only actuator on every muscle tendon that has none.
+    """The model with musclerun's pull-only actuator on every muscle tendon that has none
+    (``replace``: every actuator of the model replaced, ``body.actuators: replace``).
 
     ``model`` is ``source`` compiled. The actuators are added with ``mujoco.MjSpec``
-    (:func:`add_muscle_actuators`) and the model is written out again: the result, and its
-    compiled model, is what the run simulates and logs. Without missing actuators both are
-    returned as they are. (:func:`musclerun.assemble.run_model` does the same within the
-    one spec that also builds a run's world.)
+    (:func:`add_muscle_actuators`, :func:`replace_actuators`) and the model is written out
+    again: the result, and its compiled model, is what the run simulates and logs. Without
+    missing actuators (and nothing to replace) both are returned as they are.
+    (:func:`musclerun.assemble.run_model` does the same within the one spec that also
+    builds a run's world.)
     """
+    if replace and model.nu:
+        spec = mujoco.MjSpec.from_string(source.xml, assets=source.assets or None)
+        replace_actuators(spec, model, actuator_replacement(model, patterns, str(label)))
+        built = ModelSource(str(spec.to_xml()), dict(source.assets))
+        return built, built.compile(label)
     missing = missing_muscle_actuators(model, patterns, str(label))
     if not missing:
         return source, model

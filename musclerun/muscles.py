@@ -10,6 +10,15 @@ The force law (:func:`configure_muscles`): MuJoCo evaluates
 ``F = K_s/span * ctrl - K_s/span * s - gamma ds/dt``, clamped to ``[-F_max, 0]``
 (pull-only: a negative tendon force shortens the tendon), with ``ctrl = s_t``, at every
 physics step.
+
+Which of a model's own actuators a run can keep (``body.actuators: keep``,
+:func:`actuator_problems`): a muscle's actuator must have no activation state (dyntype none,
+no ``act``), no plugin, no control delay, no actuator damping and gear 1, since
+:func:`configure_muscles` rewrites its gain, bias, control and force ranges but not those;
+its gain and bias types do not matter (they are rewritten). Every other actuator keeps
+ctrl 0 and must exert no force there: no bias force (a position or velocity servo holds its
+joint against the muscles), a ctrl range that holds 0, no plugin, and activation that stays
+0 (filter or integrator dynamics within an activation range that holds 0). A motor passes.
 """
 
 from __future__ import annotations
@@ -23,7 +32,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from musclerun.bodymap import BodyMap
-from musclerun.errors import ModelError
+from musclerun.errors import ConfigError, ModelError
 
 FloatArray = NDArray[np.float64]
 SWEEP_POINTS = 41
@@ -182,3 +191,111 @@ def configure_muscles(
         m.actuator_forcerange[a] = (-setup.F_max_N[i], 0.0)
         m.actuator_ctrllimited[a] = 0
         m.actuator_dyntype[a] = mujoco.mjtDyn.mjDYN_NONE
+
+
+_STATEFREE = int(mujoco.mjtDyn.mjDYN_NONE)
+_AT_REST = {int(mujoco.mjtDyn.mjDYN_FILTER), int(mujoco.mjtDyn.mjDYN_FILTEREXACT)}
+_AT_REST |= {int(mujoco.mjtDyn.mjDYN_INTEGRATOR)}  # ctrl 0: their activation stays 0
+
+
+def _enum_name(enum: type, value: int, prefix: str) -> str:
+    """``mjDYN_FILTER`` -> ``filter``: the MJCF spelling of a MuJoCo enum value."""
+    name = str(enum(int(value)).name)
+    return name.removeprefix(prefix).lower()
+
+
+def _target(m: mujoco.MjModel, a: int) -> str:
+    """What actuator ``a`` drives, as ``joint 'hip'`` / ``tendon 'flexor'`` / ``site 's'``."""
+    kinds = {
+        int(mujoco.mjtTrn.mjTRN_JOINT): ("joint", mujoco.mjtObj.mjOBJ_JOINT),
+        int(mujoco.mjtTrn.mjTRN_JOINTINPARENT): ("joint", mujoco.mjtObj.mjOBJ_JOINT),
+        int(mujoco.mjtTrn.mjTRN_TENDON): ("tendon", mujoco.mjtObj.mjOBJ_TENDON),
+        int(mujoco.mjtTrn.mjTRN_SITE): ("site", mujoco.mjtObj.mjOBJ_SITE),
+        int(mujoco.mjtTrn.mjTRN_SLIDERCRANK): ("slider-crank", mujoco.mjtObj.mjOBJ_SITE),
+        int(mujoco.mjtTrn.mjTRN_BODY): ("body", mujoco.mjtObj.mjOBJ_BODY),
+    }
+    kind, obj = kinds.get(int(m.actuator_trntype[a]), ("object", mujoco.mjtObj.mjOBJ_UNKNOWN))
+    name = mujoco.mj_id2name(m, obj, int(m.actuator_trnid[a, 0])) or ""
+    return f"{kind} '{name}'" if name else kind
+
+
+def _has_activation(m: mujoco.MjModel, a: int) -> bool:
+    return bool(m.actuator_dyntype[a] != _STATEFREE or m.actuator_actnum[a] > 0)
+
+
+def muscle_actuator_problem(m: mujoco.MjModel, a: int) -> str | None:
+    """Why muscle actuator ``a`` cannot be driven as the force law by rewriting its gain and
+    bias (what it is, e.g. ``a MuJoCo muscle with activation dynamics``); None when it can."""
+    dyn = _enum_name(mujoco.mjtDyn, m.actuator_dyntype[a], "mjDYN_")
+    if _has_activation(m, a):
+        if m.actuator_dyntype[a] == int(mujoco.mjtDyn.mjDYN_MUSCLE):
+            return "a MuJoCo muscle with activation dynamics"
+        return f"an actuator on {_target(m, a)} with activation dynamics, dyntype {dyn}"
+    gear = np.asarray(m.actuator_gear[a])
+    problems = (
+        (m.actuator_plugin[a] >= 0, "a plugin actuator"),
+        (m.actuator_delay[a] > 0, f"a control delay of {m.actuator_delay[a]:g} s"),
+        (np.any(m.actuator_damping[a] != 0), "actuator damping"),
+        (gear[0] != 1 or np.any(gear[1:] != 0), f"gear {gear[0]:g} on {_target(m, a)}"),
+    )
+    return next((what for bad, what in problems if bad), None)
+
+
+def other_actuator_problem(m: mujoco.MjModel, a: int) -> str | None:
+    """Why actuator ``a``, which drives no muscle and keeps ctrl 0, exerts a force (what it
+    is, e.g. ``a position servo on joint 'hip'``); None when it is inert at ctrl 0."""
+    bias = np.asarray(m.actuator_biasprm[a])
+    affine = m.actuator_biastype[a] == int(mujoco.mjtBias.mjBIAS_AFFINE)
+    where = _target(m, a)
+    if affine and bias[1] != 0:
+        return f"a position servo on {where}"
+    if affine and bias[2] != 0:
+        return f"a velocity servo on {where}"
+    if m.actuator_biastype[a] != int(mujoco.mjtBias.mjBIAS_NONE) and np.any(bias != 0):
+        kind = _enum_name(mujoco.mjtBias, m.actuator_biastype[a], "mjBIAS_")
+        return f"an actuator with a {kind} bias force on {where}"
+    lo, hi = m.actuator_ctrlrange[a]
+    if m.actuator_ctrllimited[a] and not lo <= 0 <= hi:
+        return f"an actuator on {where} whose ctrl range [{lo:g}, {hi:g}] excludes 0"
+    if m.actuator_plugin[a] >= 0:
+        return f"a plugin actuator on {where}"
+    if _has_activation(m, a):
+        lo, hi = m.actuator_actrange[a]
+        rests = m.actuator_dyntype[a] in _AT_REST and (
+            not m.actuator_actlimited[a] or lo <= 0 <= hi
+        )
+        if not rests:
+            dyn = _enum_name(mujoco.mjtDyn, m.actuator_dyntype[a], "mjDYN_")
+            return f"an actuator on {where} with activation dynamics, dyntype {dyn}"
+    return None
+
+
+def actuator_problems(body: BodyMap) -> list[str]:
+    """Each actuator of the body's model that ``body.actuators: keep`` cannot run, as
+    ``actuator '<name>' (<what it is>) <why>`` (:func:`muscle_actuator_problem`,
+    :func:`other_actuator_problem`), in actuator order; empty when all can be kept."""
+    m = body.model
+    muscles = {int(a) for a in body.actuator_ids}
+    out = []
+    for a in range(m.nu):
+        name = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_ACTUATOR, a) or f"#{a}"
+        if a in muscles:
+            what = muscle_actuator_problem(m, a)
+            why = "cannot be driven as musclerun's pull-only force law"
+        else:
+            what = other_actuator_problem(m, a)
+            why = "exerts a force with ctrl 0 and acts beside the muscles"
+        if what is not None:
+            out.append(f"actuator '{name}' ({what}) {why}")
+    return out
+
+
+def check_actuators(body: BodyMap, label: str) -> None:
+    """ConfigError naming ``label`` (the experiment) for the first of
+    :func:`actuator_problems`, on one line with how many more there are."""
+    problems = actuator_problems(body)
+    if problems:
+        more = f" (and {len(problems) - 1} more)" if len(problems) > 1 else ""
+        raise ConfigError(
+            f"{label}: body.actuators: {problems[0]}{more}; set body.actuators: replace"
+        )

@@ -180,6 +180,22 @@ def test_a_leg_with_motors_gets_a_pair_per_joint_in_joint_order(tmp_path: Path) 
     ]
 
 
+def test_motors_replaced_by_auto_muscles_move_the_leg(tmp_path: Path) -> None:
+    """A body with joint motors and no muscle tendons (Gymnasium's ant): `actuators:
+    replace` removes the motors and the joints' auto muscles drive it; the motors are gone
+    from the logged model and the leg moves under its neurons."""
+    body = {"actuators": "replace", "auto_muscles": {"joints": ["leg_hip", "leg_knee"]}}
+    path = write_experiment(tmp_path, leg_xml(), body, duration_s=4.0)
+    run = load_run(path)
+    model = run.body.model
+    assert run.body.muscle_names == ["leg_hip_flex", "leg_hip_ext", "leg_knee_flex", "leg_knee_ext"]
+    names = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_ACTUATOR, a) for a in range(model.nu)]
+    assert not any(n.endswith("_motor") for n in names) and model.nu == 4
+    simulate(run, tmp_path / "leg.mcap")
+    q = read_log(tmp_path / "leg.mcap").stream("/joints").fields["position"]
+    assert np.degrees(np.ptp(q[len(q) // 3 :, :2], axis=0)).min() > 5.0
+
+
 def test_an_experiment_without_the_key_is_written_as_before() -> None:
     """Logs and run ids of experiments without ``auto_muscles`` do not change."""
     assert "auto_muscles" not in BodyConfig().model_dump()
