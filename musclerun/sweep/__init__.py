@@ -4,7 +4,10 @@ The package: :mod:`.study` expands a file into its runs, :mod:`.task` is one run
 worker function), :mod:`.executors` run tasks serially, on a process pool or on Dask
 (:class:`~musclerun.sweep.executors.Batch`: batches until Ctrl-C, shared with searches),
 :mod:`.run` joins them into a sweep (resume, summary.csv, folder checks, interruption),
-:mod:`.regime` draws regime maps from a finished folder, :mod:`.layout` names its files.
+:mod:`.regime` draws regime maps and line plots from a finished folder (reading its
+summary.csv in :mod:`.sweep_table`, the axes and ``--at`` slices in :mod:`.axes` and
+:mod:`.slices`, the grid and line tables in :mod:`.tables`, the Hopf and embodied lines in
+:mod:`.lines`, the figure text in :mod:`.labels`), :mod:`.layout` names its files.
 What a run's folder holds and how it is written (atomic files, the config hash, run.json)
 is :mod:`musclerun.runfolder`, shared with searches.
 
