@@ -47,6 +47,8 @@ def piece(key: Key) -> str | None:
         return "physics" if "mujoco" in name and "mj_step" in name else None
     if "/musclerun/" not in file.replace("\\", "/"):
         return None
+    if "/musclerun/config/" in file.replace("\\", "/"):  # the experiment schema and loading
+        return "setup"
     if module == "simulate.py":
         if name == "simulate":
             return "loop"
@@ -86,7 +88,7 @@ def piece(key: Key) -> str | None:
         return "events"
     if module == "steploop.py":
         return "checks" if name == "instability" else "loop"
-    if module in ("provenance.py", "expand.py", "config.py", "world.py"):
+    if module in ("provenance.py", "expand.py", "world.py"):
         return "setup"
     return None
 
