@@ -136,7 +136,7 @@ def test_render_argument_errors(hexapod_log: Path, gl_backend: str, tmp_path: Pa
 
 def test_no_backend_names_the_package(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.delenv("MUJOCO_GL", raising=False)
-    monkeypatch.setattr(render, "GL_CANDIDATES", ("no_such_backend",))
+    monkeypatch.setattr(render.backend, "GL_CANDIDATES", ("no_such_backend",))
     with pytest.raises(GLBackendError, match="libosmesa6"):
         render.ensure_gl_backend()
     assert "MUJOCO_GL" not in os.environ
@@ -147,9 +147,9 @@ def test_fresh_process_picks_the_backend_itself(
 ) -> None:
     """The CLI case: nothing imported mujoco yet, MUJOCO_GL unset; rendering stays in-process."""
     script = (
-        "import sys; from musclerun.render import render_log, _mujoco_backend; "
+        "import sys; from musclerun.render import render_log, mujoco_backend; "
         f"r = render_log({str(hexapod_log)!r}, {str(tmp_path / 'f.mp4')!r}, fps=5, "
-        "size=(64, 48), end_s=1); print(r.frames, r.backend, _mujoco_backend())"
+        "size=(64, 48), end_s=1); print(r.frames, r.backend, mujoco_backend())"
     )
     env = {k: v for k, v in os.environ.items() if k not in ("MUJOCO_GL", "PYOPENGL_PLATFORM")}
     proc = subprocess.run(
@@ -163,13 +163,13 @@ def test_fresh_process_picks_the_backend_itself(
 def test_backend_fallback_order(monkeypatch: pytest.MonkeyPatch, gl_backend: str) -> None:
     """A candidate that fails is passed over; the first that works is set in MUJOCO_GL."""
     monkeypatch.delenv("MUJOCO_GL", raising=False)
-    monkeypatch.setattr(render, "GL_CANDIDATES", ("no_such_backend", gl_backend))
+    monkeypatch.setattr(render.backend, "GL_CANDIDATES", ("no_such_backend", gl_backend))
     assert render.ensure_gl_backend() == gl_backend
     assert os.environ["MUJOCO_GL"] == gl_backend
 
 
 def test_time_overlay_stamps_the_time_and_the_force_key() -> None:
-    overlay = render._Overlay(480, ("0 N", "20 N"))
+    overlay = render.Overlay(480, ("0 N", "20 N"))
     blank = np.full((480, 640, 3), 100, dtype=np.uint8)
     a = overlay.draw(blank.copy(), 1.0)
     b = overlay.draw(blank.copy(), 2.5)
@@ -178,12 +178,12 @@ def test_time_overlay_stamps_the_time_and_the_force_key() -> None:
     assert np.any(a[:40, :200] == 255) and np.all(a[200:300, 200:400] == 100)
     key = a[-40:, :250].reshape(-1, 3).astype(int)
     assert np.any((key[:, 0] > 200) & (key[:, 1] < 60))  # the red end of the force key
-    tiny = render._Overlay(16, None).draw(np.zeros((16, 16, 3), dtype=np.uint8), 12.34)
+    tiny = render.Overlay(16, None).draw(np.zeros((16, 16, 3), dtype=np.uint8), 12.34)
     assert tiny.shape == (16, 16, 3)  # clipped to a small frame
 
 
 def test_force_reference_is_a_round_number() -> None:
-    assert [render._nice_ceil(v) for v in (0.0, 0.7, 13.0, 20.0, 23.0, 41.0)] == [
+    assert [render.nice_ceil(v) for v in (0.0, 0.7, 13.0, 20.0, 23.0, 41.0)] == [
         1.0, 0.8, 15.0, 20.0, 25.0, 50.0,
     ]  # fmt: skip
 

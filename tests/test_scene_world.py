@@ -185,8 +185,8 @@ def test_tilted_floor_keeps_its_orientation(logs: dict[str, Path]) -> None:
 
 def _poser(log_path: Path) -> tuple[Any, Any]:
     log = read_log(log_path)
-    replay = render._replay(log)
-    return render._Poser(render._load_body(log), replay, log.path), replay
+    replay = render.replay(log)
+    return render.Poser(render.load_body(log), replay, log.path), replay
 
 
 def _drawn(poser: Any) -> tuple[set[int], set[int]]:
@@ -252,16 +252,16 @@ def test_visible_floor_on_a_slope(logs: dict[str, Path]) -> None:
     """The tilted floor is seen in every corner of the frame, farther uphill than a level
     floor would be: the far clipping plane reaches it."""
     poser, replay = _poser(logs["slope"])
-    framing = render._framing(poser, np.arange(0, len(replay.time_s), 10))
+    framing = render.framing(poser, np.arange(0, len(replay.time_s), 10))
     ((point, normal),) = framing.floors
     assert math.degrees(math.acos(normal[2])) == pytest.approx(SLOPE_DEG, abs=1e-4)
-    cam = render._camera(poser.model, poser.data, None, Path("x"), framing)
-    far = render._visible_floor_m(framing, cam, float(poser.model.vis.global_.fovy), 4 / 3)
-    flat = render._Framing(
+    cam = render.camera(poser.model, poser.data, None, Path("x"), framing)
+    far = render.visible_floor_m(framing, cam, float(poser.model.vis.global_.fovy), 4 / 3)
+    flat = render.Framing(
         framing.torso, framing.centre_m, framing.radius_m, framing.lookat_m,
         ((point, np.array([0.0, 0.0, 1.0])),),
     )  # fmt: skip
-    flat_far = render._visible_floor_m(flat, cam, float(poser.model.vis.global_.fovy), 4 / 3)
+    flat_far = render.visible_floor_m(flat, cam, float(poser.model.vis.global_.fovy), 4 / 3)
     assert far is not None and flat_far is not None
     assert far > 1.2 * flat_far  # uphill ahead of the camera: farther than a level floor
 
