@@ -83,6 +83,7 @@ class BodyMap:
     def __init__(self, model: mujoco.MjModel, config: BodyConfig, path: Path) -> None:
         self.model, self.path = model, path
         self._map_muscles(config)
+        self._check_antagonists(config)
         m = model
         self.joint_ids = ro.hinge_and_slide_joints(m)
         self.joint_names = [ro.name_of(m, "joint", j) for j in self.joint_ids]
@@ -128,6 +129,15 @@ class BodyMap:
         self.actuator_ids = np.array(act_ids)
         self.tendon_ids = np.array([m.actuator_trnid[i, 0] for i in act_ids])
         self.muscle_names = [ro.name_of(m, "actuator", i) for i in act_ids]
+
+    def _check_antagonists(self, cfg: BodyConfig) -> None:
+        """Every name of ``body.antagonists`` is a muscle (the analysis pairs them)."""
+        for name in (n for pair in cfg.antagonists or [] for n in pair):
+            if name not in self.muscle_names:
+                raise ModelError(
+                    f"{self.path}: body.antagonists: '{name}' is not a muscle; muscles: "
+                    f"{', '.join(self.muscle_names)}"
+                )
 
     def _map_torso(self, cfg: BodyConfig) -> None:
         """The free joint's body, or ``body.torso``."""

@@ -32,8 +32,9 @@ writes its metrics, its figures and its sections of the table:
   Needs ``/legs``.
 - ``joints``: a body without legs: joint amplitudes, frequencies, whether they are
   sustained; the joint-angle figure. Needs ``/joints``.
-- ``muscles``: antagonist pairs (lag, PLV, anti-phase error of the neuron activities), the
-  pull-only force check; the neuron portrait and the activities figure (with the angles
+- ``muscles``: antagonist pairs (lag, PLV, anti-phase error of the neuron activities; the
+  logged experiment's ``body.antagonists``, else pairs found in the names), the pull-only
+  force check; the neuron portrait and the activities figure (with the angles
   of the other parts). Needs ``/neurons`` and ``/muscles``.
 
 Kinds. ``KIND_PARTS`` is the one table from a log to its analysis: a robot kind is a

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import warnings
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -13,7 +14,7 @@ import numpy.typing as npt
 from musclerun import gait
 from musclerun.analysis.joints import JOINTS
 from musclerun.analysis.limb import LIMB
-from musclerun.analysis.muscles import MUSCLES
+from musclerun.analysis.muscles import MUSCLES, UnanalysedAntagonistsWarning, declared_antagonists
 from musclerun.analysis.part import (
     COMMON_KEYS,
     FIGURE_FORMATS,
@@ -211,6 +212,7 @@ def analyze(
     fmts = _formats(formats)
     kind = detect_kind(log)
     _require(log, kind)
+    _warn_unanalysed_antagonists(log, kind)
     t, streams = aligned_streams(log, _topics(kind, log))
     start, end, window = analysis_window(path, t, start_s, end_s)
     run = Run(log, KIND_PARTS[kind], streams, t, window, start, end)
@@ -241,6 +243,18 @@ def analyze(
     if figures and fmts:
         written = _figures(run, metrics, out, fmts)
     return AnalysisResult(kind, metrics, written, metrics_path, out)
+
+
+def _warn_unanalysed_antagonists(log: Log, kind: str) -> None:
+    """Warn where the experiment declares ``body.antagonists`` and the kind does not
+    analyse muscle pairs."""
+    if MUSCLES not in KIND_PARTS[kind] and declared_antagonists(log) is not None:
+        warnings.warn(
+            f"{log.path}: body.antagonists: a {kind} log has no antagonist analysis (only a "
+            "body without a torso has one); the pairs are not reported",
+            UnanalysedAntagonistsWarning,
+            stacklevel=3,
+        )
 
 
 def _figures(

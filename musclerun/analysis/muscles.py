@@ -12,7 +12,17 @@ import numpy.typing as npt
 
 from musclerun import gait
 from musclerun.analysis.columns import columns
-from musclerun.analysis.part import FigureTarget, Part, PartFigure, Run, TableSection, fmt
+from musclerun.analysis.part import (
+    FigureTarget,
+    Part,
+    PartFigure,
+    Run,
+    TableSection,
+    fmt,
+    logged_experiment,
+)
+from musclerun.errors import LogFormatError
+from musclerun.record import Log
 
 FloatArray = npt.NDArray[np.float64]
 BoolArray = npt.NDArray[np.bool_]
@@ -61,6 +71,40 @@ def antagonist_pairs(names: Sequence[str]) -> list[tuple[str, str]]:
     return pairs
 
 
+class UnanalysedAntagonistsWarning(UserWarning):
+    """The experiment declares ``body.antagonists`` but the log's kind has no ``muscles``
+    part (a walking robot with a torso), so the pairs are not reported."""
+
+
+def declared_antagonists(log: Log) -> list[tuple[str, str]] | None:
+    """The pairs of the logged experiment's ``body.antagonists``, in their order; None
+    where it declares none (the pairs then come from the names, :func:`antagonist_pairs`)."""
+    body = logged_experiment(log).get("body")
+    pairs = body.get("antagonists") if isinstance(body, dict) else None
+    if pairs is None:
+        return None
+    if not isinstance(pairs, list) or not all(
+        isinstance(p, list) and len(p) == 2 and all(isinstance(n, str) for n in p) for p in pairs
+    ):
+        raise LogFormatError(f"{log.path}: body.antagonists of the logged experiment: {pairs!r}")
+    return [(a, b) for a, b in pairs]
+
+
+def run_antagonists(log: Log, names: Sequence[str]) -> list[tuple[str, str]]:
+    """The antagonist pairs of a log's run: ``body.antagonists`` where the experiment
+    declares them, else the pairs of the muscle ``names``; LogFormatError for a declared
+    muscle the log's ``/neurons`` lack."""
+    declared = declared_antagonists(log)
+    if declared is None:
+        return antagonist_pairs(names)
+    missing = [n for pair in declared for n in pair if n not in names]
+    if missing:
+        raise LogFormatError(
+            f"{log.path}: body.antagonists: {missing} not in the /neurons names {list(names)}"
+        )
+    return declared
+
+
 def _muscle_metrics(run: Run) -> dict[str, Any]:
     """Antagonist anti-phase (neuron activities y) and the pull-only force check."""
     neurons, muscles, window = run.streams["/neurons"], run.streams["/muscles"], run.window
@@ -70,7 +114,7 @@ def _muscle_metrics(run: Run) -> dict[str, Any]:
     lag: dict[str, float] = {}
     plv: dict[str, float] = {}
     error: dict[str, float] = {}
-    pairs = antagonist_pairs(names)
+    pairs = run_antagonists(run.log, names)
     for a, b in pairs:
         ya, yb = y[window, names.index(a)], y[window, names.index(b)]
         freq = gait.oscillation(ya, tw).frequency_hz
@@ -140,7 +184,9 @@ def _antagonist_lines(m: Mapping[str, Any]) -> list[str]:
     header = ["antagonists (neuron activities y)", "lag[deg]", "PLV", "|180-|lag||[deg]"]
     lines = columns(header, rows)
     if not lags:
-        lines.append("  (no antagonist pairs found in the muscle names)")
+        lines.append(
+            "  (no antagonist pairs found in the muscle names; body.antagonists names them)"
+        )
     lines.append(
         f"muscle force: max {fmt(m.get('muscle_force_max_N'), '.3g')} N (pull-only: <= 0), "
         f"strongest pull {fmt(m.get('muscle_force_min_N'), '.3g')} N"

@@ -153,14 +153,21 @@ def _metadata_float(log: Log, record: str, key: str) -> float:
     return value
 
 
-def experiment_name(log: Log) -> str | None:
+def logged_experiment(log: Log) -> dict[str, Any]:
+    """The effective experiment of the log's ``musclerun.experiment`` record (JSON form);
+    empty for a log without one or with a damaged one."""
     text = log.metadata.get("musclerun.experiment", {}).get("json")
     if text is None:
-        return None
+        return {}
     try:
-        name = json.loads(text).get("name")
-    except (ValueError, AttributeError):
-        return None
+        experiment = json.loads(text)
+    except ValueError:
+        return {}
+    return experiment if isinstance(experiment, dict) else {}
+
+
+def experiment_name(log: Log) -> str | None:
+    name = logged_experiment(log).get("name")
     return str(name) if name is not None else None
 
 

@@ -133,6 +133,31 @@ class BodyConfig(Strict):
         "pull-only actuator; the muscles are body.muscles, else the tendons that had an "
         "actuator",
     )
+    antagonists: (
+        list[
+            Annotated[list[Annotated[str, Field(min_length=1)]], Field(min_length=2, max_length=2)]
+        ]
+        | None
+    ) = Field(
+        None,
+        min_length=1,
+        description="antagonistic muscle pairs [[a, b], ...] for the analysis (lag of b "
+        "against a), in this order, instead of the pairs found in the muscle names; each "
+        "name a muscle of the run, two different muscles per pair, no pair twice",
+    )
+
+    @field_validator("antagonists")
+    @classmethod
+    def _distinct_pairs(cls, pairs: list[list[str]] | None) -> list[list[str]] | None:
+        """Two different muscles per pair, and no pair (in either order) given twice."""
+        seen: set[frozenset[str]] = set()
+        for a, b in pairs or []:
+            if a == b:
+                raise ValueError(f"muscle '{a}' is paired with itself; a pair is two muscles")
+            if frozenset((a, b)) in seen:
+                raise ValueError(f"the pair [{a}, {b}] is given twice")
+            seen.add(frozenset((a, b)))
+        return pairs
 
     @model_serializer(mode="wrap")
     def _leave_out_defaults(self, handler: SerializerFunctionWrapHandler) -> dict[str, Any]:
@@ -147,4 +172,4 @@ class BodyConfig(Strict):
 
 # body: keys a dump leaves out at their default value, so that the logs (and resume hashes)
 # of experiments that do not use them stay byte for byte what they were before the keys
-BODY_KEYS_OMITTED_AT_DEFAULT = ("actuators", "auto_muscles")
+BODY_KEYS_OMITTED_AT_DEFAULT = ("actuators", "auto_muscles", "antagonists")
