@@ -179,6 +179,7 @@ def _run_and_report(run: Any, output: Path | None, *, no_log: bool, quiet: bool)
     from musclerun.simulate import simulate as run_simulation
 
     _print_gamma(run)
+    _print_strength(run)
     total = run.experiment.duration_s
     update, close = (None, None) if quiet else _progress(total, "simulating")
     try:
@@ -235,6 +236,15 @@ def _print_gamma(run: Any) -> None:
         typer.echo(
             f"gamma: critical damping resolved to {g.min():.1f}..{g.max():.1f} N s/m", err=True
         )
+
+
+def _print_strength(run: Any) -> None:
+    """The warning line of :func:`musclerun.strength.strength_warning`, if any (stderr)."""
+    from musclerun.strength import strength_warning
+
+    line = strength_warning(run)
+    if line is not None:
+        typer.echo(f"warning: {line}", err=True)
 
 
 @app.command(cls=PlainCommand)
@@ -326,6 +336,7 @@ def validate(
             f"{len(margin) - n_cpg} of {len(margin)} neurons attractoring, {n_cpg} above the "
             "Hopf line"
         )
+        _print_strength(run)
         if show_matrix:
             typer.echo("mixing matrix (row: muscle target, entries: weight of neuron column):")
             typer.echo(format_mixing(run.muscle_names, run.mixing))
