@@ -724,9 +724,11 @@ def test_sigterm_to_the_sweep_alone_stops_the_workers_runs(tmp_path) -> None:
 @pytest.mark.parametrize("workers", ["1", "2"], ids=["serial", "pool"])
 def test_ctrl_c_says_what_finished_and_how_to_resume(tmp_path, workers) -> None:
     # one short run that finishes first, then runs that cannot all finish before the signal
+    # (a single joint simulates 1500 s in about 2 s: the signal comes well before that)
     values = [0.5, 0.6, 0.7, 0.8, 0.9, 1.0]
-    durations = [0.5, 60.0, 60.0, 60.0, 60.0, 60.0]
-    path = write_study(tmp_path, {"zip": {"neuron.w_s": values, "duration_s": durations}})
+    durations = [0.5, 1500.0, 1500.0, 1500.0, 1500.0, 1500.0]
+    zipped = {"zip": {"neuron.w_s": values, "duration_s": durations}}
+    path = write_study(tmp_path, zipped, log={"rate_hz": 10.0})
     out = tmp_path / "out"
     setting = "initial_state.b=[0.2, 0.8]"  # a --set the line must quote for the shell
     proc = _sweep_cli(str(path), "-o", str(out), "-q", "--workers", workers, "--set", setting)
